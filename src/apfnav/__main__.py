@@ -1,0 +1,5 @@
+"""``python -m apfnav``."""
+
+from apfnav.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,87 @@
+"""Atomic output: write to a temporary file in the same folder, then rename into place."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import IO
+
+__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text"]
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
+
+    On any exception the temporary file is removed and ``path`` (if it existed) is untouched.
+
+    Parameters
+    ----------
+    path : str or Path
+        Final location.
+
+    Yields
+    ------
+    Path
+        Where to write.
+    """
+    final = Path(path)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, final)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp_path.unlink()
+        raise
+
+
+def _write(path: str | Path, mode: str, writer: Callable[[IO[str] | IO[bytes]], object]) -> Path:
+    with atomic_path(path) as tmp:
+        with open(tmp, mode) as fh:
+            writer(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return Path(path)
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file.
+    text : str
+        Contents.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    return _write(path, "w", lambda fh: fh.write(text))  # type: ignore[arg-type]
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file.
+    data : bytes
+        Contents.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    return _write(path, "wb", lambda fh: fh.write(data))  # type: ignore[arg-type]

@@ -1,0 +1,274 @@
+"""The result of a run: named arrays, per-robot metrics, an honest end status."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.atomic import atomic_write_text
+from apfnav.metrics import column
+from apfnav.scenario import Scenario
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+
+__all__ = ["STATUSES", "Result", "RobotResult", "Status"]
+
+Status = Literal["reached", "stalled", "collided", "max_iterations"]
+#: Every end status, in order of precedence (a collision outranks everything).
+STATUSES: tuple[Status, ...] = ("collided", "reached", "stalled", "max_iterations")
+
+
+def _opt_int(v: float) -> int | None:
+    return None if v < 0 else int(v)
+
+
+@dataclass(frozen=True)
+class RobotResult:
+    """Outcome of one robot.
+
+    Attributes
+    ----------
+    name, role : str
+        As in the scenario.
+    target : str
+        ``"goal"`` for the leader, otherwise the name of the robot followed.
+    trajectory : ndarray, shape (iterations + 1, 2)
+        Positions, the start first.
+    status : {"reached", "stalled", "collided", "max_iterations"}
+        ``collided`` if any segment of the path violates a safety distance; else
+        ``reached`` if within tolerance of the target at the last iteration (for a follower:
+        within ``min_distance`` of the robot followed); else ``stalled`` if the final
+        window's displacement is below the stall threshold; else ``max_iterations``.
+    reached_at : int or None
+        First iteration within tolerance of the target.
+    min_clearance : float
+        Least distance to any obstacle's boundary, minus ``d_s``, over every segment.
+    first_violation : int or None
+        First iteration whose segment violates a safety distance.
+    violated : str or None
+        What it violated: ``obstacles[j]`` or a robot name.
+    path_length : float
+        Length of the path.
+    final_distance : float
+        Distance to the target at the last iteration.
+    stalled_at : int or None
+        Iteration at which the final stall began.
+    min_robot_distance : float
+        Least distance to a teammate it interacts with (``inf`` if none).
+    """
+
+    name: str
+    role: str
+    target: str
+    trajectory: NDArray[np.float64]
+    status: Status
+    reached_at: int | None
+    min_clearance: float
+    first_violation: int | None
+    violated: str | None
+    path_length: float
+    final_distance: float
+    stalled_at: int | None
+    min_robot_distance: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the JSON-ready dictionary of the result contract."""
+        return {
+            "name": self.name,
+            "role": self.role,
+            "target": self.target,
+            "trajectory": self.trajectory.tolist(),
+            "status": self.status,
+            "reached_at": self.reached_at,
+            "min_clearance": _finite_or_none(self.min_clearance),
+            "first_violation": self.first_violation,
+            "violated": self.violated,
+            "path_length": self.path_length,
+            "final_distance": self.final_distance,
+            "stalled_at": self.stalled_at,
+            "min_robot_distance": _finite_or_none(self.min_robot_distance),
+        }
+
+
+def _finite_or_none(v: float) -> float | None:
+    return v if math.isfinite(v) else None
+
+
+@dataclass(frozen=True)
+class Result:
+    """Everything a run produced.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario as run (overrides applied).
+    trajectory : ndarray, shape (iterations + 1, R, 2)
+        Positions of every robot, the start first.
+    force : ndarray, shape (iterations, R, 2)
+        Total force on every robot at each step (zero once the leader holds at the goal).
+    metrics : ndarray, shape (R, len(METRIC_NAMES))
+        The raw metrics table of :func:`apfnav.metrics.compute`.
+    """
+
+    scenario: Scenario
+    trajectory: NDArray[np.float64]
+    force: NDArray[np.float64]
+    metrics: NDArray[np.float64]
+
+    @property
+    def method(self) -> str:
+        """``"classic"`` or ``"perpendicular"``."""
+        return self.scenario.method
+
+    @property
+    def side(self) -> str | None:
+        """The perpendicular side, or ``None`` for the classic method."""
+        return None if self.scenario.method == "classic" else self.scenario.side
+
+    @property
+    def iterations(self) -> int:
+        """Number of iterations run."""
+        return self.force.shape[0]
+
+    @cached_property
+    def robots(self) -> list[RobotResult]:
+        """One :class:`RobotResult` per robot, in scenario order."""
+        out = []
+        names = self.scenario.robot_names
+        for i, robot in enumerate(self.scenario.robots):
+            row = self.metrics[i]
+            violation = _opt_int(row[column("first_violation")])
+            v = int(row[column("violated_obstacle")])
+            violated = None if violation is None else (
+                f"obstacles[{v}]" if v >= 0 else names[-2 - v]
+            )
+            stalled_at = _opt_int(row[column("stalled_at")])
+            at_target = row[column("at_target")] == 1.0
+            status: Status
+            if violation is not None:
+                status = "collided"
+            elif at_target:
+                status = "reached"
+            elif stalled_at is not None:
+                status = "stalled"
+            else:
+                status = "max_iterations"
+            out.append(
+                RobotResult(
+                    name=robot.name,
+                    role=robot.role,
+                    target="goal" if robot.follows is None else robot.follows,
+                    trajectory=self.trajectory[:, i, :],
+                    status=status,
+                    reached_at=_opt_int(row[column("reached_at")]),
+                    min_clearance=float(row[column("min_clearance")]),
+                    first_violation=violation,
+                    violated=violated,
+                    path_length=float(row[column("path_length")]),
+                    final_distance=float(row[column("final_distance")]),
+                    stalled_at=stalled_at,
+                    min_robot_distance=float(row[column("min_robot_distance")]),
+                )
+            )
+        return out
+
+    @property
+    def leader(self) -> RobotResult:
+        """The leader's result."""
+        return self.robots[self.scenario.leader_index]
+
+    @property
+    def status(self) -> Status:
+        """The run's status: ``collided`` if any robot collided, else the leader's."""
+        if any(r.status == "collided" for r in self.robots):
+            return "collided"
+        return self.leader.status
+
+    @property
+    def goal_distance(self) -> NDArray[np.float64]:
+        """Leader–goal distance per position, shape ``(iterations + 1,)``."""
+        d = self.leader.trajectory - np.asarray(self.scenario.goal.position)
+        return np.asarray(np.hypot(d[:, 0], d[:, 1]))
+
+    @property
+    def leader_follower_distance(self) -> dict[str, NDArray[np.float64]]:
+        """For each follower, its distance to the robot it follows, per position."""
+        index = {n: i for i, n in enumerate(self.scenario.robot_names)}
+        out = {}
+        for i, robot in enumerate(self.scenario.robots):
+            if robot.follows is None:
+                continue
+            d = self.trajectory[:, i, :] - self.trajectory[:, index[robot.follows], :]
+            out[robot.name] = np.asarray(np.hypot(d[:, 0], d[:, 1]))
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the result as a JSON-ready dictionary (the result contract of the README).
+
+        Returns
+        -------
+        dict
+            ``scenario``, ``method``, ``side``, ``iterations``, ``dt``, ``status``,
+            ``robots`` and ``leader_follower_distance``.
+        """
+        from apfnav import __version__
+
+        return {
+            "apfnav_version": __version__,
+            "scenario": self.scenario.name,
+            "method": self.method,
+            "side": self.side,
+            "iterations": self.iterations,
+            "dt": self.scenario.dt,
+            "status": self.status,
+            "robots": [r.to_dict() for r in self.robots],
+            "leader_follower_distance": {
+                k: v.tolist() for k, v in self.leader_follower_distance.items()
+            },
+        }
+
+    def to_json(self) -> str:
+        """Return :meth:`to_dict` as strict JSON text (no NaN or infinity)."""
+        return json.dumps(self.to_dict(), allow_nan=False, indent=1) + "\n"
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`to_json` to ``path`` atomically (temporary file, then rename).
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        return atomic_write_text(path, self.to_json())
+
+    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Any:
+        """Plot the paths; delegates to :func:`apfnav.plotting.plot_paths`.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; a new figure if ``None``.
+        **kwargs
+            Passed on to :func:`apfnav.plotting.plot_paths`.
+
+        Returns
+        -------
+        Any
+            What the plotting function returns (the artists it drew).
+        """
+        from apfnav.plotting import plot_paths
+
+        return plot_paths(self, ax=ax, **kwargs)
