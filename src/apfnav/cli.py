@@ -1,0 +1,156 @@
+"""The ``apfnav`` command line: a thin layer over the library.
+
+Every command is reachable as ``main(argv)``, which returns the exit code instead of exiting:
+0 on success, 1 when a run or a reproduction fails its claims, 2 on bad input (with a
+one-line message naming the file, the field and the reason, and no traceback).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import click
+
+from apfnav import __version__
+from apfnav.registry import BUILTIN, builtin
+from apfnav.scenario import Scenario, ScenarioError, load_scenario
+
+__all__ = ["cli", "main", "resolve_scenario"]
+
+
+class InputError(click.ClickException):
+    """Bad input: printed as one line, exit code 2."""
+
+    exit_code = 2
+
+    def show(self, file: Any = None) -> None:
+        click.echo(f"apfnav: error: {self.format_message()}", err=True)
+
+
+def resolve_scenario(arg: str) -> Scenario:
+    """Return the scenario named by a command-line argument: a built-in name or a file.
+
+    Parameters
+    ----------
+    arg : str
+        ``paper-1``, ``paper-2`` or the path of a TOML, YAML or JSON scenario file.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        If the file is not a valid scenario.
+    """
+    if arg in BUILTIN and not Path(arg).exists():
+        return builtin(arg)
+    return load_scenario(arg)
+
+
+def _summary_line(robot: Any) -> str:
+    reached = "-" if robot.reached_at is None else str(robot.reached_at)
+    return (
+        f"{robot.name:<12} {robot.role:<9} {robot.status:<15} reached_at={reached:<5}"
+        f" min_clearance={robot.min_clearance:.4g}"
+        f" final_distance={robot.final_distance:.4g} (to {robot.target})"
+    )
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="apfnav")
+def cli() -> None:
+    """Artificial-potential-field navigation with the perpendicular-force escape."""
+
+
+@cli.command("run")
+@click.argument("scenario")
+@click.option("--method", type=click.Choice(["classic", "perpendicular"]), default=None,
+              help="Override the scenario's method.")
+@click.option("--side", type=click.Choice(["right", "left"]), default=None,
+              help="Override the perpendicular side.")
+@click.option("--iterations", type=click.IntRange(min=1), default=None,
+              help="Override the number of iterations.")
+@click.option("--json", "json_out", type=click.Path(dir_okay=False), default=None,
+              help="Write the result as JSON to this file.")
+@click.option("--plot", "plot_out", type=click.Path(dir_okay=False), default=None,
+              help="Write a plot of the paths to this PNG file.")
+def run_cmd(
+    scenario: str,
+    method: str | None,
+    side: str | None,
+    iterations: int | None,
+    json_out: str | None,
+    plot_out: str | None,
+) -> None:
+    """Simulate SCENARIO (a file, or a built-in name such as paper-1) and summarise it."""
+    from apfnav.simulate import simulate
+
+    try:
+        s = resolve_scenario(scenario)
+        result = simulate(s, method=method, side=side, iterations=iterations)  # type: ignore[arg-type]
+    except ScenarioError as err:
+        raise InputError(str(err)) from None
+    click.echo(f"{s.name}: method={result.method} side={result.side or '-'}"
+               f" iterations={result.iterations} status={result.status}")
+    for robot in result.robots:
+        click.echo(_summary_line(robot))
+    if json_out:
+        result.save(json_out)
+    if plot_out:
+        from apfnav.plotting import save_paths_figure
+
+        save_paths_figure(result, plot_out)
+
+
+@cli.command("list")
+def list_cmd() -> None:
+    """List the built-in scenarios."""
+    for name in BUILTIN:
+        s = builtin(name)
+        click.echo(f"{name:<10} v{s.version}  {s.description}")
+
+
+@cli.command("reproduce")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out",
+              show_default=True, help="Folder for the figures and the claims table.")
+def reproduce_cmd(out_dir: str) -> None:
+    """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
+    from apfnav.reproduce import reproduce
+
+    table = reproduce(Path(out_dir))
+    click.echo(table.to_markdown())
+    if not table.all_passed:
+        raise click.exceptions.Exit(1)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line and return its exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name; ``sys.argv[1:]`` if ``None``.
+
+    Returns
+    -------
+    int
+        0 on success, 1 on failed claims or runs, 2 on bad input.
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        cli.main(args=args, prog_name="apfnav", standalone_mode=False)
+    except click.exceptions.Exit as e:
+        return int(e.exit_code)
+    except click.ClickException as e:
+        e.show()
+        return 2 if isinstance(e, click.UsageError) else e.exit_code
+    except click.exceptions.Abort:
+        click.echo("apfnav: aborted", err=True)
+        return 1
+    return 0
