@@ -5,9 +5,8 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
 
 __all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text"]
 
@@ -42,12 +41,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
-def _write(path: str | Path, mode: str, writer: Callable[[IO[str] | IO[bytes]], object]) -> Path:
-    with atomic_path(path) as tmp:
-        with open(tmp, mode) as fh:
-            writer(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
+def _write(path: str | Path, data: bytes) -> Path:
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
     return Path(path)
 
 
@@ -66,7 +64,7 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     Path
         The file written.
     """
-    return _write(path, "w", lambda fh: fh.write(text))  # type: ignore[arg-type]
+    return _write(path, text.encode("utf-8"))
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -84,4 +82,4 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     Path
         The file written.
     """
-    return _write(path, "wb", lambda fh: fh.write(data))  # type: ignore[arg-type]
+    return _write(path, data)

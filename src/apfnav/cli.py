@@ -70,16 +70,38 @@ def cli() -> None:
 
 @cli.command("run")
 @click.argument("scenario")
-@click.option("--method", type=click.Choice(["classic", "perpendicular"]), default=None,
-              help="Override the scenario's method.")
-@click.option("--side", type=click.Choice(["right", "left"]), default=None,
-              help="Override the perpendicular side.")
-@click.option("--iterations", type=click.IntRange(min=1), default=None,
-              help="Override the number of iterations.")
-@click.option("--json", "json_out", type=click.Path(dir_okay=False), default=None,
-              help="Write the result as JSON to this file.")
-@click.option("--plot", "plot_out", type=click.Path(dir_okay=False), default=None,
-              help="Write a plot of the paths to this PNG file.")
+@click.option(
+    "--method",
+    type=click.Choice(["classic", "perpendicular"]),
+    default=None,
+    help="Override the scenario's method.",
+)
+@click.option(
+    "--side",
+    type=click.Choice(["right", "left"]),
+    default=None,
+    help="Override the perpendicular side.",
+)
+@click.option(
+    "--iterations",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Override the number of iterations.",
+)
+@click.option(
+    "--json",
+    "json_out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write the result as JSON to this file.",
+)
+@click.option(
+    "--plot",
+    "plot_out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write a plot of the paths to this PNG file.",
+)
 def run_cmd(
     scenario: str,
     method: str | None,
@@ -96,8 +118,10 @@ def run_cmd(
         result = simulate(s, method=method, side=side, iterations=iterations)  # type: ignore[arg-type]
     except ScenarioError as err:
         raise InputError(str(err)) from None
-    click.echo(f"{s.name}: method={result.method} side={result.side or '-'}"
-               f" iterations={result.iterations} status={result.status}")
+    click.echo(
+        f"{s.name}: method={result.method} side={result.side or '-'}"
+        f" iterations={result.iterations} status={result.status}"
+    )
     for robot in result.robots:
         click.echo(_summary_line(robot))
     if json_out:
@@ -117,8 +141,14 @@ def list_cmd() -> None:
 
 
 @cli.command("reproduce")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out",
-              show_default=True, help="Folder for the figures and the claims table.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    default="out",
+    show_default=True,
+    help="Folder for the figures and the claims table.",
+)
 def reproduce_cmd(out_dir: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
     from apfnav.reproduce import reproduce

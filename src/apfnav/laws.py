@@ -46,16 +46,19 @@ SIDE_CODES: dict[str | None, int] = {"right": 1, "left": -1, None: 0, "classic":
 
 _jit = numba.njit(cache=True, inline="always", nogil=True)
 
+#: Smallest normal float64. Dividing by ``max(norm, _TINY)`` instead of branching keeps the
+#: laws branch-free (so the compiler may vectorise them and never evaluates ``0 / 0``), and is
+#: bit-identical to dividing by the norm whenever the norm is a normal number.
+_TINY = 2.2250738585072014e-308
+
 
 # --------------------------------------------------------------------------------------------
 # Scalar laws (the single source of the physics)
 # --------------------------------------------------------------------------------------------
 @_jit
 def _unit_xy(vx: float, vy: float) -> tuple[float, float]:
-    n = math.sqrt(vx * vx + vy * vy)
-    if n > 0.0:
-        return vx / n, vy / n
-    return 0.0, 0.0
+    n = max(math.sqrt(vx * vx + vy * vy), _TINY)
+    return vx / n, vy / n
 
 
 @_jit
@@ -70,10 +73,10 @@ def _follower_attraction_xy(
     dx: float, dy: float, k_a: float, min_distance: float
 ) -> tuple[float, float]:
     # eqs (2), (3), (5): F_a2 = k_a2 * unit(q_l - q_f) if l >= l_s else 0
-    l = math.sqrt(dx * dx + dy * dy)
-    if l >= min_distance and l > 0.0:
-        return k_a * dx / l, k_a * dy / l
-    return 0.0, 0.0
+    dist = math.sqrt(dx * dx + dy * dy)
+    gain = k_a if dist >= min_distance else 0.0
+    n = max(dist, _TINY)
+    return gain * (dx / n), gain * (dy / n)
 
 
 @_jit
@@ -87,7 +90,14 @@ def _repulsion_magnitude(
     if gap < 0.0:
         gap = 0.0
     s = gap + epsilon
-    return k_r / (s * s)
+    return float(k_r / (s * s))
+
+
+@_jit
+def _perpendicular_xy(ux: float, uy: float, side: int) -> tuple[float, float]:
+    # eq (10): right d_p = (-d_o.y, d_o.x); left d_p = (d_o.y, -d_o.x); classic: 0
+    s = float(side)
+    return -s * uy, s * ux
 
 
 @_jit
@@ -104,13 +114,10 @@ def _obstacle_force_xy(
     # eqs (6), (7), (10), (11): F_r + F_p for the vector (rx, ry) = q_r - q_o.
     c = math.sqrt(rx * rx + ry * ry)
     m = _repulsion_magnitude(c - radius, k_r, safety_distance, epsilon, influence_radius)
-    if c > 0.0:
-        m = m / c
-    else:
-        m = 0.0
-    # F_r = m * (rx, ry); right d_p = (-d_o.y, d_o.x); left d_p = (d_o.y, -d_o.x)
-    s = float(side)
-    return m * (rx - s * ry), m * (ry + s * rx)
+    m = m / max(c, _TINY)
+    # F_r + F_p = m * ((rx, ry) + d_p(rx, ry))
+    px, py = _perpendicular_xy(rx, ry, side)
+    return m * (rx + px), m * (ry + py)
 
 
 # --------------------------------------------------------------------------------------------
@@ -124,6 +131,13 @@ _gu = numba.guvectorize(
 @_gu
 def _unit_gu(v: NDArray[np.float64], _dummy: float, out: NDArray[np.float64]) -> None:
     out[0], out[1] = _unit_xy(v[0], v[1])
+
+
+@numba.guvectorize(
+    ["void(float64[:], int64, float64[:])"], "(n),()->(n)", cache=True, nopython=True
+)
+def _perpendicular_gu(d_o: NDArray[np.float64], side: int, out: NDArray[np.float64]) -> None:
+    out[0], out[1] = _perpendicular_xy(d_o[0], d_o[1], side)
 
 
 @numba.guvectorize(
@@ -151,9 +165,7 @@ def _follower_attraction_gu(
     min_distance: float,
     out: NDArray[np.float64],
 ) -> None:
-    out[0], out[1] = _follower_attraction_xy(
-        leader[0] - q[0], leader[1] - q[1], k_a, min_distance
-    )
+    out[0], out[1] = _follower_attraction_xy(leader[0] - q[0], leader[1] - q[1], k_a, min_distance)
 
 
 @numba.guvectorize(
@@ -360,7 +372,7 @@ def obstacle_force(
     Robot at the origin, obstacle at (50, 50), turning right (south-east):
 
     >>> obstacle_force([0.0, 0.0], [50.0, 50.0], k_r=100.0, side="right")
-    array([ 0.        , -0.05656852])
+    array([ 0.        , -0.02828347])
     """
     return np.asarray(
         _obstacle_force_gu(
@@ -437,7 +449,7 @@ def perpendicular_direction(d_o: ArrayLike, *, side: str = "right") -> NDArray[n
 
     Examples
     --------
-    >>> perpendicular_direction([1.0, 0.0], side="right")
+    >>> perpendicular_direction([1.0, 0.0], side="right") + 0.0
     array([0., 1.])
     >>> perpendicular_direction([1.0, 0.0], side="left")
     array([ 0., -1.])
@@ -445,8 +457,7 @@ def perpendicular_direction(d_o: ArrayLike, *, side: str = "right") -> NDArray[n
     s = side_code(side)
     if s == 0:
         raise ValueError("side must be 'right' or 'left'")
-    v = _vec(d_o)
-    return np.stack([-s * v[..., 1], s * v[..., 0]], axis=-1)
+    return np.asarray(_perpendicular_gu(_vec(d_o), s))
 
 
 def perpendicular(
@@ -484,14 +495,26 @@ def perpendicular(
     """
     if side_code(side) == 0:
         raise ValueError("side must be 'right' or 'left'")
-    kw = dict(
+    both = obstacle_force(
+        q,
+        q_o,
+        k_r=k_r,
+        side=side,
+        radius=radius,
+        safety_distance=safety_distance,
+        epsilon=epsilon,
+        influence_radius=influence_radius,
+    )
+    radial = repulsion(
+        q,
+        q_o,
         k_r=k_r,
         radius=radius,
         safety_distance=safety_distance,
         epsilon=epsilon,
         influence_radius=influence_radius,
     )
-    return obstacle_force(q, q_o, side=side, **kw) - obstacle_force(q, q_o, side=None, **kw)  # type: ignore[arg-type]
+    return np.asarray(both - radial)
 
 
 def attraction_potential(

@@ -56,7 +56,7 @@ def point_segment_distance(
             t = 1.0
     dx = wx - t * ex
     dy = wy - t * ey
-    return math.sqrt(dx * dx + dy * dy)
+    return float(math.sqrt(dx * dx + dy * dy))
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -128,9 +128,7 @@ def compute(
                     for m in range(obstacles.shape[0]):
                         c = min(
                             c,
-                            math.hypot(x - obstacles[m, 0], y - obstacles[m, 1])
-                            - radius[m]
-                            - d_s,
+                            math.hypot(x - obstacles[m, 0], y - obstacles[m, 1]) - radius[m] - d_s,
                         )
                     min_clear = c
                 break

@@ -136,7 +136,7 @@ class Result:
     @property
     def iterations(self) -> int:
         """Number of iterations run."""
-        return self.force.shape[0]
+        return int(self.force.shape[0])
 
     @cached_property
     def robots(self) -> list[RobotResult]:
@@ -147,8 +147,8 @@ class Result:
             row = self.metrics[i]
             violation = _opt_int(row[column("first_violation")])
             v = int(row[column("violated_obstacle")])
-            violated = None if violation is None else (
-                f"obstacles[{v}]" if v >= 0 else names[-2 - v]
+            violated = (
+                None if violation is None else (f"obstacles[{v}]" if v >= 0 else names[-2 - v])
             )
             stalled_at = _opt_int(row[column("stalled_at")])
             at_target = row[column("at_target")] == 1.0

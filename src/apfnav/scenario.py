@@ -239,8 +239,10 @@ def _check_team(s: Scenario, source: str) -> None:
     seen: dict[str, int] = {}
     for i, r in enumerate(s.robots):
         if r.name in seen:
-            fail(f"duplicate robot name {r.name!r} (also robots[{seen[r.name]}])",
-                 f"robots[{i}].name")
+            fail(
+                f"duplicate robot name {r.name!r} (also robots[{seen[r.name]}])",
+                f"robots[{i}].name",
+            )
         seen[r.name] = i
     for i, r in enumerate(s.robots):
         if r.role == "leader":
@@ -252,8 +254,10 @@ def _check_team(s: Scenario, source: str) -> None:
         if r.follows == r.name:
             fail("a follower cannot follow itself", f"robots[{i}].follows")
         if r.follows not in seen:
-            fail(f"follows unknown robot {r.follows!r}; robots are {list(seen)}",
-                 f"robots[{i}].follows")
+            fail(
+                f"follows unknown robot {r.follows!r}; robots are {list(seen)}",
+                f"robots[{i}].follows",
+            )
     _check_chains(s, fail)
 
 
@@ -277,8 +281,7 @@ def _check_geometry(s: Scenario, source: str) -> None:
         gy = s.goal.position[1] - o.position[1]
         if math.hypot(gx, gy) - o.radius <= d_s:
             raise ScenarioError(
-                f"the goal lies inside obstacles[{j}] (radius {o.radius} + safety distance"
-                f" {d_s})",
+                f"the goal lies inside obstacles[{j}] (radius {o.radius} + safety distance {d_s})",
                 field="goal.position",
                 source=source,
             )
@@ -339,7 +342,7 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[
     loader.flatten_mapping(node)
     out: dict[Any, Any] = {}
     for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)  # type: ignore[no-untyped-call]
+        key = loader.construct_object(key_node, deep=True)
         try:
             hash(key)
         except TypeError:
@@ -350,7 +353,7 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[
             raise yaml.constructor.ConstructorError(
                 None, None, f"duplicate key {key!r}", key_node.start_mark
             )
-        out[key] = loader.construct_object(value_node, deep=True)  # type: ignore[no-untyped-call]
+        out[key] = loader.construct_object(value_node, deep=True)
     return out
 
 
@@ -397,7 +400,9 @@ def parse_text(text: str, fmt: str, *, source: str) -> Any:
             return tomllib.loads(text)
         if fmt == "json":
             return json.loads(text, object_pairs_hook=_json_pairs)
-        return yaml.load(text, Loader=_UniqueKeySafeLoader)  # noqa: S506 - safe loader
+        return yaml.load(
+            text, Loader=_UniqueKeySafeLoader
+        )  # a safe loader: constructs plain data only
     except RecursionError:
         raise ScenarioError("document nested too deeply", source=source) from None
     except (tomllib.TOMLDecodeError, json.JSONDecodeError, yaml.YAMLError, ValueError) as err:

@@ -60,9 +60,9 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
         k_a=np.array([r.k_a for r in robots], dtype=np.float64),
         min_distance=np.array([r.min_distance for r in robots], dtype=np.float64),
         max_step=np.array([r.max_step for r in robots], dtype=np.float64),
-        obstacles=np.array(
-            [o.position for o in scenario.obstacles], dtype=np.float64
-        ).reshape(-1, 2),
+        obstacles=np.array([o.position for o in scenario.obstacles], dtype=np.float64).reshape(
+            -1, 2
+        ),
         radius=np.array([o.radius for o in scenario.obstacles], dtype=np.float64),
         params=kernel.pack_params(
             goal=scenario.goal.position,
@@ -125,12 +125,27 @@ def simulate(
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
     kernel.run(
-        a.start, a.target, a.k_a, a.min_distance, a.max_step, a.obstacles, a.radius,
-        a.params, trajectory, force,
+        a.start,
+        a.target,
+        a.k_a,
+        a.min_distance,
+        a.max_step,
+        a.obstacles,
+        a.radius,
+        a.params,
+        trajectory,
+        force,
     )
     table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
     metrics.compute(
-        trajectory, a.target, a.min_distance, a.obstacles, a.radius, a.params,
-        int(stall_window), float(stall_threshold), table,
+        trajectory,
+        a.target,
+        a.min_distance,
+        a.obstacles,
+        a.radius,
+        a.params,
+        int(stall_window),
+        float(stall_threshold),
+        table,
     )
     return Result(scenario=scenario, trajectory=trajectory, force=force, metrics=table)
