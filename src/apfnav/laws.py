@@ -114,10 +114,14 @@ def _obstacle_force_xy(
     # eqs (6), (7), (10), (11): F_r + F_p for the vector (rx, ry) = q_r - q_o.
     c = math.sqrt(rx * rx + ry * ry)
     m = _repulsion_magnitude(c - radius, k_r, safety_distance, epsilon, influence_radius)
-    m = m / max(c, _TINY)
-    # F_r + F_p = m * ((rx, ry) + d_p(rx, ry))
-    px, py = _perpendicular_xy(rx, ry, side)
-    return m * (rx + px), m * (ry + py)
+    # d_o = unit(q_r - q_o) first, so that m (at most k_r / eps^2) is never divided by a
+    # vanishing distance: at q_r == q_o, d_o = unit(0) = 0 and the force is 0, not NaN.
+    n = max(c, _TINY)
+    ux = rx / n
+    uy = ry / n
+    # F_r + F_p = m * (d_o + d_p(d_o))
+    px, py = _perpendicular_xy(ux, uy, side)
+    return m * (ux + px), m * (uy + py)
 
 
 # --------------------------------------------------------------------------------------------
