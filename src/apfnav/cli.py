@@ -1,14 +1,18 @@
 """The ``apfnav`` command line: a thin layer over the library.
 
 Every command is reachable as ``main(argv)``, which returns the exit code instead of exiting:
-0 on success, 1 when a run or a reproduction fails its claims, 2 on bad input (with a
-one-line message naming the file, the field and the reason, and no traceback).
+0 on success (``run`` succeeds whenever the simulation ran, whatever the robots' status: the
+status is in its output), 1 when ``reproduce`` finds a claim of the paper not met, 2 on bad
+input: a scenario that does not load, an unknown option or value, an output file that cannot
+be written. Bad input is reported on one line of standard error (naming the file, the field
+and the reason) with no traceback, and no output file is written.
 """
 
 from __future__ import annotations
 
+import difflib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +20,7 @@ import click
 
 from apfnav import __version__
 from apfnav.registry import BUILTIN, builtin
+from apfnav.result import Result, RobotResult
 from apfnav.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["cli", "main", "resolve_scenario"]
@@ -46,14 +51,50 @@ def resolve_scenario(arg: str) -> Scenario:
     Raises
     ------
     ScenarioError
-        If the file is not a valid scenario.
+        If ``arg`` is neither an existing file nor a built-in name, or the file is not a
+        valid scenario.
+
+    Examples
+    --------
+    >>> resolve_scenario("paper-2").robot_names
+    ['leader', 'follower']
     """
-    if arg in BUILTIN and not Path(arg).exists():
+    path = Path(arg)
+    if path.exists():
+        return load_scenario(path)
+    if arg in BUILTIN:
         return builtin(arg)
-    return load_scenario(arg)
+    if not path.suffix:
+        close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise ScenarioError(
+            f"no such file, and no built-in scenario of that name; {hint}"
+            f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
+            source=arg,
+        )
+    return load_scenario(path)
 
 
-def _summary_line(robot: Any) -> str:
+def _write_output(write: Callable[[Result, str], object], result: Result, path: str) -> None:
+    """Write one output file; an unwritable path is bad input (exit 2), not a traceback."""
+    try:
+        write(result, path)
+    except OSError as err:
+        raise InputError(f"{path}: cannot write the file: {err.strerror or err}") from None
+    click.echo(f"wrote {path}")
+
+
+def _save_json(result: Result, path: str) -> None:
+    result.save(path)
+
+
+def _save_plot(result: Result, path: str) -> None:
+    from apfnav.plotting import save_paths_figure
+
+    save_paths_figure(result, path)
+
+
+def _summary_line(robot: RobotResult) -> str:
     reached = "-" if robot.reached_at is None else str(robot.reached_at)
     return (
         f"{robot.name:<12} {robot.role:<9} {robot.status:<15} reached_at={reached:<5}"
@@ -65,7 +106,10 @@ def _summary_line(robot: Any) -> str:
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="apfnav")
 def cli() -> None:
-    """Artificial-potential-field navigation with the perpendicular-force escape."""
+    """Artificial-potential-field navigation with the perpendicular-force escape.
+
+    Exit codes: 0 success, 1 a paper claim not reproduced, 2 bad input.
+    """
 
 
 @cli.command("run")
@@ -93,6 +137,7 @@ def cli() -> None:
     "json_out",
     type=click.Path(dir_okay=False),
     default=None,
+    metavar="OUT.json",
     help="Write the result as JSON to this file.",
 )
 @click.option(
@@ -100,7 +145,8 @@ def cli() -> None:
     "plot_out",
     type=click.Path(dir_okay=False),
     default=None,
-    help="Write a plot of the paths to this PNG file.",
+    metavar="OUT.png",
+    help="Write a figure of the paths to this PNG file.",
 )
 def run_cmd(
     scenario: str,
@@ -110,7 +156,13 @@ def run_cmd(
     json_out: str | None,
     plot_out: str | None,
 ) -> None:
-    """Simulate SCENARIO (a file, or a built-in name such as paper-1) and summarise it."""
+    """Simulate SCENARIO and print one summary line per robot.
+
+    SCENARIO is a TOML, YAML or JSON file, or the name of a built-in scenario (see
+    'apfnav list'). The options override the scenario's own values. Each line gives the
+    robot's status, the iteration it first reached its target, its least clearance to an
+    obstacle (minus the safety distance) and its final distance to its target.
+    """
     from apfnav.simulate import simulate
 
     try:
@@ -125,16 +177,14 @@ def run_cmd(
     for robot in result.robots:
         click.echo(_summary_line(robot))
     if json_out:
-        result.save(json_out)
+        _write_output(_save_json, result, json_out)
     if plot_out:
-        from apfnav.plotting import save_paths_figure
-
-        save_paths_figure(result, plot_out)
+        _write_output(_save_plot, result, plot_out)
 
 
 @cli.command("list")
 def list_cmd() -> None:
-    """List the built-in scenarios."""
+    """List the built-in scenarios: name, version and description."""
     for name in BUILTIN:
         s = builtin(name)
         click.echo(f"{name:<10} v{s.version}  {s.description}")
@@ -159,6 +209,13 @@ def reproduce_cmd(out_dir: str) -> None:
         raise click.exceptions.Exit(1)
 
 
+def _usage_line(err: click.UsageError) -> str:
+    """One line for a usage error: where, what, and where to find help."""
+    command = err.ctx.command_path if err.ctx is not None else "apfnav"
+    message = " ".join(err.format_message().split())
+    return f"{command}: error: {message} (see '{command} --help')"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit code.
 
@@ -170,16 +227,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success, 1 on failed claims or runs, 2 on bad input.
+        0 on success, 1 when a paper claim is not reproduced, 2 on bad input.
+
+    Examples
+    --------
+    >>> main(["--version"])  # doctest: +ELLIPSIS
+    apfnav, version ...
+    0
     """
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         cli.main(args=args, prog_name="apfnav", standalone_mode=False)
     except click.exceptions.Exit as e:
         return int(e.exit_code)
+    except click.UsageError as e:
+        if type(e).__name__ == "NoArgsIsHelpError":  # bare ``apfnav``: click's help, as is
+            click.echo(e.format_message())
+        else:
+            click.echo(_usage_line(e), err=True)
+        return 2
     except click.ClickException as e:
         e.show()
-        return 2 if isinstance(e, click.UsageError) else e.exit_code
+        return e.exit_code
     except click.exceptions.Abort:
         click.echo("apfnav: aborted", err=True)
         return 1
