@@ -36,6 +36,7 @@ __all__ = [
     "perpendicular",
     "perpendicular_direction",
     "repulsion",
+    "repulsion_magnitude",
     "repulsion_potential",
     "side_code",
     "unit",

@@ -1,0 +1,133 @@
+"""Meta-tests of the public API, in the spirit of python-control's ``docstrings_test``.
+
+Every public function of ``apfnav`` and ``apfnav.laws`` has a numpydoc docstring whose
+Parameters section documents exactly the parameters of its signature (grouped names such as
+``q, q_o, k_r`` count for each) and whose Returns section exists; gains and the other
+optional settings are keyword-only, and no function swallows unknown keywords.
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+import apfnav
+from apfnav import laws
+
+_SECTION = re.compile(r"^(?P<title>[A-Z][A-Za-z ]+)\n-{3,}$", re.MULTILINE)
+
+
+def _public_functions(module: Any) -> list[tuple[str, Callable[..., Any]]]:
+    return [
+        (f"{module.__name__}.{name}", obj)
+        for name in module.__all__
+        if inspect.isfunction(obj := getattr(module, name))
+    ]
+
+
+FUNCTIONS = _public_functions(apfnav) + _public_functions(laws)
+IDS = [name for name, _ in FUNCTIONS]
+
+
+def sections(doc: str) -> dict[str, str]:
+    """Split a numpydoc docstring into ``{title: body}``.
+
+    >>> sections("Summary.\\n\\nParameters\\n----------\\nx : int\\n    A number.\\n")
+    {'Parameters': 'x : int\\n    A number.'}
+    """
+    text = inspect.cleandoc(doc)
+    found = list(_SECTION.finditer(text))
+    out = {}
+    for i, match in enumerate(found):
+        end = found[i + 1].start() if i + 1 < len(found) else len(text)
+        out[match["title"]] = text[match.end() : end].strip("\n")
+    return out
+
+
+def documented_names(body: str) -> list[str]:
+    """Names of a Parameters section: the unindented lines, grouped names split.
+
+    >>> documented_names("q, q_o : array_like\\n    Points.\\nk_r : float\\n**kwargs\\n    More.")
+    ['q', 'q_o', 'k_r', 'kwargs']
+    """
+    names = []
+    for line in body.splitlines():
+        if not line.strip() or line[0].isspace():
+            continue
+        head = line.split(" : ", 1)[0]
+        names += [n.strip().lstrip("*") for n in head.split(",") if n.strip()]
+    return names
+
+
+def _parameters(func: Callable[..., Any]) -> list[inspect.Parameter]:
+    return list(inspect.signature(func).parameters.values())
+
+
+def test_the_api_lists_are_not_empty() -> None:
+    # The meta-tests below would pass vacuously on an empty list.
+    assert {"simulate", "load_scenario", "parse_scenario", "builtin"} <= {
+        name.rsplit(".", 1)[1]
+        for name in IDS
+        if name.startswith("apfnav.") and ".laws." not in name
+    }
+    assert len([n for n in IDS if ".laws." in n]) >= 11
+
+
+def test_every_public_function_of_laws_is_exported() -> None:
+    defined = {
+        name
+        for name, obj in vars(laws).items()
+        if inspect.isfunction(obj) and obj.__module__ == laws.__name__ and name[0] != "_"
+    }
+    assert defined <= set(laws.__all__)
+
+
+@pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
+def test_numpydoc_documents_every_parameter(name: str, func: Callable[..., Any]) -> None:
+    doc = inspect.getdoc(func)
+    assert doc, f"{name} has no docstring"
+    assert doc.splitlines()[0].strip(), f"{name}: the docstring starts with a summary line"
+    parts = sections(doc)
+    assert "Returns" in parts, f"{name}: no Returns section"
+    assert parts["Returns"].strip(), f"{name}: empty Returns section"
+    expected = [p.name for p in _parameters(func)]
+    if not expected:
+        assert "Parameters" not in parts, f"{name}: documents parameters it does not have"
+        return
+    assert "Parameters" in parts, f"{name}: no Parameters section"
+    documented = documented_names(parts["Parameters"])
+    missing = [p for p in expected if p not in documented]
+    extra = [p for p in documented if p not in expected]
+    assert not missing, f"{name}: undocumented parameters {missing}"
+    assert not extra, f"{name}: documents parameters not in its signature {extra}"
+    assert len(documented) == len(set(documented)), f"{name}: a parameter documented twice"
+
+
+GAINS = {"k_a", "k_r"}
+
+
+@pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
+def test_gains_and_options_are_keyword_only(name: str, func: Callable[..., Any]) -> None:
+    for p in _parameters(func):
+        if p.name in GAINS:
+            assert p.kind is p.KEYWORD_ONLY, f"{name}: gain {p.name} must be keyword-only"
+        if p.default is not p.empty:
+            assert p.kind is p.KEYWORD_ONLY, f"{name}: option {p.name} must be keyword-only"
+
+
+@pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
+def test_no_keyword_is_silently_ignored(name: str, func: Callable[..., Any]) -> None:
+    kinds = {p.kind for p in _parameters(func)}
+    assert inspect.Parameter.VAR_KEYWORD not in kinds, f"{name} accepts any **keyword"
+    assert inspect.Parameter.VAR_POSITIONAL not in kinds, f"{name} accepts any *argument"
+
+
+def test_a_misspelt_gain_is_an_error() -> None:
+    with pytest.raises(TypeError, match="k_A"):
+        laws.attraction([0.0, 0.0], [1.0, 0.0], k_A=2.0)  # type: ignore[call-arg]
+    with pytest.raises(TypeError, match="positional"):
+        laws.repulsion([0.0, 0.0], [1.0, 0.0], 100.0)  # type: ignore[misc]
