@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from apfnav import kernel, laws
@@ -210,18 +212,32 @@ def test_perpendicular_paper_check_points_south_east() -> None:
     assert got[0] > 0.0 > got[1]
 
 
-def test_perpendicular_has_the_magnitude_of_repulsion_and_is_orthogonal() -> None:
-    rng = np.random.default_rng(20240601)
-    q = rng.uniform(-50.0, 50.0, size=(200, 2))
-    q_o = rng.uniform(-50.0, 50.0, size=(200, 2))
-    kw = {"k_r": 100.0, "safety_distance": 1.0, "epsilon": 1e-3}
+coordinate = st.floats(-100.0, 100.0, allow_nan=False)
+
+
+@settings(max_examples=60, derandomize=True, deadline=None)
+@given(
+    q=st.tuples(coordinate, coordinate),
+    q_o=st.tuples(coordinate, coordinate),
+    safety_distance=st.floats(0.0, 5.0),
+    side=st.sampled_from(["right", "left"]),
+)
+def test_perpendicular_has_the_magnitude_of_repulsion_and_is_orthogonal(
+    q: tuple[float, float], q_o: tuple[float, float], safety_distance: float, side: str
+) -> None:
+    kw = {"k_r": 100.0, "safety_distance": safety_distance, "epsilon": 1e-3}
     f_r = laws.repulsion(q, q_o, **kw)
-    for side in ("right", "left"):
-        f_p = laws.perpendicular(q, q_o, side=side, **kw)
-        assert_allclose(np.linalg.norm(f_p, axis=-1), np.linalg.norm(f_r, axis=-1), rtol=1e-12)
-        dot = np.einsum("...i,...i->...", f_p, f_r)
-        scale = np.linalg.norm(f_r, axis=-1) ** 2
-        assert np.all(np.abs(dot) <= 1e-12 * scale)
+    f_p = laws.perpendicular(q, q_o, side=side, **kw)
+    # |F_p| = |F_r| (eq 11 has the magnitude of eq 7) and F_p . F_r = 0 (d_p is d_o turned
+    # by 90 degrees), both up to rounding.
+    norm = float(np.hypot(*f_r))
+    assert float(np.hypot(*f_p)) == pytest.approx(norm, rel=1e-12, abs=1e-300)
+    assert abs(float(f_p @ f_r)) <= 1e-12 * norm * norm
+    # Right of the heading -d_o is d_o turned by +90 degrees: d_p(right) = (-d_o.y, d_o.x),
+    # so the cross product d_o x d_p = d_o.x^2 + d_o.y^2 > 0 for right, < 0 for left.
+    cross = float(f_r[0] * f_p[1] - f_r[1] * f_p[0])
+    if norm > 0.0:
+        assert (cross > 0.0) == (side == "right")
 
 
 def test_perpendicular_needs_a_side() -> None:

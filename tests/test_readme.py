@@ -1,0 +1,88 @@
+"""The README's examples are run: ``python`` blocks as doctests (or as scripts when they hold
+no ``>>>`` prompt), ``console`` blocks through ``main(argv)`` with their output compared, and
+the ``toml`` schema block validated as a scenario.
+"""
+
+from __future__ import annotations
+
+import doctest
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from apfnav.cli import main
+from apfnav.scenario import parse_scenario, parse_text
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+_FENCE = re.compile(r"^```(?P<lang>\w+)\n(?P<body>.*?)^```$", re.MULTILINE | re.DOTALL)
+
+
+def blocks(lang: str) -> list[str]:
+    """The bodies of the README's fenced blocks of one language, in order."""
+    text = README.read_text("utf-8")
+    return [m["body"] for m in _FENCE.finditer(text) if m["lang"] == lang]
+
+
+def test_readme_starts_with_the_two_set_up_commands() -> None:
+    text = README.read_text("utf-8")
+    first_section = text.split("\n## ")[1]
+    assert first_section.startswith("Set-up\n")
+    commands = [line.split("#")[0].strip() for line in blocks("sh")[0].splitlines()]
+    assert commands == ["make demo", "make test"]
+
+
+@pytest.mark.parametrize("index", range(len(blocks("python"))))
+def test_python_blocks_run(
+    index: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)  # examples may write into out/
+    body = blocks("python")[index]
+    if ">>>" not in body:
+        exec(compile(body, f"README.md python block {index}", "exec"), {})
+        return
+    test = doctest.DocTestParser().get_doctest(body, {}, f"README[{index}]", str(README), 0)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    runner.run(test, out=print)
+    report = capsys.readouterr().out
+    assert runner.failures == 0, report
+    assert runner.tries >= 5  # the library example is a real walk-through
+
+
+def test_the_library_example_writes_its_json(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    body = blocks("python")[0]
+    test = doctest.DocTestParser().get_doctest(body, {}, "README[0]", str(README), 0)
+    doctest.DocTestRunner().run(test, out=lambda _: None)
+    assert (tmp_path / "out" / "paper-1.json").read_text("utf-8").startswith("{")
+
+
+def _console_sessions() -> list[tuple[str, str]]:
+    sessions = []
+    for body in blocks("console"):
+        for chunk in re.split(r"^\$ ", body, flags=re.MULTILINE)[1:]:
+            command, _, output = chunk.partition("\n")
+            sessions.append((command, output))
+    return sessions
+
+
+@pytest.mark.parametrize(("command", "output"), _console_sessions())
+def test_console_blocks_show_the_real_output(
+    command: str, output: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    program, *argv = shlex.split(command)
+    assert program == "apfnav"
+    assert main(argv) == 0
+    assert capsys.readouterr().out == output
+
+
+def test_the_schema_block_is_a_valid_scenario() -> None:
+    (schema,) = blocks("toml")
+    scenario = parse_scenario(parse_text(schema, "toml", source="README"), source="README")
+    assert scenario.name == "paper-2"
+    assert [r.role for r in scenario.robots] == ["leader", "follower"]
+    assert scenario.robots[1].min_distance == 2.0
+    assert scenario.forces.influence_radius == float("inf")
