@@ -332,12 +332,21 @@ def test_invalid_scenario_names_the_field(
         (["run"], "SCENARIO"),
         (["walk", "paper-1"], "walk"),
         (["list", "extra"], "extra"),
+        (["run", "paper-1", "--plot", "paths.svg"], "--plot"),
     ],
 )
-def test_bad_options(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_options(
+    argv: list[str],
+    needle: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.chdir(tmp_path)
     code, out, err = _run(argv, capsys)
     _assert_one_line_error(code, err, needle, "--help")
     assert out == ""
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_json_output_that_is_a_directory(

@@ -165,6 +165,8 @@ def run_cmd(
     """
     from apfnav.simulate import simulate
 
+    if plot_out and Path(plot_out).suffix.lower() != ".png":
+        raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
     try:
         s = resolve_scenario(scenario)
         result = simulate(s, method=method, side=side, iterations=iterations)  # type: ignore[arg-type]
