@@ -175,5 +175,5 @@ def test_failed_save_leaves_nothing(s2: Result, tmp_path: Path) -> None:
 
 def test_save_figure_of_a_pyplot_figure(s2: Result, tmp_path: Path) -> None:
     art = plot_paths(s2)
-    out = save_figure(art.ax.figure, tmp_path / "p.png")  # type: ignore[arg-type]
+    out = save_figure(art.ax.figure, tmp_path / "p.png")
     assert out.read_bytes()[:4] == b"\x89PNG"

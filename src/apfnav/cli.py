@@ -174,7 +174,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = list(sys.argv[1:] if argv is None else argv)
     try:
-        cli.main(args=args, prog_name="apfnav", standalone_mode=False)
+        # Not standalone, click returns (not raises) the code of an Exit raised in a command.
+        code = cli.main(args=args, prog_name="apfnav", standalone_mode=False)
     except click.exceptions.Exit as e:
         return int(e.exit_code)
     except click.ClickException as e:
@@ -183,4 +184,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("apfnav: aborted", err=True)
         return 1
-    return 0
+    return code if isinstance(code, int) else 0

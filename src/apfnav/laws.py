@@ -204,7 +204,7 @@ def _obstacle_force_gu(
 def _repulsion_magnitude_uf(
     d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
 ) -> float:
-    return _repulsion_magnitude(d, k_r, safety_distance, epsilon, influence_radius)
+    return float(_repulsion_magnitude(d, k_r, safety_distance, epsilon, influence_radius))
 
 
 # --------------------------------------------------------------------------------------------

@@ -75,7 +75,7 @@ def segment_pair_distance(
     Both move linearly over the same step, so their difference moves along the segment
     ``(a0 - b0) → (a1 - b1)``; the answer is that segment's distance to the origin.
     """
-    return point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0)
+    return float(point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0))
 
 
 @_jit

@@ -143,12 +143,8 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     Path
         The file written.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
     final = Path(path)
     fmt = final.suffix.lstrip(".").lower() or "png"
-    if not isinstance(fig.canvas, FigureCanvasAgg):
-        FigureCanvasAgg(fig)
     with atomic_path(final) as tmp:
         fig.savefig(tmp, format=fmt)
     return final

@@ -230,8 +230,14 @@ def pass_margin(
 
     Examples
     --------
-    >>> pass_margin([[0, 0], [2, 1], [3, 2], [5, 5]], [0, 0], [5, 5], [[2, 2], [3, 3]])
-    (-0.7071067811865475, 2)
+    Heading north-east past obstacles at (2, 2) and (3, 3), two points lie in their span,
+    both on the right (below the diagonal):
+
+    >>> margin, count = pass_margin(
+    ...     [[0, 0], [3, 2], [3.2, 2.6], [5, 5]], [0, 0], [5, 5], [[2, 2], [3, 3]]
+    ... )
+    >>> round(margin, 4), count
+    (-0.4243, 2)
     """
     along, across = line_coordinates(path, start, goal)
     o_along, _ = line_coordinates(np.asarray(obstacles, dtype=np.float64), start, goal)
