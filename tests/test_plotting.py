@@ -138,6 +138,10 @@ def test_follower_distance_figure(s2: Result) -> None:
     np.testing.assert_array_equal(l_s.get_ydata(), [2.0, 2.0])  # the l_s line
     assert art.legend is not None
     assert "$l_s$ = 2" in [t.get_text() for t in art.legend.get_texts()]
+    assert art.bands == []  # the settling band only on request
+    banded = plot_follower_distance(s2, figure().add_subplot(), settling_band=True)
+    (edge,) = banded.bands
+    np.testing.assert_array_equal(edge.get_ydata(), [3.0, 3.0])  # l_s + dt * k_a2 = 2 + 1
 
 
 def test_follower_distance_needs_a_follower(points: Result) -> None:

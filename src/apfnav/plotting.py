@@ -89,6 +89,8 @@ class DistanceArtists:
         Distance per iteration, by robot name (x: iteration, y: distance).
     thresholds : list of Line2D
         Horizontal reference lines (the goal tolerance, or each distinct ``l_s``).
+    bands : list of Line2D
+        Upper edges of the followers' settling bands, ``l_s + dt * k_a2``, if drawn.
     legend : Legend or None
         The legend, if one was drawn.
     """
@@ -96,6 +98,7 @@ class DistanceArtists:
     ax: Axes
     lines: dict[str, Line2D] = field(default_factory=dict)
     thresholds: list[Line2D] = field(default_factory=list)
+    bands: list[Line2D] = field(default_factory=list)
     legend: Legend | None = None
 
 
@@ -368,8 +371,13 @@ def plot_follower_distance(
     *,
     title: str | None = None,
     legend: bool = True,
+    settling_band: bool = False,
 ) -> DistanceArtists:
     """Draw each follower's distance to the robot it follows, with its ``l_s`` line (figure 6).
+
+    With ``settling_band`` a dotted line also marks ``l_s + dt * k_a2``, one follower step
+    above ``l_s``: the band within which apfnav counts the follower as settled (see
+    :func:`apfnav.follow.settling_iteration`).
 
     Parameters
     ----------
@@ -381,12 +389,14 @@ def plot_follower_distance(
         Axes title; a default names the scenario.
     legend : bool, optional
         Draw a legend. Default ``True``.
+    settling_band : bool, optional
+        Also draw the upper edge of each distinct settling band. Default ``False``.
 
     Returns
     -------
     DistanceArtists
         ``lines`` holds one line per follower (by name); ``thresholds`` one line per
-        distinct ``min_distance``.
+        distinct ``min_distance``; ``bands`` one line per distinct band edge, if drawn.
 
     Raises
     ------
@@ -401,6 +411,7 @@ def plot_follower_distance(
     out = DistanceArtists(ax=ax)
     robots = {r.name: (i, r) for i, r in enumerate(s.robots)}
     seen: set[float] = set()
+    seen_bands: set[float] = set()
     for name, distance in distances.items():
         i, robot = robots[name]
         (out.lines[name],) = ax.plot(
@@ -418,6 +429,18 @@ def plot_follower_distance(
                     linestyle="--",
                     linewidth=1.0,
                     label=f"$l_s$ = {robot.min_distance:g}",
+                )
+            )
+        edge = robot.min_distance + s.dt * robot.k_a
+        if settling_band and edge not in seen_bands:
+            seen_bands.add(edge)
+            out.bands.append(
+                ax.axhline(
+                    edge,
+                    color="0.4",
+                    linestyle=":",
+                    linewidth=1.0,
+                    label=f"$l_s$ + one step = {edge:g} (settling band)",
                 )
             )
     out.legend = _finish_distance_axes(

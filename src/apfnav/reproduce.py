@@ -532,7 +532,7 @@ def _figures(runs: Mapping[str, Result]) -> dict[str, Callable[[Axes], object]]:
             s2, ax, title="Fig. 5: distance between leader and goal" + sub
         ),
         "fig6.png": lambda ax: plotting.plot_follower_distance(
-            s2, ax, title="Fig. 6: distance between leader and follower" + sub
+            s2, ax, title="Fig. 6: distance between leader and follower" + sub, settling_band=True
         ),
     }
 
