@@ -11,18 +11,16 @@ import numpy as np
 import pytest
 
 from apfnav import Result
-from apfnav.cli import main
-from apfnav.reproduce import (
-    FIGURES,
+from apfnav.claims import (
     Claim,
     ClaimTable,
     evaluate_claims,
     hold_iteration,
     line_coordinates,
-    paper_runs,
     pass_margin,
-    reproduce,
 )
+from apfnav.cli import main
+from apfnav.reproduce import FIGURES, paper_runs, reproduce
 
 EXPECTED_FILES = {
     "fig2.png",
@@ -133,10 +131,8 @@ def test_cli_reproduce_exit_code_and_output(
 def test_cli_reproduce_exits_1_when_a_claim_fails(
     runs: dict[str, Result], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import apfnav.reproduce
-
     swapped = {**runs, "paper-1/classic": runs["paper-1/right"]}
-    monkeypatch.setattr(apfnav.reproduce, "paper_runs", lambda: swapped)
+    monkeypatch.setattr("apfnav.reproduce.paper_runs", lambda: swapped)
     assert main(["reproduce", "--out", str(tmp_path)]) == 1
     # the table is still written, with the failures in it
     assert "| S1-classic-fails | paper-1 | classic |" in (tmp_path / "claims.md").read_text()

@@ -162,6 +162,29 @@ def _axes(ax: Axes | None) -> Axes:
     return new
 
 
+def _marker(
+    ax: Axes, xy: Any, marker: str, size: float, colour: str, label: str, zorder: float
+) -> Line2D:
+    """One point marker with a thin dark edge."""
+    (line,) = ax.plot(
+        [xy[0]],
+        [xy[1]],
+        linestyle="none",
+        marker=marker,
+        markersize=size,
+        color=colour,
+        markeredgecolor="k",
+        markeredgewidth=0.5,
+        label=label,
+        zorder=zorder,
+    )
+    return line
+
+
+def _hline(ax: Axes, y: float, colour: str, linestyle: str, label: str) -> Line2D:
+    return ax.axhline(y, color=colour, linestyle=linestyle, linewidth=1.0, label=label)
+
+
 def plot_paths(
     result: Result,
     ax: Axes | None = None,
@@ -202,29 +225,12 @@ def plot_paths(
         r = o.radius + d_s
         artist: Artist
         if r > 0.0:
-            artist = ax.add_patch(
-                Circle(
-                    o.position,
-                    r,
-                    facecolor=_OBSTACLE_COLOUR,
-                    edgecolor="0.1",
-                    alpha=0.6,
-                    label=label,
-                    zorder=2,
-                )
+            artist = Circle(
+                o.position, r, facecolor=_OBSTACLE_COLOUR, edgecolor="0.1", alpha=0.6, label=label
             )
+            ax.add_patch(artist)
         else:
-            (artist,) = ax.plot(
-                [o.position[0]],
-                [o.position[1]],
-                linestyle="none",
-                marker="o",
-                markersize=7,
-                color=_OBSTACLE_COLOUR,
-                markeredgecolor="0.1",
-                label=label,
-                zorder=2,
-            )
+            artist = _marker(ax, o.position, "o", 7, _OBSTACLE_COLOUR, label, 2)
         out.obstacles.append(artist)
     goal = s.goal
     out.tolerance = Circle(
@@ -233,27 +239,15 @@ def plot_paths(
         fill=False,
         edgecolor=_GOAL_COLOUR,
         linestyle="--",
-        linewidth=1.0,
         label=f"goal tolerance ({goal.tolerance:g})",
         zorder=3,
     )
     ax.add_patch(out.tolerance)
-    (out.goal,) = ax.plot(
-        [goal.position[0]],
-        [goal.position[1]],
-        linestyle="none",
-        marker="*",
-        markersize=13,
-        color=_GOAL_COLOUR,
-        markeredgecolor="k",
-        markeredgewidth=0.5,
-        label="goal",
-        zorder=5,
-    )
+    out.goal = _marker(ax, goal.position, "*", 13, _GOAL_COLOUR, "goal", 5)
     for i, robot in enumerate(s.robots):
         colour = _COLOURS[i % len(_COLOURS)]
         path = result.trajectory[:, i, :]
-        (line,) = ax.plot(
+        (out.paths[robot.name],) = ax.plot(
             path[:, 0],
             path[:, 1],
             color=colour,
@@ -263,33 +257,8 @@ def plot_paths(
             label=f"{robot.name} path",
             zorder=4,
         )
-        (start,) = ax.plot(
-            [path[0, 0]],
-            [path[0, 1]],
-            linestyle="none",
-            marker="s",
-            markersize=7,
-            color=colour,
-            markeredgecolor="k",
-            markeredgewidth=0.5,
-            label=f"{robot.name} start",
-            zorder=6,
-        )
-        (end,) = ax.plot(
-            [path[-1, 0]],
-            [path[-1, 1]],
-            linestyle="none",
-            marker="X",
-            markersize=8,
-            color=colour,
-            markeredgecolor="k",
-            markeredgewidth=0.5,
-            label=f"{robot.name} end",
-            zorder=6,
-        )
-        out.paths[robot.name] = line
-        out.starts[robot.name] = start
-        out.ends[robot.name] = end
+        out.starts[robot.name] = _marker(ax, path[0], "s", 7, colour, f"{robot.name} start", 6)
+        out.ends[robot.name] = _marker(ax, path[-1], "X", 8, colour, f"{robot.name} end", 6)
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("x")
@@ -302,16 +271,28 @@ def plot_paths(
     return out
 
 
+def _distance_axes(ax: Axes | None) -> tuple[Axes, DistanceArtists]:
+    ax = _axes(ax)
+    return ax, DistanceArtists(ax=ax)
+
+
+def _distance_line(ax: Axes, distance: Any, colour: str, label: str) -> Line2D:
+    (line,) = ax.plot(np.arange(len(distance)), distance, color=colour, label=label)
+    return line
+
+
 def _finish_distance_axes(
-    ax: Axes, iterations: int, title: str, ylabel: str, legend: bool
-) -> Legend | None:
+    out: DistanceArtists, iterations: int, title: str, legend: bool
+) -> DistanceArtists:
+    ax = out.ax
     ax.set_xlabel("iteration")
-    ax.set_ylabel(ylabel)
+    ax.set_ylabel("distance")
     ax.set_xlim(0, max(iterations, 1))
     ax.set_ylim(bottom=0)
     ax.grid(True, linewidth=0.4, alpha=0.5)
     ax.set_title(title)
-    return ax.legend(loc="best", fontsize="small") if legend else None
+    out.legend = ax.legend(loc="best", fontsize="small") if legend else None
+    return out
 
 
 def plot_goal_distance(
@@ -339,30 +320,14 @@ def plot_goal_distance(
     DistanceArtists
         ``lines`` holds the leader's distance line; ``thresholds`` the tolerance line.
     """
-    ax = _axes(ax)
-    out = DistanceArtists(ax=ax)
+    ax, out = _distance_axes(ax)
     s = result.scenario
-    distance = result.goal_distance
-    (out.lines[s.leader.name],) = ax.plot(
-        np.arange(distance.size), distance, color=_COLOURS[s.leader_index], label="leader–goal"
-    )
-    out.thresholds.append(
-        ax.axhline(
-            s.goal.tolerance,
-            color=_GOAL_COLOUR,
-            linestyle="--",
-            linewidth=1.0,
-            label=f"tolerance ({s.goal.tolerance:g})",
-        )
-    )
-    out.legend = _finish_distance_axes(
-        ax,
-        result.iterations,
-        title or f"{s.name}: distance between leader and goal",
-        "distance",
-        legend,
-    )
-    return out
+    colour = _COLOURS[s.leader_index % len(_COLOURS)]
+    out.lines[s.leader.name] = _distance_line(ax, result.goal_distance, colour, "leader–goal")
+    tol = s.goal.tolerance
+    out.thresholds.append(_hline(ax, tol, _GOAL_COLOUR, "--", f"tolerance ({tol:g})"))
+    title = title or f"{s.name}: distance between leader and goal"
+    return _finish_distance_axes(out, result.iterations, title, legend)
 
 
 def plot_follower_distance(
@@ -407,50 +372,24 @@ def plot_follower_distance(
     distances = result.leader_follower_distance
     if not distances:
         raise ValueError(f"scenario {s.name!r} has no follower")
-    ax = _axes(ax)
-    out = DistanceArtists(ax=ax)
+    ax, out = _distance_axes(ax)
     robots = {r.name: (i, r) for i, r in enumerate(s.robots)}
-    seen: set[float] = set()
-    seen_bands: set[float] = set()
+    drawn: set[tuple[str, float]] = set()
     for name, distance in distances.items():
         i, robot = robots[name]
-        (out.lines[name],) = ax.plot(
-            np.arange(distance.size),
-            distance,
-            color=_COLOURS[i % len(_COLOURS)],
-            label=f"{robot.follows}–{name}",
-        )
-        if robot.min_distance not in seen:
-            seen.add(robot.min_distance)
-            out.thresholds.append(
-                ax.axhline(
-                    robot.min_distance,
-                    color="k",
-                    linestyle="--",
-                    linewidth=1.0,
-                    label=f"$l_s$ = {robot.min_distance:g}",
-                )
-            )
-        edge = robot.min_distance + s.dt * robot.k_a
-        if settling_band and edge not in seen_bands:
-            seen_bands.add(edge)
-            out.bands.append(
-                ax.axhline(
-                    edge,
-                    color="0.4",
-                    linestyle=":",
-                    linewidth=1.0,
-                    label=f"$l_s$ + one step = {edge:g} (settling band)",
-                )
-            )
-    out.legend = _finish_distance_axes(
-        ax,
-        result.iterations,
-        title or f"{s.name}: distance between leader and follower",
-        "distance",
-        legend,
-    )
-    return out
+        colour = _COLOURS[i % len(_COLOURS)]
+        out.lines[name] = _distance_line(ax, distance, colour, f"{robot.follows}–{name}")
+        l_s = robot.min_distance
+        if ("l_s", l_s) not in drawn:
+            drawn.add(("l_s", l_s))
+            out.thresholds.append(_hline(ax, l_s, "k", "--", f"$l_s$ = {l_s:g}"))
+        edge = l_s + s.dt * robot.k_a
+        if settling_band and ("band", edge) not in drawn:
+            drawn.add(("band", edge))
+            label = f"$l_s$ + one step = {edge:g} (settling band)"
+            out.bands.append(_hline(ax, edge, "0.4", ":", label))
+    title = title or f"{s.name}: distance between leader and follower"
+    return _finish_distance_axes(out, result.iterations, title, legend)
 
 
 def save_paths_figure(result: Result, path: str | Path, **kwargs: Any) -> Path:
