@@ -1,0 +1,414 @@
+"""Figures of a run: paths (figures 2–4 of the paper) and distances (figures 5 and 6).
+
+matplotlib is imported inside the functions only, so the rest of apfnav never needs it. Every
+``plot_*`` function draws on the axes it is given (a new figure if ``ax`` is ``None``),
+returns the artists it drew, and never calls ``show()``. :func:`figure` makes a figure that
+belongs to no pyplot state (an Agg canvas), and :func:`save_figure` writes one atomically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from apfnav.atomic import atomic_path
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.legend import Legend
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+
+    from apfnav.result import Result
+
+__all__ = [
+    "DistanceArtists",
+    "PathArtists",
+    "figure",
+    "plot_follower_distance",
+    "plot_goal_distance",
+    "plot_paths",
+    "save_figure",
+    "save_paths_figure",
+]
+
+#: Colours of the robots, in scenario order (matplotlib's default cycle, leader first).
+_COLOURS = ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9")
+_OBSTACLE_COLOUR = "0.35"
+_GOAL_COLOUR = "C2"
+
+
+@dataclass
+class PathArtists:
+    """What :func:`plot_paths` drew.
+
+    Attributes
+    ----------
+    ax : Axes
+        The axes.
+    paths : dict of str to Line2D
+        Path of each robot, by name; its data are the robot's trajectory.
+    starts, ends : dict of str to Line2D
+        Start and end markers of each robot, by name.
+    obstacles : list of Artist
+        One per obstacle, in scenario order: a ``Circle`` of radius ``radius +
+        safety_distance`` centred on the obstacle, or a point marker (``Line2D``) when that
+        radius is 0.
+    goal : Line2D
+        The goal marker.
+    tolerance : Circle
+        The goal's tolerance circle.
+    legend : Legend or None
+        The legend, if one was drawn.
+    """
+
+    ax: Axes
+    paths: dict[str, Line2D] = field(default_factory=dict)
+    starts: dict[str, Line2D] = field(default_factory=dict)
+    ends: dict[str, Line2D] = field(default_factory=dict)
+    obstacles: list[Artist] = field(default_factory=list)
+    goal: Line2D | None = None
+    tolerance: Circle | None = None
+    legend: Legend | None = None
+
+
+@dataclass
+class DistanceArtists:
+    """What :func:`plot_goal_distance` or :func:`plot_follower_distance` drew.
+
+    Attributes
+    ----------
+    ax : Axes
+        The axes.
+    lines : dict of str to Line2D
+        Distance per iteration, by robot name (x: iteration, y: distance).
+    thresholds : list of Line2D
+        Horizontal reference lines (the goal tolerance, or each distinct ``l_s``).
+    bands : list of Line2D
+        Upper edges of the followers' settling bands, ``l_s + dt * k_a2``, if drawn.
+    legend : Legend or None
+        The legend, if one was drawn.
+    """
+
+    ax: Axes
+    lines: dict[str, Line2D] = field(default_factory=dict)
+    thresholds: list[Line2D] = field(default_factory=list)
+    bands: list[Line2D] = field(default_factory=list)
+    legend: Legend | None = None
+
+
+def figure(*, figsize: tuple[float, float] = (6.4, 5.6), dpi: float = 120.0) -> Figure:
+    """Return a new figure on an Agg canvas, outside pyplot (nothing to close, no display).
+
+    Parameters
+    ----------
+    figsize : tuple of float, optional
+        Size in inches.
+    dpi : float, optional
+        Resolution used when saving.
+
+    Returns
+    -------
+    Figure
+        The figure, with no axes yet.
+
+    Examples
+    --------
+    >>> fig = figure()
+    >>> type(fig.canvas).__name__, len(fig.axes)
+    ('FigureCanvasAgg', 0)
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Write a figure to ``path`` atomically; the format follows the suffix (PNG if none).
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    path : str or Path
+        Output file, for example ``out/fig2.png``.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    final = Path(path)
+    fmt = final.suffix.lstrip(".").lower() or "png"
+    with atomic_path(final) as tmp:
+        fig.savefig(tmp, format=fmt)
+    return final
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    _, new = plt.subplots()
+    return new
+
+
+def _marker(
+    ax: Axes, xy: Any, marker: str, size: float, colour: str, label: str, zorder: float
+) -> Line2D:
+    """One point marker with a thin dark edge."""
+    (line,) = ax.plot(
+        [xy[0]],
+        [xy[1]],
+        linestyle="none",
+        marker=marker,
+        markersize=size,
+        color=colour,
+        markeredgecolor="k",
+        markeredgewidth=0.5,
+        label=label,
+        zorder=zorder,
+    )
+    return line
+
+
+def _hline(ax: Axes, y: float, colour: str, linestyle: str, label: str) -> Line2D:
+    return ax.axhline(y, color=colour, linestyle=linestyle, linewidth=1.0, label=label)
+
+
+def plot_paths(
+    result: Result,
+    ax: Axes | None = None,
+    *,
+    title: str | None = None,
+    legend: bool = True,
+) -> PathArtists:
+    """Draw every robot's path with its start and end, the obstacles and the goal (figs 2–4).
+
+    Obstacles are drawn as discs of radius ``radius + safety_distance`` (the region a robot
+    must not enter), or as point markers when that radius is 0 (the paper's point obstacles);
+    the goal is drawn with its tolerance circle. The axes have equal aspect.
+
+    Parameters
+    ----------
+    result : Result
+        A simulation result.
+    ax : Axes, optional
+        Where to draw; a new pyplot figure if ``None``.
+    title : str, optional
+        Axes title; by default the scenario name, method and side.
+    legend : bool, optional
+        Draw a legend. Default ``True``.
+
+    Returns
+    -------
+    PathArtists
+        The artists drawn.
+    """
+    from matplotlib.patches import Circle
+
+    ax = _axes(ax)
+    out = PathArtists(ax=ax)
+    s = result.scenario
+    d_s = s.forces.safety_distance
+    for j, o in enumerate(s.obstacles):
+        label = "obstacle" if j == 0 else "_nolegend_"
+        r = o.radius + d_s
+        artist: Artist
+        if r > 0.0:
+            artist = Circle(
+                o.position, r, facecolor=_OBSTACLE_COLOUR, edgecolor="0.1", alpha=0.6, label=label
+            )
+            ax.add_patch(artist)
+        else:
+            artist = _marker(ax, o.position, "o", 7, _OBSTACLE_COLOUR, label, 2)
+        out.obstacles.append(artist)
+    goal = s.goal
+    out.tolerance = Circle(
+        goal.position,
+        goal.tolerance,
+        fill=False,
+        edgecolor=_GOAL_COLOUR,
+        linestyle="--",
+        label=f"goal tolerance ({goal.tolerance:g})",
+        zorder=3,
+    )
+    ax.add_patch(out.tolerance)
+    out.goal = _marker(ax, goal.position, "*", 13, _GOAL_COLOUR, "goal", 5)
+    for i, robot in enumerate(s.robots):
+        colour = _COLOURS[i % len(_COLOURS)]
+        path = result.trajectory[:, i, :]
+        (out.paths[robot.name],) = ax.plot(
+            path[:, 0],
+            path[:, 1],
+            color=colour,
+            linewidth=1.6,
+            marker=".",
+            markersize=3,
+            label=f"{robot.name} path",
+            zorder=4,
+        )
+        out.starts[robot.name] = _marker(ax, path[0], "s", 7, colour, f"{robot.name} start", 6)
+        out.ends[robot.name] = _marker(ax, path[-1], "X", 8, colour, f"{robot.name} end", 6)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    side = "" if result.side is None else f", {result.side}"
+    ax.set_title(title if title is not None else f"{s.name}: {result.method}{side}")
+    if legend:
+        out.legend = ax.legend(loc="best", fontsize="small", framealpha=0.9)
+    return out
+
+
+def _distance_axes(ax: Axes | None) -> tuple[Axes, DistanceArtists]:
+    ax = _axes(ax)
+    return ax, DistanceArtists(ax=ax)
+
+
+def _distance_line(ax: Axes, distance: Any, colour: str, label: str) -> Line2D:
+    (line,) = ax.plot(np.arange(len(distance)), distance, color=colour, label=label)
+    return line
+
+
+def _finish_distance_axes(
+    out: DistanceArtists, iterations: int, title: str, legend: bool
+) -> DistanceArtists:
+    ax = out.ax
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("distance")
+    ax.set_xlim(0, max(iterations, 1))
+    ax.set_ylim(bottom=0)
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.set_title(title)
+    out.legend = ax.legend(loc="best", fontsize="small") if legend else None
+    return out
+
+
+def plot_goal_distance(
+    result: Result,
+    ax: Axes | None = None,
+    *,
+    title: str | None = None,
+    legend: bool = True,
+) -> DistanceArtists:
+    """Draw the leader–goal distance per iteration with the tolerance line (figure 5).
+
+    Parameters
+    ----------
+    result : Result
+        A simulation result.
+    ax : Axes, optional
+        Where to draw; a new pyplot figure if ``None``.
+    title : str, optional
+        Axes title; a default names the scenario.
+    legend : bool, optional
+        Draw a legend. Default ``True``.
+
+    Returns
+    -------
+    DistanceArtists
+        ``lines`` holds the leader's distance line; ``thresholds`` the tolerance line.
+    """
+    ax, out = _distance_axes(ax)
+    s = result.scenario
+    colour = _COLOURS[s.leader_index % len(_COLOURS)]
+    out.lines[s.leader.name] = _distance_line(ax, result.goal_distance, colour, "leader–goal")
+    tol = s.goal.tolerance
+    out.thresholds.append(_hline(ax, tol, _GOAL_COLOUR, "--", f"tolerance ({tol:g})"))
+    title = title or f"{s.name}: distance between leader and goal"
+    return _finish_distance_axes(out, result.iterations, title, legend)
+
+
+def plot_follower_distance(
+    result: Result,
+    ax: Axes | None = None,
+    *,
+    title: str | None = None,
+    legend: bool = True,
+    settling_band: bool = False,
+) -> DistanceArtists:
+    """Draw each follower's distance to the robot it follows, with its ``l_s`` line (figure 6).
+
+    With ``settling_band`` a dotted line also marks ``l_s + dt * k_a2``, one follower step
+    above ``l_s``: the band within which apfnav counts the follower as settled (see
+    :func:`apfnav.follow.settling_iteration`).
+
+    Parameters
+    ----------
+    result : Result
+        A simulation result with at least one follower.
+    ax : Axes, optional
+        Where to draw; a new pyplot figure if ``None``.
+    title : str, optional
+        Axes title; a default names the scenario.
+    legend : bool, optional
+        Draw a legend. Default ``True``.
+    settling_band : bool, optional
+        Also draw the upper edge of each distinct settling band. Default ``False``.
+
+    Returns
+    -------
+    DistanceArtists
+        ``lines`` holds one line per follower (by name); ``thresholds`` one line per
+        distinct ``min_distance``; ``bands`` one line per distinct band edge, if drawn.
+
+    Raises
+    ------
+    ValueError
+        If the scenario has no follower.
+    """
+    s = result.scenario
+    distances = result.leader_follower_distance
+    if not distances:
+        raise ValueError(f"scenario {s.name!r} has no follower")
+    ax, out = _distance_axes(ax)
+    robots = {r.name: (i, r) for i, r in enumerate(s.robots)}
+    drawn: set[tuple[str, float]] = set()
+    for name, distance in distances.items():
+        i, robot = robots[name]
+        colour = _COLOURS[i % len(_COLOURS)]
+        out.lines[name] = _distance_line(ax, distance, colour, f"{robot.follows}–{name}")
+        l_s = robot.min_distance
+        if ("l_s", l_s) not in drawn:
+            drawn.add(("l_s", l_s))
+            out.thresholds.append(_hline(ax, l_s, "k", "--", f"$l_s$ = {l_s:g}"))
+        edge = l_s + s.dt * robot.k_a
+        if settling_band and ("band", edge) not in drawn:
+            drawn.add(("band", edge))
+            label = f"$l_s$ + one step = {edge:g} (settling band)"
+            out.bands.append(_hline(ax, edge, "0.4", ":", label))
+    title = title or f"{s.name}: distance between leader and follower"
+    return _finish_distance_axes(out, result.iterations, title, legend)
+
+
+def save_paths_figure(result: Result, path: str | Path, **kwargs: Any) -> Path:
+    """Plot the paths of a result (:func:`plot_paths`) and write the figure atomically.
+
+    Parameters
+    ----------
+    result : Result
+        A simulation result.
+    path : str or Path
+        Output file; the format follows the suffix (``.png``, ``.svg``, ``.pdf``...).
+    **kwargs
+        Passed on to :func:`plot_paths` (``title``, ``legend``).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    fig = figure()
+    plot_paths(result, fig.add_subplot(), **kwargs)
+    return save_figure(fig, path)
