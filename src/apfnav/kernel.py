@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.laws import _attraction_xy, _follower_attraction_xy, _obstacle_force_xy
+from apfnav.metrics import team_settled
 
 __all__ = ["PARAM_NAMES", "pack_params", "robot_force", "run", "step"]
 
@@ -206,11 +207,18 @@ def run(
     params: NDArray[np.float64],
     trajectory: NDArray[np.float64],
     force: NDArray[np.float64],
-) -> None:
+    stop_window: int = 0,
+    stop_threshold: float = 0.0,
+    stop_period: int = 0,
+    stop_tolerance: float = 0.0,
+) -> int:
     """Run ``force.shape[0]`` iterations from ``start``; fill ``trajectory`` and ``force``.
 
     ``trajectory[0]`` is ``start``; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
-    (up to holding at the goal and the speed limit).
+    (up to holding at the goal and the speed limit). With ``stop_window > 0`` the run stops
+    early at the first position where :func:`apfnav.metrics.team_settled` holds for the
+    stall window, threshold, oscillation period and tolerance given. Returns the number of
+    iterations run (rows of ``force`` filled).
     """
     n_robots = start.shape[0]
     held = np.zeros(n_robots, dtype=np.bool_)
@@ -229,3 +237,16 @@ def run(
             trajectory[k + 1],
             force[k],
         )
+        if stop_window > 0 and team_settled(
+            trajectory,
+            k + 1,
+            target,
+            min_distance,
+            params,
+            stop_window,
+            stop_threshold,
+            stop_period,
+            stop_tolerance,
+        ):
+            return k + 1
+    return int(force.shape[0])

@@ -1,8 +1,33 @@
 """Metrics of a run, computed from its trajectory (section 4 of the interpretation).
 
 Compiled with Numba so that the batch engine evaluates exactly the same code as a single run.
-Clearances are computed on every *segment* between two consecutive positions, not only at
-the sampled points: a step that jumps over an obstacle is caught.
+
+Collisions are checked on every *segment* between two consecutive positions, not only at the
+sampled points, so a step that jumps over an obstacle is caught:
+
+* against every obstacle's disc of radius ``radius + d_s`` (clearance
+  ``distance(segment, centre) - radius - d_s <= 0`` is a violation);
+* between robots that interact (the leader and every follower, a follower and the robot it
+  follows), both moving at the same time along their segments (least distance ``<= d_s``
+  is a violation).
+
+A *violation episode* is a maximal run of consecutive violating segments against the same
+obstacle or robot; each episode is reported with its first segment ``k`` (the step from
+position ``k`` to position ``k + 1``).
+
+A robot is *stalled* at position ``k`` (window ``W``, threshold ``T``) when either
+
+* **standstill**: it moved less than ``T`` in total over the last ``W`` steps and is not at
+  its target (the goal for the leader, within ``min_distance`` of the robot followed for a
+  follower), or
+* **oscillation** (the two-point oscillation of Lee, Nam & Hong, 2010, generalised to short
+  cycles): it moved at least ``T`` over the last ``W`` steps, yet for some period
+  ``2 <= p <= P`` every one of its last ``W + 1`` positions lies within ``tolerance`` of the
+  position ``p`` steps before it.
+
+Defaults: :data:`STALL_WINDOW`, :data:`STALL_THRESHOLD`, :data:`OSCILLATION_PERIOD`,
+:data:`OSCILLATION_TOLERANCE`. With ``tolerance < 2 T / W`` (the defaults) a robot drifting
+along a straight line is never taken for an oscillating one.
 """
 
 from __future__ import annotations
@@ -15,10 +40,31 @@ from numpy.typing import NDArray
 
 __all__ = [
     "METRIC_NAMES",
+    "OSCILLATION_PERIOD",
+    "OSCILLATION_TOLERANCE",
+    "STALL_KINDS",
+    "STALL_THRESHOLD",
+    "STALL_WINDOW",
+    "column",
     "compute",
     "point_segment_distance",
     "segment_pair_distance",
+    "stall_state",
+    "team_settled",
+    "violations",
 ]
+
+#: Default stall window, in iterations.
+STALL_WINDOW = 10
+#: Default stall threshold: least total displacement over the window of a moving robot.
+STALL_THRESHOLD = 1e-2
+#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
+OSCILLATION_PERIOD = 4
+#: Default distance within which a position counts as a repeat of one ``p`` steps before.
+OSCILLATION_TOLERANCE = 1e-3
+
+#: Kinds of stall, by the code in the ``stall_kind`` column.
+STALL_KINDS = (None, "standstill", "oscillation")
 
 #: Columns of the per-robot metrics table returned by :func:`compute`.
 METRIC_NAMES = (
@@ -29,15 +75,19 @@ METRIC_NAMES = (
     "violated_obstacle",  # index of that obstacle (-1: none; -2 - r: robot r)
     "path_length",  # sum of segment lengths
     "final_distance",  # distance to the target at the last position
-    "stalled_at",  # start of the final stall (-1: not stalled at the end)
+    "stalled_at",  # start of the final stall or oscillation (-1: not stalled at the end)
     "min_robot_distance",  # least distance to the robot followed / followers (inf: none)
+    "n_violations",  # number of violation episodes (obstacles and robots)
+    "stall_kind",  # 0 none, 1 standstill, 2 oscillation (see STALL_KINDS)
+    "oscillation_period",  # period of the final oscillation (0: none)
 )
 _COL = {name: i for i, name in enumerate(METRIC_NAMES)}
 
 _jit = numba.njit(cache=True, nogil=True)
+_inline = numba.njit(cache=True, nogil=True, inline="always")
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@_inline
 def point_segment_distance(
     ax: float, ay: float, bx: float, by: float, cx: float, cy: float
 ) -> float:
@@ -59,7 +109,7 @@ def point_segment_distance(
     return float(math.sqrt(dx * dx + dy * dy))
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@_inline
 def segment_pair_distance(
     a0x: float,
     a0y: float,
@@ -75,7 +125,260 @@ def segment_pair_distance(
     Both move linearly over the same step, so their difference moves along the segment
     ``(a0 - b0) → (a1 - b1)``; the answer is that segment's distance to the origin.
     """
-    return point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0)
+    return float(point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0))
+
+
+# --------------------------------------------------------------------------------------------
+# Compiled building blocks (shared by compute, violations and the early stop of the kernel)
+# --------------------------------------------------------------------------------------------
+@_inline
+def _interacts(target: NDArray[np.int64], i: int, r: int) -> bool:
+    # the leader meets every other robot; a follower meets the robot it follows and its own
+    # followers (the robots for which the leader's repulsion or the following acts)
+    if r == i:
+        return False
+    return bool(target[i] < 0 or r == target[i] or target[r] == i)
+
+
+@_inline
+def _obstacle_clearance(
+    trajectory: NDArray[np.float64],
+    k: int,
+    i: int,
+    obstacles: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    m: int,
+    d_s: float,
+) -> float:
+    # clearance of segment k of robot i from obstacle m: distance to its boundary minus d_s
+    return float(
+        point_segment_distance(
+            trajectory[k, i, 0],
+            trajectory[k, i, 1],
+            trajectory[k + 1, i, 0],
+            trajectory[k + 1, i, 1],
+            obstacles[m, 0],
+            obstacles[m, 1],
+        )
+        - radius[m]
+        - d_s
+    )
+
+
+@_inline
+def _robot_distance(trajectory: NDArray[np.float64], k: int, i: int, r: int) -> float:
+    # least distance between robots i and r during step k (both moving)
+    return float(
+        segment_pair_distance(
+            trajectory[k, i, 0],
+            trajectory[k, i, 1],
+            trajectory[k + 1, i, 0],
+            trajectory[k + 1, i, 1],
+            trajectory[k, r, 0],
+            trajectory[k, r, 1],
+            trajectory[k + 1, r, 0],
+            trajectory[k + 1, r, 1],
+        )
+    )
+
+
+@_inline
+def _target_distance(
+    trajectory: NDArray[np.float64],
+    k: int,
+    i: int,
+    target: NDArray[np.int64],
+    min_distance: NDArray[np.float64],
+    params: NDArray[np.float64],
+) -> tuple[float, bool]:
+    # distance of robot i at position k to its target, and whether it is within tolerance
+    x = trajectory[k, i, 0]
+    y = trajectory[k, i, 1]
+    j = target[i]
+    if j < 0:
+        dist = math.hypot(params[0] - x, params[1] - y)
+        return dist, dist <= params[2]
+    dist = math.hypot(trajectory[k, j, 0] - x, trajectory[k, j, 1] - y)
+    return dist, dist <= min_distance[i]
+
+
+@_inline
+def _window_path(trajectory: NDArray[np.float64], k: int, i: int, window: int) -> float:
+    # path length of robot i over the `window` steps ending at position k
+    moved = 0.0
+    for q in range(k - window, k):
+        moved += math.hypot(
+            trajectory[q + 1, i, 0] - trajectory[q, i, 0],
+            trajectory[q + 1, i, 1] - trajectory[q, i, 1],
+        )
+    return moved
+
+
+@_inline
+def _repeats(trajectory: NDArray[np.float64], q: int, i: int, p: int, tolerance: float) -> bool:
+    # position q of robot i is within tolerance of position q - p
+    return bool(
+        math.hypot(
+            trajectory[q, i, 0] - trajectory[q - p, i, 0],
+            trajectory[q, i, 1] - trajectory[q - p, i, 1],
+        )
+        <= tolerance
+    )
+
+
+@_inline
+def _cycle_period(
+    trajectory: NDArray[np.float64],
+    k: int,
+    i: int,
+    window: int,
+    period: int,
+    tolerance: float,
+) -> int:
+    # smallest p in 2..period such that positions k - window .. k each repeat the one p before
+    for p in range(2, period + 1):
+        if k - window - p < 0:
+            break
+        cyclic = True
+        for q in range(k - window, k + 1):
+            if not _repeats(trajectory, q, i, p, tolerance):
+                cyclic = False
+                break
+        if cyclic:
+            return p
+    return 0
+
+
+@_jit
+def stall_state(
+    trajectory: NDArray[np.float64],
+    k: int,
+    i: int,
+    target: NDArray[np.int64],
+    min_distance: NDArray[np.float64],
+    params: NDArray[np.float64],
+    window: int,
+    threshold: float,
+    period: int,
+    tolerance: float,
+) -> tuple[int, int, bool]:
+    """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
+
+    Returns ``(kind, p, at_rest)``: ``kind`` 0 (not stalled), 1 (standstill) or 2
+    (oscillation, of period ``p``); ``at_rest`` is true when the robot moved less than the
+    threshold over the window, stalled or resting at its target. Nothing is detected before
+    ``window`` steps have been made. Compiled.
+    """
+    if window < 1 or k < window:
+        return 0, 0, False
+    if _window_path(trajectory, k, i, window) < threshold:
+        _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+        return (0 if ok else 1), 0, True
+    p = _cycle_period(trajectory, k, i, window, period, tolerance)
+    return (2 if p > 0 else 0), p, False
+
+
+@_jit
+def team_settled(
+    trajectory: NDArray[np.float64],
+    k: int,
+    target: NDArray[np.int64],
+    min_distance: NDArray[np.float64],
+    params: NDArray[np.float64],
+    window: int,
+    threshold: float,
+    period: int,
+    tolerance: float,
+) -> bool:
+    """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
+
+    This is the early-stop test of :func:`apfnav.kernel.run` (``stop_at_stall``): from then
+    on nothing changes but by less than the stall threshold. Compiled.
+    """
+    any_stalled = False
+    for i in range(trajectory.shape[1]):
+        kind, _, at_rest = stall_state(
+            trajectory, k, i, target, min_distance, params, window, threshold, period, tolerance
+        )
+        if kind > 0:
+            any_stalled = True
+        elif not at_rest:
+            return False
+    return any_stalled
+
+
+@_inline
+def _scan_violations(
+    trajectory: NDArray[np.float64],
+    target: NDArray[np.int64],
+    obstacles: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    d_s: float,
+    i: int,
+    events: NDArray[np.int64],
+) -> tuple[int, float, float]:
+    # Every segment of robot i against every obstacle and every robot it interacts with.
+    # Writes the first events.shape[0] violation episodes (segment, what) into events, with
+    # what = obstacle index or -2 - robot; returns (episodes, min_clearance, min_robot_dist).
+    n_episodes = 0
+    min_clear = math.inf
+    min_robot = math.inf
+    for k in range(trajectory.shape[0] - 1):
+        for m in range(obstacles.shape[0]):
+            c = _obstacle_clearance(trajectory, k, i, obstacles, radius, m, d_s)
+            min_clear = min(min_clear, c)
+            if c <= 0.0 and (
+                k == 0 or _obstacle_clearance(trajectory, k - 1, i, obstacles, radius, m, d_s) > 0.0
+            ):
+                if n_episodes < events.shape[0]:
+                    events[n_episodes, 0] = k
+                    events[n_episodes, 1] = m
+                n_episodes += 1
+        for r in range(trajectory.shape[1]):
+            if not _interacts(target, i, r):
+                continue
+            c = _robot_distance(trajectory, k, i, r)
+            min_robot = min(min_robot, c)
+            if c <= d_s and (k == 0 or _robot_distance(trajectory, k - 1, i, r) > d_s):
+                if n_episodes < events.shape[0]:
+                    events[n_episodes, 0] = k
+                    events[n_episodes, 1] = -2 - r
+                n_episodes += 1
+    return n_episodes, min_clear, min_robot
+
+
+@_jit
+def violations(
+    trajectory: NDArray[np.float64],
+    target: NDArray[np.int64],
+    obstacles: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    params: NDArray[np.float64],
+) -> NDArray[np.int64]:
+    """Every violation episode of every robot, as rows ``(robot, segment, what)``.
+
+    ``what`` is the obstacle index, or ``-2 - r`` for robot ``r``; rows are ordered by robot,
+    then segment, then obstacles before robots. The arguments are those of :func:`compute`.
+    Compiled.
+    """
+    n_robots = trajectory.shape[1]
+    counts = np.zeros(n_robots, dtype=np.int64)
+    none = np.empty((0, 2), dtype=np.int64)
+    for i in range(n_robots):
+        counts[i], _, _ = _scan_violations(
+            trajectory, target, obstacles, radius, params[4], i, none
+        )
+    out = np.empty((counts.sum(), 3), dtype=np.int64)
+    row = 0
+    for i in range(n_robots):
+        events = np.empty((counts[i], 2), dtype=np.int64)
+        _scan_violations(trajectory, target, obstacles, radius, params[4], i, events)
+        for e in range(counts[i]):
+            out[row, 0] = i
+            out[row, 1] = events[e, 0]
+            out[row, 2] = events[e, 1]
+            row += 1
+    return out
 
 
 @_jit
@@ -89,103 +392,77 @@ def compute(
     stall_window: int,
     stall_threshold: float,
     out: NDArray[np.float64],
+    oscillation_period: int = OSCILLATION_PERIOD,
+    oscillation_tolerance: float = OSCILLATION_TOLERANCE,
 ) -> None:
     """Fill ``out`` ``(R, len(METRIC_NAMES))`` with the metrics of one trajectory.
 
-    ``trajectory`` is ``(N + 1, R, 2)``; the other arguments are those of
+    ``trajectory`` is ``(N + 1, R, 2)`` with ``N >= 1``; the other arguments are those of
     :func:`apfnav.kernel.run`. The target of the leader is the goal (tolerance
     ``params[2]``); the target of a follower is the robot it follows, and it is "at target"
-    when within ``min_distance`` of it.
+    when within ``min_distance`` of it. The stall and oscillation parameters are described
+    in the module docstring. Compiled; safe to call from a parallel loop (no Python
+    objects).
     """
     n1 = trajectory.shape[0]
-    n_robots = trajectory.shape[1]
-    d_s = params[4]
-    tol = params[2]
-    for i in range(n_robots):
-        j = target[i]
+    last = n1 - 1
+    for i in range(trajectory.shape[1]):
         reached_at = -1
         path = 0.0
-        min_clear = math.inf
-        first_violation = -1
-        violated = -1
-        min_robot = math.inf
         for k in range(n1):
-            x = trajectory[k, i, 0]
-            y = trajectory[k, i, 1]
-            if j < 0:
-                dist = math.hypot(params[0] - x, params[1] - y)
-                ok = dist <= tol
-            else:
-                dist = math.hypot(trajectory[k, j, 0] - x, trajectory[k, j, 1] - y)
-                ok = dist <= min_distance[i]
-            if ok and reached_at < 0:
+            _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+            if ok:
                 reached_at = k
-            if k + 1 == n1:
-                out[i, 1] = 1.0 if ok else 0.0
-                out[i, 6] = dist
-                if n1 == 1:
-                    c = math.inf
-                    for m in range(obstacles.shape[0]):
-                        c = min(
-                            c,
-                            math.hypot(x - obstacles[m, 0], y - obstacles[m, 1]) - radius[m] - d_s,
-                        )
-                    min_clear = c
                 break
-            x1 = trajectory[k + 1, i, 0]
-            y1 = trajectory[k + 1, i, 1]
-            path += math.hypot(x1 - x, y1 - y)
-            for m in range(obstacles.shape[0]):
-                c = (
-                    point_segment_distance(x, y, x1, y1, obstacles[m, 0], obstacles[m, 1])
-                    - radius[m]
-                    - d_s
-                )
-                if c < min_clear:
-                    min_clear = c
-                if c <= 0.0 and first_violation < 0:
-                    first_violation = k
-                    violated = m
-            for r in range(n_robots):
-                if r == i or not (r == j or target[r] == i or (j < 0 and r != i)):
-                    continue
-                c = segment_pair_distance(
-                    x,
-                    y,
-                    x1,
-                    y1,
-                    trajectory[k, r, 0],
-                    trajectory[k, r, 1],
-                    trajectory[k + 1, r, 0],
-                    trajectory[k + 1, r, 1],
-                )
-                if c < min_robot:
-                    min_robot = c
-                if c <= d_s and first_violation < 0:
-                    first_violation = k
-                    violated = -2 - r
-        # stall: the final window's displacement below the threshold, not at the target
+        for k in range(last):
+            path += math.hypot(
+                trajectory[k + 1, i, 0] - trajectory[k, i, 0],
+                trajectory[k + 1, i, 1] - trajectory[k, i, 1],
+            )
+        final, at_target = _target_distance(trajectory, last, i, target, min_distance, params)
+        # collisions: the first episode, and how many
+        first = np.full((1, 2), -1, dtype=np.int64)
+        n_episodes, min_clear, min_robot = _scan_violations(
+            trajectory, target, obstacles, radius, params[4], i, first
+        )
+        # stall at the end, and where it began
+        kind, p, _ = stall_state(
+            trajectory,
+            last,
+            i,
+            target,
+            min_distance,
+            params,
+            stall_window,
+            stall_threshold,
+            oscillation_period,
+            oscillation_tolerance,
+        )
         stalled_at = -1
-        if out[i, 1] == 0.0 and n1 > stall_window:
-            k = n1 - 1
-            while k - stall_window >= 0:
-                moved = 0.0
-                for q in range(k - stall_window, k):
-                    moved += math.hypot(
-                        trajectory[q + 1, i, 0] - trajectory[q, i, 0],
-                        trajectory[q + 1, i, 1] - trajectory[q, i, 1],
-                    )
-                if moved >= stall_threshold:
-                    break
-                stalled_at = k - stall_window
+        if kind == 1:
+            k = last
+            while k - 1 >= stall_window and (
+                _window_path(trajectory, k - 1, i, stall_window) < stall_threshold
+            ):
                 k -= 1
+            stalled_at = k - stall_window
+        elif kind == 2:
+            q = last - stall_window
+            while q - 1 - p >= 0 and _repeats(trajectory, q - 1, i, p, oscillation_tolerance):
+                q -= 1
+            stalled_at = q - p
         out[i, 0] = reached_at
+        out[i, 1] = 1.0 if at_target else 0.0
         out[i, 2] = min_clear
-        out[i, 3] = first_violation
-        out[i, 4] = violated
+        out[i, 3] = first[0, 0]
+        out[i, 4] = first[0, 1]
         out[i, 5] = path
+        out[i, 6] = final
         out[i, 7] = stalled_at
         out[i, 8] = min_robot
+        out[i, 9] = n_episodes
+        out[i, 10] = kind
+        out[i, 11] = p
 
 
 def column(name: str) -> int:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.atomic import atomic_write_text
-from apfnav.metrics import column
+from apfnav.metrics import STALL_KINDS, column
 from apfnav.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -22,8 +22,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["STATUSES", "Result", "RobotResult", "Status"]
 
 Status = Literal["reached", "stalled", "collided", "max_iterations"]
-#: Every end status, in order of precedence (a collision outranks everything).
-STATUSES: tuple[Status, ...] = ("collided", "reached", "stalled", "max_iterations")
+#: Every end status, in order of precedence (a collision outranks everything; an oscillation
+#: that passes through the target is a stall, never a success).
+STATUSES: tuple[Status, ...] = ("collided", "stalled", "reached", "max_iterations")
 
 
 def _opt_int(v: float) -> int | None:
@@ -44,9 +45,10 @@ class RobotResult:
         Positions, the start first.
     status : {"reached", "stalled", "collided", "max_iterations"}
         ``collided`` if any segment of the path violates a safety distance; else
-        ``reached`` if within tolerance of the target at the last iteration (for a follower:
-        within ``min_distance`` of the robot followed); else ``stalled`` if the final
-        window's displacement is below the stall threshold; else ``max_iterations``.
+        ``stalled`` if it ends in a standstill away from its target or in an oscillation
+        (see :mod:`apfnav.metrics`); else ``reached`` if within tolerance of the target at
+        the last iteration (for a follower: within ``min_distance`` of the robot followed);
+        else ``max_iterations``.
     reached_at : int or None
         First iteration within tolerance of the target.
     min_clearance : float
@@ -60,9 +62,14 @@ class RobotResult:
     final_distance : float
         Distance to the target at the last iteration.
     stalled_at : int or None
-        Iteration at which the final stall began.
+        Iteration at which the final stall (or oscillation) began.
     min_robot_distance : float
         Least distance to a teammate it interacts with (``inf`` if none).
+    violations : list of (int, str)
+        Every violation episode: its first step ``k`` (from position ``k`` to ``k + 1``)
+        and what was violated (``obstacles[j]`` or a robot name).
+    stall_kind : {"standstill", "oscillation"} or None
+        How the robot is stalled, when its status is ``stalled``.
     """
 
     name: str
@@ -78,6 +85,8 @@ class RobotResult:
     final_distance: float
     stalled_at: int | None
     min_robot_distance: float
+    violations: list[tuple[int, str]] = field(default_factory=list)
+    stall_kind: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON-ready dictionary of the result contract."""
@@ -95,6 +104,8 @@ class RobotResult:
             "final_distance": self.final_distance,
             "stalled_at": self.stalled_at,
             "min_robot_distance": _finite_or_none(self.min_robot_distance),
+            "violations": [list(v) for v in self.violations],
+            "stall_kind": self.stall_kind,
         }
 
 
@@ -116,12 +127,17 @@ class Result:
         Total force on every robot at each step (zero once the leader holds at the goal).
     metrics : ndarray, shape (R, len(METRIC_NAMES))
         The raw metrics table of :func:`apfnav.metrics.compute`.
+    violations : ndarray, shape (K, 3), optional
+        Every violation episode, rows ``(robot, step, what)`` of
+        :func:`apfnav.metrics.violations`; if ``None``, only the first one of each robot
+        (from the table) is listed.
     """
 
     scenario: Scenario
     trajectory: NDArray[np.float64]
     force: NDArray[np.float64]
     metrics: NDArray[np.float64]
+    violations: NDArray[np.int64] | None = None
 
     @property
     def method(self) -> str:
@@ -155,12 +171,17 @@ class Result:
             status: Status
             if violation is not None:
                 status = "collided"
-            elif at_target:
-                status = "reached"
             elif stalled_at is not None:
                 status = "stalled"
+            elif at_target:
+                status = "reached"
             else:
                 status = "max_iterations"
+            events = (
+                [(k, w) for r, k, w in self.violations.tolist() if r == i]
+                if self.violations is not None
+                else ([] if violation is None else [(violation, v)])
+            )
             out.append(
                 RobotResult(
                     name=robot.name,
@@ -176,6 +197,10 @@ class Result:
                     final_distance=float(row[column("final_distance")]),
                     stalled_at=stalled_at,
                     min_robot_distance=float(row[column("min_robot_distance")]),
+                    violations=[
+                        (k, f"obstacles[{w}]" if w >= 0 else names[-2 - w]) for k, w in events
+                    ],
+                    stall_kind=STALL_KINDS[int(row[column("stall_kind")])],
                 )
             )
         return out
@@ -223,6 +248,7 @@ class Result:
 
         return {
             "apfnav_version": __version__,
+            "parameters": self.scenario.parameters(),
             "scenario": self.scenario.name,
             "method": self.method,
             "side": self.side,

@@ -11,6 +11,9 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import os
+import reprlib
+import stat
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -19,7 +22,18 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator
 
+from apfnav.metrics import (
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+)
+
 __all__ = [
+    "LIMIT",
+    "MAX_DOCUMENT_BYTES",
+    "MAX_YAML_NODES",
+    "Detection",
     "Forces",
     "Goal",
     "Obstacle",
@@ -30,9 +44,18 @@ __all__ = [
     "parse_scenario",
 ]
 
-Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-Positive = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0)]
-NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0)]
+#: Largest magnitude of any number in a scenario. With every number within it (and
+#: ``epsilon >= 1 / LIMIT``) no force, position or metric of a run can overflow, so a valid
+#: scenario always gives finite results.
+LIMIT = 1e12
+#: Largest scenario (or result) file read, in bytes.
+MAX_DOCUMENT_BYTES = 16 * 2**20
+#: Largest YAML document, in nodes once every alias is expanded (defeats "billion laughs").
+MAX_YAML_NODES = 1_000_000
+
+Finite = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-LIMIT, le=LIMIT)]
+Positive = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT)]
+NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0, le=LIMIT)]
 Position = tuple[Finite, Finite]
 Name = Annotated[str, Strict(), Field(min_length=1, max_length=200)]
 
@@ -51,9 +74,9 @@ class ScenarioError(ValueError):
     """
 
     def __init__(self, reason: str, *, field: str = "", source: str = "") -> None:
-        self.reason = reason
-        self.field = field
-        self.source = source
+        self.reason = _printable(reason)
+        self.field = _printable(field)
+        self.source = _printable(source)
         super().__init__(str(self))
 
     def __str__(self) -> str:
@@ -61,6 +84,11 @@ class ScenarioError(ValueError):
         if self.field:
             where = f"{where}: {self.field}"
         return f"{where}: {self.reason}"
+
+
+def _printable(text: str) -> str:
+    # one line of printable text: control characters, line breaks and lone surrogates escaped
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
 
 
 class _Frozen(BaseModel):
@@ -76,7 +104,7 @@ class Forces(_Frozen):
 
     k_r: Positive = 100.0
     safety_distance: NonNegative = 0.0
-    epsilon: Positive = 1e-3
+    epsilon: Annotated[float, Strict(), Field(allow_inf_nan=False, ge=1 / LIMIT, le=LIMIT)] = 1e-3
     influence_radius: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
 
     @field_validator("influence_radius", mode="before")
@@ -122,6 +150,23 @@ class Obstacle(_Frozen):
     radius: NonNegative = 0.0
 
 
+class Detection(_Frozen):
+    """Stall and oscillation detection (see :mod:`apfnav.metrics`) and the early stop.
+
+    ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
+    over the window, default 0.01) define a standstill; ``oscillation_period`` (longest
+    cycle, default 4; below 2 disables it) and ``oscillation_tolerance`` (default 1e-3) an
+    oscillation. With ``stop_at_stall`` the run ends at the first iteration where some robot
+    is stalled and every robot is stalled or at rest.
+    """
+
+    stall_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = STALL_WINDOW
+    stall_threshold: NonNegative = STALL_THRESHOLD
+    oscillation_period: Annotated[int, Strict(), Field(ge=0, le=1_000)] = OSCILLATION_PERIOD
+    oscillation_tolerance: NonNegative = OSCILLATION_TOLERANCE
+    stop_at_stall: Annotated[bool, Strict()] = False
+
+
 class Scenario(_Frozen):
     """A complete, validated scenario (see the schema in the README).
 
@@ -145,6 +190,7 @@ class Scenario(_Frozen):
     goal: Goal
     robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
+    detection: Detection = Detection()
 
     @property
     def leader(self) -> Robot:
@@ -178,12 +224,37 @@ class Scenario(_Frozen):
         data.update({k: v for k, v in changes.items() if v is not None})
         return parse_scenario(data, source=f"{self.name} (overridden)")
 
+    def parameters(self) -> dict[str, Any]:
+        """Every field, defaults filled in, as JSON-ready data (infinities as ``None``).
+
+        :func:`parse_scenario` of this dictionary gives back an equal scenario; a result
+        JSON records it under ``parameters`` so that the run can be repeated exactly.
+
+        Returns
+        -------
+        dict
+            The resolved parameters.
+
+        Examples
+        --------
+        >>> s = Scenario.model_validate({
+        ...     "name": "one", "goal": {"position": [10.0, 0.0]},
+        ...     "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}]})
+        >>> p = s.parameters()
+        >>> p["forces"]["influence_radius"], p["robots"][0]["max_step"], p["dt"]
+        (None, None, 1.0)
+        >>> parse_scenario(p) == s
+        True
+        """
+        return dict(_json_ready(self.model_dump()))
+
 
 # --------------------------------------------------------------------------------------------
 # Validation: pydantic for the shape, then the team and geometry checks
 # --------------------------------------------------------------------------------------------
 _MODELS: dict[str, type[BaseModel]] = {
     "": Scenario,
+    "detection": Detection,
     "forces": Forces,
     "goal": Goal,
     "robots": Robot,
@@ -222,8 +293,28 @@ def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
     return ScenarioError(reason, field=_field_path(loc), source=source)
 
 
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 2
+_REPR.maxtuple = _REPR.maxlist = _REPR.maxdict = _REPR.maxset = _REPR.maxfrozenset = 4
+_REPR.maxstring = _REPR.maxother = _REPR.maxlong = 40
+
+
 def _short(value: Any) -> str:
-    text = repr(value)
+    # bounded: never walks a huge or self-referencing input, never prints a 10**5000 int
+    try:
+        text = _REPR.repr(value)
+    except ValueError:
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -299,6 +390,10 @@ def _check_geometry(s: Scenario, source: str) -> None:
 def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
     """Validate a document (already parsed from TOML, YAML or JSON) as a scenario.
 
+    A result document written by apfnav (it has ``apfnav_version`` and ``parameters``) is
+    accepted too: its ``parameters`` are the scenario, so a run can be repeated from its
+    own JSON.
+
     Parameters
     ----------
     data : Any
@@ -320,6 +415,12 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(
             f"the document must be a table/mapping, not {type(data).__name__}", source=source
         )
+    if "apfnav_version" in data and "parameters" in data:
+        try:
+            return parse_scenario(data["parameters"], source=source)
+        except ScenarioError as err:
+            field = f"parameters.{err.field}" if err.field else "parameters"
+            raise ScenarioError(err.reason, field=field, source=source) from None
     try:
         scenario = Scenario.model_validate(dict(data))
     except ValidationError as err:
@@ -335,7 +436,47 @@ _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
 
 class _UniqueKeySafeLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing duplicate keys."""
+    """PyYAML's safe loader, refusing duplicate keys and documents that expand too far.
+
+    Only plain data is constructed (no ``!!python/...`` tags: they are errors). An alias is
+    a reference to a node already read; a document whose aliases would expand to more than
+    :data:`MAX_YAML_NODES` nodes, or that refers to itself, is refused before anything is
+    constructed.
+    """
+
+    def compose_document(self) -> yaml.Node | None:
+        node = super().compose_document()
+        if node is not None:
+            _expanded_size(node, {}, set())
+        return node
+
+
+def _expanded_size(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> int:
+    key = id(node)
+    if key in sizes:
+        return sizes[key]
+    if key in open_:
+        raise yaml.composer.ComposerError(
+            None, None, "an alias refers to the node that contains it", node.start_mark
+        )
+    open_.add(key)
+    size = 1
+    if isinstance(node, yaml.SequenceNode):
+        for child in node.value:
+            size += _expanded_size(child, sizes, open_)
+    elif isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            size += _expanded_size(k, sizes, open_) + _expanded_size(v, sizes, open_)
+    if size > MAX_YAML_NODES:
+        raise yaml.composer.ComposerError(
+            None,
+            None,
+            f"aliases expand the document beyond {MAX_YAML_NODES} nodes",
+            node.start_mark,
+        )
+    open_.discard(key)
+    sizes[key] = size
+    return size
 
 
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
@@ -437,12 +578,30 @@ def load_scenario(path: str | Path) -> Scenario:
             f" {', '.join(_FORMATS)}",
             source=source,
         )
+    raw = _read_bounded(p, source)
     try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise ScenarioError(f"cannot read the file: {err.strerror or err}", source=source) from None
-    try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         raise ScenarioError(f"not UTF-8 text (byte {err.start})", source=source) from None
     return parse_scenario(parse_text(text, fmt, source=source), source=source)
+
+
+def _read_bounded(p: Path, source: str) -> bytes:
+    # a regular file of at most MAX_DOCUMENT_BYTES (never blocks on a FIFO or reads a device)
+    limit = MAX_DOCUMENT_BYTES
+    try:
+        info = os.stat(p)
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+            raise ScenarioError(f"cannot read the file: it is {kind}", source=source)
+        if info.st_size > limit:
+            raise ScenarioError(
+                f"the file is too large ({info.st_size} bytes; at most {limit})", source=source
+            )
+        with open(p, "rb") as fh:
+            raw = fh.read(limit + 1)
+    except OSError as err:
+        raise ScenarioError(f"cannot read the file: {err.strerror or err}", source=source) from None
+    if len(raw) > limit:
+        raise ScenarioError(f"the file is too large (more than {limit} bytes)", source=source)
+    return raw

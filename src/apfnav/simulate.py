@@ -10,14 +10,11 @@ from numpy.typing import NDArray
 
 from apfnav import kernel, metrics
 from apfnav.laws import side_code
+from apfnav.metrics import STALL_THRESHOLD, STALL_WINDOW
 from apfnav.result import Result
 from apfnav.scenario import Scenario
 
 __all__ = ["STALL_THRESHOLD", "STALL_WINDOW", "ScenarioArrays", "simulate", "to_arrays"]
-
-#: Default stall window (iterations) and threshold (total displacement over the window).
-STALL_WINDOW = 10
-STALL_THRESHOLD = 1e-2
 
 
 @dataclass(frozen=True)
@@ -84,8 +81,11 @@ def simulate(
     method: Literal["classic", "perpendicular"] | None = None,
     side: Literal["right", "left"] | None = None,
     iterations: int | None = None,
-    stall_window: int = STALL_WINDOW,
-    stall_threshold: float = STALL_THRESHOLD,
+    stall_window: int | None = None,
+    stall_threshold: float | None = None,
+    oscillation_period: int | None = None,
+    oscillation_tolerance: float | None = None,
+    stop_at_stall: bool | None = None,
 ) -> Result:
     """Simulate a scenario with synchronous explicit-Euler steps.
 
@@ -100,10 +100,21 @@ def simulate(
     iterations : int, optional
         Overrides the scenario's number of iterations.
     stall_window : int, optional
-        Window, in iterations, of the stall detector. Default 10.
+        Window, in iterations, of the stall detector. Default: the scenario's
+        ``detection.stall_window`` (10 unless set).
     stall_threshold : float, optional
         A robot whose total displacement over the final window is below this, away from
-        its target, is stalled. Default 0.01.
+        its target, is stalled. Default: ``detection.stall_threshold`` (0.01).
+    oscillation_period : int, optional
+        Longest cycle recognised as an oscillation (2: the two-point oscillation).
+        Default: ``detection.oscillation_period`` (4).
+    oscillation_tolerance : float, optional
+        Distance within which a position repeats the one a period before. Default:
+        ``detection.oscillation_tolerance`` (1e-3).
+    stop_at_stall : bool, optional
+        Stop at the first iteration where some robot is stalled and every robot is stalled
+        or at rest; the result then has only the iterations run. Default:
+        ``detection.stop_at_stall`` (false).
 
     Returns
     -------
@@ -119,12 +130,26 @@ def simulate(
     >>> simulate(builtin("paper-1")).robots[0].reached_at
     64
     """
-    scenario = scenario.with_overrides(method=method, side=side, iterations=iterations)
+    detect = {
+        "stall_window": stall_window,
+        "stall_threshold": stall_threshold,
+        "oscillation_period": oscillation_period,
+        "oscillation_tolerance": oscillation_tolerance,
+        "stop_at_stall": stop_at_stall,
+    }
+    detection = {
+        **scenario.detection.model_dump(),
+        **{k: v for k, v in detect.items() if v is not None},
+    }
+    scenario = scenario.with_overrides(
+        method=method, side=side, iterations=iterations, detection=detection
+    )
+    det = scenario.detection
     a = to_arrays(scenario)
     n_robots = a.start.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
-    kernel.run(
+    n = kernel.run(
         a.start,
         a.target,
         a.k_a,
@@ -135,7 +160,13 @@ def simulate(
         a.params,
         trajectory,
         force,
+        det.stall_window if det.stop_at_stall else 0,
+        det.stall_threshold,
+        det.oscillation_period,
+        det.oscillation_tolerance,
     )
+    trajectory = trajectory[: n + 1]
+    force = force[:n]
     table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
     metrics.compute(
         trajectory,
@@ -144,8 +175,13 @@ def simulate(
         a.obstacles,
         a.radius,
         a.params,
-        int(stall_window),
-        float(stall_threshold),
+        det.stall_window,
+        det.stall_threshold,
         table,
+        det.oscillation_period,
+        det.oscillation_tolerance,
     )
-    return Result(scenario=scenario, trajectory=trajectory, force=force, metrics=table)
+    events = metrics.violations(trajectory, a.target, a.obstacles, a.radius, a.params)
+    return Result(
+        scenario=scenario, trajectory=trajectory, force=force, metrics=table, violations=events
+    )
