@@ -17,7 +17,7 @@ import stat
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator
@@ -435,7 +435,13 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
 _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
 
-class _UniqueKeySafeLoader(yaml.SafeLoader):
+if TYPE_CHECKING:  # pragma: no cover
+    _SafeBase = yaml.SafeLoader
+else:  # libyaml's parser when PyYAML has it (faster; it also caps nesting at 1000 levels)
+    _SafeBase = yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader
+
+
+class _UniqueKeySafeLoader(_SafeBase):
     """PyYAML's safe loader, refusing duplicate keys and documents that expand too far.
 
     Only plain data is constructed (no ``!!python/...`` tags: they are errors). An alias is
@@ -444,8 +450,8 @@ class _UniqueKeySafeLoader(yaml.SafeLoader):
     constructed.
     """
 
-    def compose_document(self) -> yaml.Node | None:
-        node = super().compose_document()
+    def get_single_node(self) -> yaml.Node | None:
+        node = super().get_single_node()
         if node is not None:
             _expanded_size(node, {}, set())
         return node
@@ -547,8 +553,18 @@ def parse_text(text: str, fmt: str, *, source: str) -> Any:
     except RecursionError:
         raise ScenarioError("document nested too deeply", source=source) from None
     except (tomllib.TOMLDecodeError, json.JSONDecodeError, yaml.YAMLError, ValueError) as err:
-        reason = " ".join(str(err).split())
+        reason = " ".join(_syntax_reason(err).split())
         raise ScenarioError(f"not valid {fmt.upper()}: {reason}", source=source) from None
+
+
+def _syntax_reason(err: Exception) -> str:
+    # PyYAML's own text quotes the offending lines; keep its problem and position only
+    if isinstance(err, yaml.MarkedYAMLError) and err.problem:
+        mark = err.problem_mark
+        where = f" (at line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        context = f"{err.context}: " if err.context else ""
+        return f"{context}{err.problem}{where}"
+    return str(err)
 
 
 def load_scenario(path: str | Path) -> Scenario:

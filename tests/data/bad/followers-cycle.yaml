@@ -1,0 +1,39 @@
+name: bad
+iterations: 50
+goal:
+  position:
+  - 40.0
+  - 40.0
+robots:
+- name: leader
+  role: leader
+  start:
+  - 0.0
+  - 0.0
+- name: follower
+  role: follower
+  follows: leader
+  start:
+  - 10.0
+  - 0.0
+  min_distance: 2.0
+- name: a
+  role: follower
+  follows: b
+  start:
+  - 0.0
+  - 10.0
+- name: b
+  role: follower
+  follows: a
+  start:
+  - 0.0
+  - 12.0
+obstacles:
+- position:
+  - 20.0
+  - 18.0
+- position:
+  - 30.0
+  - 25.0
+  radius: 1.0
