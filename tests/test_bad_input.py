@@ -8,6 +8,7 @@ too large) are made here, in a temporary folder.
 
 from __future__ import annotations
 
+import json
 import os
 import tomllib
 from pathlib import Path
@@ -139,3 +140,19 @@ def test_an_existing_output_is_left_alone(
     assert out.read_text() == "old contents\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
     capsys.readouterr()
+
+
+def test_a_scenario_too_large_to_run_is_refused_fast(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # 5,000 robots and 20,001 obstacles: 5000 * 25001 > 1e8 interactions per iteration
+    robots = [{"name": "r0", "role": "leader", "start": [0.0, 0.0]}] + [
+        {"name": f"r{i}", "role": "follower", "follows": "r0", "start": [float(i), 1.0]}
+        for i in range(1, 5000)
+    ]
+    obstacles = [{"position": [float(j), -5.0]} for j in range(20_001)]
+    doc = {"name": "huge", "goal": {"position": [9.0, 9.0]}, "robots": robots}
+    path = tmp_path / "huge.json"
+    path.write_text(json.dumps({**doc, "obstacles": obstacles}), encoding="utf-8")
+    err = run_bad(path, tmp_path, capsys)
+    assert ": robots: too large: 5000 robots and 20001 obstacles" in err

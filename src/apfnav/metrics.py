@@ -91,7 +91,12 @@ _inline = numba.njit(cache=True, nogil=True, inline="always")
 def point_segment_distance(
     ax: float, ay: float, bx: float, by: float, cx: float, cy: float
 ) -> float:
-    """Least distance from point ``c`` to the segment ``a``–``b`` (compiled scalar)."""
+    """Least distance from point ``c`` to the segment ``a``–``b`` (compiled scalar).
+
+    Never larger than the distance from ``c`` to either endpoint computed directly as
+    ``sqrt(dx * dx + dy * dy)``, rounding included: the least of the squared distances to
+    the nearest interior point and to both endpoints is taken before the square root.
+    """
     ex = bx - ax
     ey = by - ay
     wx = cx - ax
@@ -106,7 +111,10 @@ def point_segment_distance(
             t = 1.0
     dx = wx - t * ex
     dy = wy - t * ey
-    return float(math.sqrt(dx * dx + dy * dy))
+    vx = cx - bx
+    vy = cy - by
+    d2 = min(dx * dx + dy * dy, wx * wx + wy * wy, vx * vx + vy * vy)
+    return float(math.sqrt(d2))
 
 
 @_inline

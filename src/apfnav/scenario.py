@@ -19,8 +19,17 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
+import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+    field_validator,
+)
 
 from apfnav.metrics import (
     OSCILLATION_PERIOD,
@@ -32,6 +41,7 @@ from apfnav.metrics import (
 __all__ = [
     "LIMIT",
     "MAX_DOCUMENT_BYTES",
+    "MAX_INTERACTIONS",
     "MAX_YAML_NODES",
     "Detection",
     "Forces",
@@ -44,17 +54,38 @@ __all__ = [
     "parse_scenario",
 ]
 
-#: Largest magnitude of any number in a scenario. With every number within it (and
-#: ``epsilon >= 1 / LIMIT``) no force, position or metric of a run can overflow, so a valid
-#: scenario always gives finite results.
+#: Largest magnitude of any number in a scenario; a positive gain, step, tolerance or
+#: speed limit is also at least ``1 / LIMIT``, and a coordinate is 0 or at least that in
+#: magnitude. Within these bounds no force, position or metric of a run can overflow (the
+#: largest push is ``k_r / epsilon**2 <= 1e36``), so a valid scenario gives finite results.
 LIMIT = 1e12
 #: Largest scenario (or result) file read, in bytes.
 MAX_DOCUMENT_BYTES = 16 * 2**20
 #: Largest YAML document, in nodes once every alias is expanded (defeats "billion laughs").
 MAX_YAML_NODES = 1_000_000
 
-Finite = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-LIMIT, le=LIMIT)]
-Positive = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT)]
+
+def _not_tiny(v: float) -> float:
+    if v < 1 / LIMIT:
+        raise ValueError(f"must be at least {1 / LIMIT:g}")
+    return v
+
+
+def _resolved(v: float) -> float:
+    # a coordinate of magnitude below 1e-154 squares to zero; 1 / LIMIT is the resolution
+    if v != 0.0 and abs(v) < 1 / LIMIT:
+        raise ValueError(f"must be 0 or at least {1 / LIMIT:g} in magnitude")
+    return v
+
+
+Finite = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, ge=-LIMIT, le=LIMIT), AfterValidator(_resolved)
+]
+
+
+Positive = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT), AfterValidator(_not_tiny)
+]
 NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0, le=LIMIT)]
 Position = tuple[Finite, Finite]
 Name = Annotated[str, Strict(), Field(min_length=1, max_length=200)]
@@ -104,7 +135,7 @@ class Forces(_Frozen):
 
     k_r: Positive = 100.0
     safety_distance: NonNegative = 0.0
-    epsilon: Annotated[float, Strict(), Field(allow_inf_nan=False, ge=1 / LIMIT, le=LIMIT)] = 1e-3
+    epsilon: Positive = 1e-3
     influence_radius: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
 
     @field_validator("influence_radius", mode="before")
@@ -132,7 +163,7 @@ class Robot(_Frozen):
     k_a: Positive = 1.0
     follows: Name | None = None
     min_distance: NonNegative = 0.0
-    max_step: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
+    max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
 
     @field_validator("max_step", mode="before")
     @classmethod
@@ -365,25 +396,57 @@ def _check_chains(s: Scenario, fail: Any) -> None:
             cur = s.robots[j]
 
 
+#: Most robot–robot and robot–obstacle pairs a scenario may have (each is one force per step).
+MAX_INTERACTIONS = 10**8
+
+
 def _check_geometry(s: Scenario, source: str) -> None:
+    def fail(reason: str, field: str) -> None:
+        raise ScenarioError(reason, field=field, source=source)
+
+    n_robots, n_obstacles = len(s.robots), len(s.obstacles)
+    if n_robots * (n_robots + n_obstacles) > MAX_INTERACTIONS:
+        fail(
+            f"too large: {n_robots} robots and {n_obstacles} obstacles make more than"
+            f" {MAX_INTERACTIONS} interactions per iteration",
+            "robots",
+        )
     d_s = s.forces.safety_distance
-    for j, o in enumerate(s.obstacles):
-        gx = s.goal.position[0] - o.position[0]
-        gy = s.goal.position[1] - o.position[1]
-        if math.hypot(gx, gy) - o.radius <= d_s:
-            raise ScenarioError(
-                f"the goal lies inside obstacles[{j}] (radius {o.radius} + safety distance {d_s})",
-                field="goal.position",
-                source=source,
+    starts = np.array([r.start for r in s.robots], dtype=np.float64)
+    if n_obstacles:
+        centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
+        radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
+        g = np.asarray(s.goal.position)
+        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius <= d_s)
+        if inside.size:
+            j = int(inside[0])
+            fail(
+                f"the goal lies inside obstacles[{j}] (radius {radius[j]} + safety distance {d_s})",
+                "goal.position",
             )
-        for i, r in enumerate(s.robots):
-            dx = r.start[0] - o.position[0]
-            dy = r.start[1] - o.position[1]
-            if math.hypot(dx, dy) - o.radius <= d_s:
-                raise ScenarioError(
-                    f"robot {r.name!r} starts inside the safety distance of obstacles[{j}]",
-                    field=f"robots[{i}].start",
-                    source=source,
+        chunk = max(1, 10**6 // n_obstacles)
+        for lo in range(0, n_robots, chunk):
+            rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
+            hit = np.argwhere(np.hypot(rel[..., 0], rel[..., 1]) - radius <= d_s)
+            if hit.size:
+                i, j = lo + int(hit[0, 0]), int(hit[0, 1])
+                fail(
+                    f"robot {s.robots[i].name!r} starts inside the safety distance of"
+                    f" obstacles[{j}]",
+                    f"robots[{i}].start",
+                )
+    index = {r.name: i for i, r in enumerate(s.robots)}
+    leader = s.leader_index
+    for i, r in enumerate(s.robots):
+        others = [index[r.follows]] if r.follows is not None else []
+        if i != leader:
+            others.append(leader)
+        for j in sorted(set(others)):
+            if math.dist(starts[i], starts[j]) <= d_s:
+                fail(
+                    f"robot {r.name!r} starts within the safety distance ({d_s}) of robot"
+                    f" {s.robots[j].name!r}",
+                    f"robots[{i}].start",
                 )
 
 
