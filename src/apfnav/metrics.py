@@ -88,15 +88,12 @@ _inline = numba.njit(cache=True, nogil=True, inline="always")
 
 
 @_inline
-def point_segment_distance(
-    ax: float, ay: float, bx: float, by: float, cx: float, cy: float
+def _point_segment_d2(
+    ax: float, ay: float, bx: float, by: float, cx: float, cy: float, start: bool
 ) -> float:
-    """Least distance from point ``c`` to the segment ``a``–``b`` (compiled scalar).
-
-    Never larger than the distance from ``c`` to either endpoint computed directly as
-    ``sqrt(dx * dx + dy * dy)``, rounding included: the least of the squared distances to
-    the nearest interior point and to both endpoints is taken before the square root.
-    """
+    # Squared distance from c to the segment a-b, never above the end b's own (nor, with
+    # `start`, the end a's). Along a path the end a of a segment is the end b of the one
+    # before, with the very same bits, so only the first segment needs `start`.
     ex = bx - ax
     ey = by - ay
     wx = cx - ax
@@ -113,8 +110,26 @@ def point_segment_distance(
     dy = wy - t * ey
     vx = cx - bx
     vy = cy - by
-    d2 = min(dx * dx + dy * dy, wx * wx + wy * wy, vx * vx + vy * vy)
-    return float(math.sqrt(d2))
+    d2 = dx * dx + dy * dy
+    b2 = vx * vx + vy * vy
+    d2 = b2 if b2 < d2 else d2
+    if start:
+        a2 = wx * wx + wy * wy
+        d2 = a2 if a2 < d2 else d2
+    return d2
+
+
+@_inline
+def point_segment_distance(
+    ax: float, ay: float, bx: float, by: float, cx: float, cy: float
+) -> float:
+    """Least distance from point ``c`` to the segment ``a``–``b`` (compiled scalar).
+
+    Never larger than the distance from ``c`` to either endpoint computed directly as
+    ``sqrt(dx * dx + dy * dy)``, rounding included: the least of the squared distances to
+    the nearest interior point and to both endpoints is taken before the square root.
+    """
+    return float(math.sqrt(_point_segment_d2(ax, ay, bx, by, cx, cy, True)))
 
 
 @_inline
@@ -149,28 +164,30 @@ def _interacts(target: NDArray[np.int64], i: int, r: int) -> bool:
 
 
 @_inline
-def _obstacle_clearance(
+def _obstacle_d2(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
     obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
     m: int,
-    d_s: float,
 ) -> float:
-    # clearance of segment k of robot i from obstacle m: distance to its boundary minus d_s
+    # squared distance of segment k of robot i from the centre of obstacle m
     return float(
-        point_segment_distance(
+        _point_segment_d2(
             trajectory[k, i, 0],
             trajectory[k, i, 1],
             trajectory[k + 1, i, 0],
             trajectory[k + 1, i, 1],
             obstacles[m, 0],
             obstacles[m, 1],
+            k == 0,
         )
-        - radius[m]
-        - d_s
     )
+
+
+#: A pair whose squared distance exceeds ``reach**2 * _SAFE`` is certainly farther than
+#: ``reach`` (the margin covers the rounding of the product), so its root is not needed.
+_SAFE = 1.0 + 1e-12
 
 
 @_inline
@@ -333,10 +350,17 @@ def _scan_violations(
     min_robot = math.inf
     for k in range(trajectory.shape[0] - 1):
         for m in range(obstacles.shape[0]):
-            c = _obstacle_clearance(trajectory, k, i, obstacles, radius, m, d_s)
+            d2 = _obstacle_d2(trajectory, k, i, obstacles, m)
+            boundary = radius[m] + d_s
+            reach = max(min_clear, 0.0) + boundary
+            if d2 > reach * reach * _SAFE:
+                continue  # neither a new least clearance nor a violation: skip the root
+            c = math.sqrt(d2) - radius[m] - d_s
             min_clear = min(min_clear, c)
             if c <= 0.0 and (
-                k == 0 or _obstacle_clearance(trajectory, k - 1, i, obstacles, radius, m, d_s) > 0.0
+                k == 0
+                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, obstacles, m)) - radius[m] - d_s
+                > 0.0
             ):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
@@ -379,6 +403,8 @@ def violations(
     out = np.empty((counts.sum(), 3), dtype=np.int64)
     row = 0
     for i in range(n_robots):
+        if counts[i] == 0:
+            continue
         events = np.empty((counts[i], 2), dtype=np.int64)
         _scan_violations(trajectory, target, obstacles, radius, params[4], i, events)
         for e in range(counts[i]):

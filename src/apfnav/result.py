@@ -69,7 +69,8 @@ class RobotResult:
         Every violation episode: its first step ``k`` (from position ``k`` to ``k + 1``)
         and what was violated (``obstacles[j]`` or a robot name).
     stall_kind : {"standstill", "oscillation"} or None
-        How the robot is stalled, when its status is ``stalled``.
+        How the final stall of ``stalled_at`` looks (``None`` if the robot does not end
+        stalled; a robot that collided may also end stalled).
     """
 
     name: str

@@ -181,7 +181,11 @@ def simulate(
         det.oscillation_period,
         det.oscillation_tolerance,
     )
-    events = metrics.violations(trajectory, a.target, a.obstacles, a.radius, a.params)
+    events = (
+        metrics.violations(trajectory, a.target, a.obstacles, a.radius, a.params)
+        if table[:, metrics.column("n_violations")].any()
+        else np.empty((0, 3), dtype=np.int64)
+    )
     return Result(
         scenario=scenario, trajectory=trajectory, force=force, metrics=table, violations=events
     )
