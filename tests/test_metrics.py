@@ -239,10 +239,8 @@ def test_an_oscillation_through_the_target_is_a_stall_not_a_success() -> None:
 # --------------------------------------------------------------------------------------------
 # Whole runs
 # --------------------------------------------------------------------------------------------
-def test_a_run_that_jumps_over_an_obstacle_is_collided() -> None:
-    # dt = 10 and a negligible k_r: the first step goes from (0,0) to about (10,0), across
-    # the obstacle of radius 0.5 at (5,0), though every sampled position is 4.5 clear.
-    scenario = parse_scenario(
+def _jump_scenario() -> Any:
+    return parse_scenario(
         {
             "name": "jump",
             "iterations": 3,
@@ -253,7 +251,12 @@ def test_a_run_that_jumps_over_an_obstacle_is_collided() -> None:
             "obstacles": [{"position": [5.0, 0.0], "radius": 0.5}],
         }
     )
-    result = simulate(scenario)
+
+
+def test_a_run_that_jumps_over_an_obstacle_is_collided() -> None:
+    # dt = 10 and a negligible k_r: the first step goes from (0,0) to about (10,0), across
+    # the obstacle of radius 0.5 at (5,0), though every sampled position is 4.5 clear.
+    result = simulate(_jump_scenario())
     robot = result.robots[0]
     assert np.all(np.hypot(robot.trajectory[:, 0] - 5.0, robot.trajectory[:, 1]) > 4.9)
     assert robot.status == "collided" and result.status == "collided"
@@ -313,3 +316,29 @@ def test_detection_options_are_validated() -> None:
     with pytest.raises(ScenarioError) as info:
         simulate(builtin("paper-1"), oscillation_tolerance=-1.0)
     assert info.value.field == "detection.oscillation_tolerance"
+
+
+def test_a_leader_starting_at_its_goal_has_reached_at_once() -> None:
+    scenario = parse_scenario(
+        {
+            "name": "home",
+            "iterations": 20,
+            "goal": {"position": [3.0, 4.0]},
+            "robots": [{"name": "r", "role": "leader", "start": [3.0, 4.0]}],
+            "obstacles": [{"position": [6.0, 8.0]}],
+        }
+    )
+    robot = simulate(scenario, stop_at_stall=True).robots[0]
+    # it holds from the start: at rest at its target is neither a stall nor a reason to stop
+    assert (robot.status, robot.reached_at, robot.stalled_at) == ("reached", 0, None)
+    assert robot.path_length == 0.0 and robot.trajectory.shape == (21, 2)
+    assert robot.min_clearance == 5.0  # (3,4) to (6,8)
+
+
+def test_without_the_episode_list_the_first_violation_is_still_listed() -> None:
+    full = simulate(_jump_scenario())
+    bare = Result(
+        scenario=full.scenario, trajectory=full.trajectory, force=full.force, metrics=full.metrics
+    )
+    assert full.robots[0].violations == bare.robots[0].violations == [(0, "obstacles[0]")]
+    assert bare.robots[0].status == "collided"
