@@ -11,15 +11,39 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import os
+import reprlib
+import stat
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
+import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+    field_validator,
+)
+
+from apfnav.metrics import (
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+)
 
 __all__ = [
+    "LIMIT",
+    "MAX_DOCUMENT_BYTES",
+    "MAX_INTERACTIONS",
+    "MAX_YAML_NODES",
+    "Detection",
     "Forces",
     "Goal",
     "Obstacle",
@@ -30,9 +54,39 @@ __all__ = [
     "parse_scenario",
 ]
 
-Finite = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-Positive = Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0)]
-NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0)]
+#: Largest magnitude of any number in a scenario; a positive gain, step, tolerance or
+#: speed limit is also at least ``1 / LIMIT``, and a coordinate is 0 or at least that in
+#: magnitude. Within these bounds no force, position or metric of a run can overflow (the
+#: largest push is ``k_r / epsilon**2 <= 1e36``), so a valid scenario gives finite results.
+LIMIT = 1e12
+#: Largest scenario (or result) file read, in bytes.
+MAX_DOCUMENT_BYTES = 16 * 2**20
+#: Largest YAML document, in nodes once every alias is expanded (defeats "billion laughs").
+MAX_YAML_NODES = 1_000_000
+
+
+def _not_tiny(v: float) -> float:
+    if v < 1 / LIMIT:
+        raise ValueError(f"must be at least {1 / LIMIT:g}")
+    return v
+
+
+def _resolved(v: float) -> float:
+    # a coordinate of magnitude below 1e-154 squares to zero; 1 / LIMIT is the resolution
+    if v != 0.0 and abs(v) < 1 / LIMIT:
+        raise ValueError(f"must be 0 or at least {1 / LIMIT:g} in magnitude")
+    return v
+
+
+Finite = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, ge=-LIMIT, le=LIMIT), AfterValidator(_resolved)
+]
+
+
+Positive = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT), AfterValidator(_not_tiny)
+]
+NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0, le=LIMIT)]
 Position = tuple[Finite, Finite]
 Name = Annotated[str, Strict(), Field(min_length=1, max_length=200)]
 
@@ -51,9 +105,9 @@ class ScenarioError(ValueError):
     """
 
     def __init__(self, reason: str, *, field: str = "", source: str = "") -> None:
-        self.reason = reason
-        self.field = field
-        self.source = source
+        self.reason = _printable(reason)
+        self.field = _printable(field)
+        self.source = _printable(source)
         super().__init__(str(self))
 
     def __str__(self) -> str:
@@ -61,6 +115,11 @@ class ScenarioError(ValueError):
         if self.field:
             where = f"{where}: {self.field}"
         return f"{where}: {self.reason}"
+
+
+def _printable(text: str) -> str:
+    # one line of printable text: control characters, line breaks and lone surrogates escaped
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
 
 
 class _Frozen(BaseModel):
@@ -104,7 +163,7 @@ class Robot(_Frozen):
     k_a: Positive = 1.0
     follows: Name | None = None
     min_distance: NonNegative = 0.0
-    max_step: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
+    max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
 
     @field_validator("max_step", mode="before")
     @classmethod
@@ -120,6 +179,23 @@ class Obstacle(_Frozen):
 
     position: Position
     radius: NonNegative = 0.0
+
+
+class Detection(_Frozen):
+    """Stall and oscillation detection (see :mod:`apfnav.metrics`) and the early stop.
+
+    ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
+    over the window, default 0.01) define a standstill; ``oscillation_period`` (longest
+    cycle, default 4; below 2 disables it) and ``oscillation_tolerance`` (default 1e-3) an
+    oscillation. With ``stop_at_stall`` the run ends at the first iteration where some robot
+    is stalled and every robot is stalled or at rest.
+    """
+
+    stall_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = STALL_WINDOW
+    stall_threshold: NonNegative = STALL_THRESHOLD
+    oscillation_period: Annotated[int, Strict(), Field(ge=0, le=1_000)] = OSCILLATION_PERIOD
+    oscillation_tolerance: NonNegative = OSCILLATION_TOLERANCE
+    stop_at_stall: Annotated[bool, Strict()] = False
 
 
 class Scenario(_Frozen):
@@ -145,6 +221,7 @@ class Scenario(_Frozen):
     goal: Goal
     robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
+    detection: Detection = Detection()
 
     @property
     def leader(self) -> Robot:
@@ -178,12 +255,37 @@ class Scenario(_Frozen):
         data.update({k: v for k, v in changes.items() if v is not None})
         return parse_scenario(data, source=f"{self.name} (overridden)")
 
+    def parameters(self) -> dict[str, Any]:
+        """Every field, defaults filled in, as JSON-ready data (infinities as ``None``).
+
+        :func:`parse_scenario` of this dictionary gives back an equal scenario; a result
+        JSON records it under ``parameters`` so that the run can be repeated exactly.
+
+        Returns
+        -------
+        dict
+            The resolved parameters.
+
+        Examples
+        --------
+        >>> s = Scenario.model_validate({
+        ...     "name": "one", "goal": {"position": [10.0, 0.0]},
+        ...     "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}]})
+        >>> p = s.parameters()
+        >>> p["forces"]["influence_radius"], p["robots"][0]["max_step"], p["dt"]
+        (None, None, 1.0)
+        >>> parse_scenario(p) == s
+        True
+        """
+        return dict(_json_ready(self.model_dump()))
+
 
 # --------------------------------------------------------------------------------------------
 # Validation: pydantic for the shape, then the team and geometry checks
 # --------------------------------------------------------------------------------------------
 _MODELS: dict[str, type[BaseModel]] = {
     "": Scenario,
+    "detection": Detection,
     "forces": Forces,
     "goal": Goal,
     "robots": Robot,
@@ -222,8 +324,28 @@ def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
     return ScenarioError(reason, field=_field_path(loc), source=source)
 
 
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 2
+_REPR.maxtuple = _REPR.maxlist = _REPR.maxdict = _REPR.maxset = _REPR.maxfrozenset = 4
+_REPR.maxstring = _REPR.maxother = _REPR.maxlong = 40
+
+
 def _short(value: Any) -> str:
-    text = repr(value)
+    # bounded: never walks a huge or self-referencing input, never prints a 10**5000 int
+    try:
+        text = _REPR.repr(value)
+    except ValueError:
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -274,30 +396,66 @@ def _check_chains(s: Scenario, fail: Any) -> None:
             cur = s.robots[j]
 
 
+#: Most robot–robot and robot–obstacle pairs a scenario may have (each is one force per step).
+MAX_INTERACTIONS = 10**8
+
+
 def _check_geometry(s: Scenario, source: str) -> None:
+    def fail(reason: str, field: str) -> None:
+        raise ScenarioError(reason, field=field, source=source)
+
+    n_robots, n_obstacles = len(s.robots), len(s.obstacles)
+    if n_robots * (n_robots + n_obstacles) > MAX_INTERACTIONS:
+        fail(
+            f"too large: {n_robots} robots and {n_obstacles} obstacles make more than"
+            f" {MAX_INTERACTIONS} interactions per iteration",
+            "robots",
+        )
     d_s = s.forces.safety_distance
-    for j, o in enumerate(s.obstacles):
-        gx = s.goal.position[0] - o.position[0]
-        gy = s.goal.position[1] - o.position[1]
-        if math.hypot(gx, gy) - o.radius <= d_s:
-            raise ScenarioError(
-                f"the goal lies inside obstacles[{j}] (radius {o.radius} + safety distance {d_s})",
-                field="goal.position",
-                source=source,
+    starts = np.array([r.start for r in s.robots], dtype=np.float64)
+    if n_obstacles:
+        centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
+        radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
+        g = np.asarray(s.goal.position)
+        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius <= d_s)
+        if inside.size:
+            j = int(inside[0])
+            fail(
+                f"the goal lies inside obstacles[{j}] (radius {radius[j]} + safety distance {d_s})",
+                "goal.position",
             )
-        for i, r in enumerate(s.robots):
-            dx = r.start[0] - o.position[0]
-            dy = r.start[1] - o.position[1]
-            if math.hypot(dx, dy) - o.radius <= d_s:
-                raise ScenarioError(
-                    f"robot {r.name!r} starts inside the safety distance of obstacles[{j}]",
-                    field=f"robots[{i}].start",
-                    source=source,
+        chunk = max(1, 10**6 // n_obstacles)
+        for lo in range(0, n_robots, chunk):
+            rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
+            hit = np.argwhere(np.hypot(rel[..., 0], rel[..., 1]) - radius <= d_s)
+            if hit.size:
+                i, j = lo + int(hit[0, 0]), int(hit[0, 1])
+                fail(
+                    f"robot {s.robots[i].name!r} starts inside the safety distance of"
+                    f" obstacles[{j}]",
+                    f"robots[{i}].start",
+                )
+    index = {r.name: i for i, r in enumerate(s.robots)}
+    leader = s.leader_index
+    for i, r in enumerate(s.robots):
+        others = [index[r.follows]] if r.follows is not None else []
+        if i != leader:
+            others.append(leader)
+        for j in sorted(set(others)):
+            if math.dist(starts[i], starts[j]) <= d_s:
+                fail(
+                    f"robot {r.name!r} starts within the safety distance ({d_s}) of robot"
+                    f" {s.robots[j].name!r}",
+                    f"robots[{i}].start",
                 )
 
 
 def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
     """Validate a document (already parsed from TOML, YAML or JSON) as a scenario.
+
+    A result document written by apfnav (it has ``apfnav_version`` and ``parameters``) is
+    accepted too: its ``parameters`` are the scenario, so a run can be repeated from its
+    own JSON.
 
     Parameters
     ----------
@@ -320,6 +478,12 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(
             f"the document must be a table/mapping, not {type(data).__name__}", source=source
         )
+    if "apfnav_version" in data and "parameters" in data:
+        try:
+            return parse_scenario(data["parameters"], source=source)
+        except ScenarioError as err:
+            field = f"parameters.{err.field}" if err.field else "parameters"
+            raise ScenarioError(err.reason, field=field, source=source) from None
     try:
         scenario = Scenario.model_validate(dict(data))
     except ValidationError as err:
@@ -334,8 +498,54 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
 _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
 
-class _UniqueKeySafeLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing duplicate keys."""
+if TYPE_CHECKING:  # pragma: no cover
+    _SafeBase = yaml.SafeLoader
+else:  # libyaml's parser when PyYAML has it (faster; it also caps nesting at 1000 levels)
+    _SafeBase = yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader
+
+
+class _UniqueKeySafeLoader(_SafeBase):
+    """PyYAML's safe loader, refusing duplicate keys and documents that expand too far.
+
+    Only plain data is constructed (no ``!!python/...`` tags: they are errors). An alias is
+    a reference to a node already read; a document whose aliases would expand to more than
+    :data:`MAX_YAML_NODES` nodes, or that refers to itself, is refused before anything is
+    constructed.
+    """
+
+    def get_single_node(self) -> yaml.Node | None:
+        node = super().get_single_node()
+        if node is not None:
+            _expanded_size(node, {}, set())
+        return node
+
+
+def _expanded_size(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> int:
+    key = id(node)
+    if key in sizes:
+        return sizes[key]
+    if key in open_:
+        raise yaml.composer.ComposerError(
+            None, None, "an alias refers to the node that contains it", node.start_mark
+        )
+    open_.add(key)
+    size = 1
+    if isinstance(node, yaml.SequenceNode):
+        for child in node.value:
+            size += _expanded_size(child, sizes, open_)
+    elif isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            size += _expanded_size(k, sizes, open_) + _expanded_size(v, sizes, open_)
+    if size > MAX_YAML_NODES:
+        raise yaml.composer.ComposerError(
+            None,
+            None,
+            f"aliases expand the document beyond {MAX_YAML_NODES} nodes",
+            node.start_mark,
+        )
+    open_.discard(key)
+    sizes[key] = size
+    return size
 
 
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
@@ -406,8 +616,18 @@ def parse_text(text: str, fmt: str, *, source: str) -> Any:
     except RecursionError:
         raise ScenarioError("document nested too deeply", source=source) from None
     except (tomllib.TOMLDecodeError, json.JSONDecodeError, yaml.YAMLError, ValueError) as err:
-        reason = " ".join(str(err).split())
+        reason = " ".join(_syntax_reason(err).split())
         raise ScenarioError(f"not valid {fmt.upper()}: {reason}", source=source) from None
+
+
+def _syntax_reason(err: Exception) -> str:
+    # PyYAML's own text quotes the offending lines; keep its problem and position only
+    if isinstance(err, yaml.MarkedYAMLError) and err.problem:
+        mark = err.problem_mark
+        where = f" (at line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        context = f"{err.context}: " if err.context else ""
+        return f"{context}{err.problem}{where}"
+    return str(err)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -437,12 +657,30 @@ def load_scenario(path: str | Path) -> Scenario:
             f" {', '.join(_FORMATS)}",
             source=source,
         )
+    raw = _read_bounded(p, source)
     try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise ScenarioError(f"cannot read the file: {err.strerror or err}", source=source) from None
-    try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         raise ScenarioError(f"not UTF-8 text (byte {err.start})", source=source) from None
     return parse_scenario(parse_text(text, fmt, source=source), source=source)
+
+
+def _read_bounded(p: Path, source: str) -> bytes:
+    # a regular file of at most MAX_DOCUMENT_BYTES (never blocks on a FIFO or reads a device)
+    limit = MAX_DOCUMENT_BYTES
+    try:
+        info = os.stat(p)
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+            raise ScenarioError(f"cannot read the file: it is {kind}", source=source)
+        if info.st_size > limit:
+            raise ScenarioError(
+                f"the file is too large ({info.st_size} bytes; at most {limit})", source=source
+            )
+        with open(p, "rb") as fh:
+            raw = fh.read(limit + 1)
+    except OSError as err:
+        raise ScenarioError(f"cannot read the file: {err.strerror or err}", source=source) from None
+    if len(raw) > limit:
+        raise ScenarioError(f"the file is too large (more than {limit} bytes)", source=source)
+    return raw
