@@ -1,7 +1,8 @@
 """Nothing half-written: every output goes to a temporary file beside it, then is renamed.
 
 A write that fails (or is interrupted) midway leaves the old file, if any, exactly as it was,
-and no temporary file behind. A process killed outright (SIGKILL) cannot clean up: its old
+and no temporary file behind (the command line turns SIGTERM into ``SystemExit`` for that). A
+process killed outright (SIGKILL) cannot clean up: its old
 file is still intact and the only leftover is the hidden temporary ``.NAME.*.tmp``, never a
 partial file under the final name.
 """
@@ -72,7 +73,9 @@ def test_a_failing_sync_keeps_the_old_result(
 WRITER = textwrap.dedent(
     """
     import os, sys, time
-    from apfnav import atomic
+    from apfnav import atomic, cli
+
+    cli._exit_on_sigterm()  # what the apfnav command does at start-up
 
     def stall(fd):  # the data is in the temporary file; hang before it is renamed
         print("writing", flush=True)
@@ -84,7 +87,7 @@ WRITER = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_a_process_killed_mid_write_leaves_the_old_file(tmp_path: Path, sig: int) -> None:
     out = tmp_path / "result.json"
     out.write_text(OLD)
@@ -103,7 +106,7 @@ def test_a_process_killed_mid_write_leaves_the_old_file(tmp_path: Path, sig: int
     proc.stdout.close()
     assert out.read_text() == OLD
     left = [n for n in listing(tmp_path) if n != "result.json"]
-    if sig == signal.SIGINT:  # KeyboardInterrupt: the temporary file is removed
+    if sig != signal.SIGKILL:  # KeyboardInterrupt / SystemExit: the temporary file is removed
         assert left == []
     else:  # no clean-up is possible; the leftover is hidden and never the final name
         assert len(left) == 1 and left[0].startswith(".result.json.") and left[0].endswith(".tmp")

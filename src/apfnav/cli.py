@@ -11,7 +11,9 @@ and the reason) with no traceback, and no output file is written.
 from __future__ import annotations
 
 import difflib
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -218,6 +220,16 @@ def _usage_line(err: click.UsageError) -> str:
     return f"{command}: error: {message} (see '{command} --help')"
 
 
+def _exit_on_sigterm() -> None:
+    """Turn SIGTERM into ``SystemExit`` so that an interrupted write removes its temporary file."""
+
+    def handler(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit code.
 
@@ -237,6 +249,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     apfnav, version ...
     0
     """
+    if argv is None:
+        _exit_on_sigterm()
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         # Not standalone, click returns (not raises) the code of an Exit raised in a command.
