@@ -11,8 +11,25 @@ Array conventions (one scenario, ``R`` robots, ``M`` obstacles, ``N`` iterations
   goal), otherwise the index of the robot followed;
 * ``k_a``, ``min_distance``, ``max_step`` ``(R,)``; ``max_step = inf`` means no speed limit;
 * ``obstacles`` ``(M, 2)``, ``radius`` ``(M,)``;
-* ``params`` ``(9,)`` float64, see :data:`PARAM_NAMES`;
+* ``params`` ``(10,)``, see :data:`PARAM_NAMES`;
 * outputs ``trajectory`` ``(N + 1, R, 2)`` and ``force`` ``(N, R, 2)``.
+
+Every array may be float64 or float32 (all of one precision); the laws are written once for
+both.
+
+How the obstacle sum is evaluated (the order is part of the result, to the last bit):
+
+* The obstacles are copied once per run into a structure-of-arrays layout padded to a
+  multiple of :data:`LANES`, so that the compiler vectorises the law over obstacles.
+* Obstacle ``p`` of that layout is added to partial sum ``p % LANES``, in increasing ``p``;
+  the partial sums are then combined pairwise, ``((s0 + s1) + (s2 + s3)) + (...)``, and
+  added to the attraction. Followers (moving obstacles of the leader) are added after, in
+  robot order.
+* With a finite influence radius the layout is sorted (stably) by the cell of a uniform grid
+  whose cells are at least the influence reach wide; a robot then visits only the cells
+  within reach (:func:`obstacle_layout`). Every skipped obstacle is beyond the influence
+  radius, where the law is exactly zero, and the visited ones keep their partial sum and
+  their order, so the grid and the all-pairs loop over the same layout give equal results.
 """
 
 from __future__ import annotations
@@ -23,9 +40,18 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.laws import _attraction_xy, _follower_attraction_xy, _obstacle_force_xy
+from apfnav.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
 
-__all__ = ["PARAM_NAMES", "pack_params", "robot_force", "run", "step"]
+__all__ = [
+    "GRID_MIN_OBSTACLES",
+    "LANES",
+    "PARAM_NAMES",
+    "obstacle_layout",
+    "pack_params",
+    "robot_force",
+    "run",
+    "step",
+]
 
 #: Order of the scalar parameters in the ``params`` vector of the kernels.
 PARAM_NAMES = (
@@ -38,9 +64,23 @@ PARAM_NAMES = (
     "influence_radius",
     "side",
     "dt",
+    "spatial_index",
 )
 
-_jit = numba.njit(cache=True, nogil=True)
+#: Number of partial sums of the obstacle loop (the vector width it is written for).
+LANES = 8
+#: With ``spatial_index = -1`` (automatic) the grid is used from this many obstacles on,
+#: when the influence radius is finite (see the benchmark for where it starts to pay).
+GRID_MIN_OBSTACLES = 64
+
+# error_model="numpy": a division by zero gives inf/nan instead of raising, so no check
+# (and no branch) is inserted; the laws never divide by zero anyway. The time loop and what
+# it inlines allocate nothing, so they are compiled without reference counting (_nrt=False):
+# with it, every array handed to an inlined helper costs atomic reference-count updates in
+# the innermost loop, more than the physics of a small scenario.
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_loop_jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+_inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
 
 
 def pack_params(
@@ -53,7 +93,9 @@ def pack_params(
     influence_radius: float,
     side: int,
     dt: float,
-) -> NDArray[np.float64]:
+    spatial_index: int = -1,
+    dtype: type[np.floating] | np.dtype[np.floating] = np.float64,
+) -> NDArray[np.floating]:
     """Pack the scalar parameters of one scenario in the order of :data:`PARAM_NAMES`.
 
     Parameters
@@ -68,10 +110,16 @@ def pack_params(
         ``+1`` right, ``-1`` left, ``0`` classic.
     dt : float
         Euler step, ``q(k+1) = q(k) + dt * F(k)``.
+    spatial_index : int, optional
+        ``-1`` (default) uses the grid when the influence radius is finite and there are at
+        least :data:`GRID_MIN_OBSTACLES` obstacles, ``0`` never, ``1`` whenever the radius
+        is finite. The results are equal either way; only the time differs.
+    dtype : numpy floating type, optional
+        Precision of the run (float64 by default).
 
     Returns
     -------
-    ndarray, shape (9,)
+    ndarray, shape (10,)
         The parameter vector.
 
     Examples
@@ -91,97 +139,276 @@ def pack_params(
             influence_radius,
             float(side),
             dt,
+            float(spatial_index),
         ],
-        dtype=np.float64,
+        dtype=dtype,
     )
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def robot_force(
-    i: int,
-    positions: NDArray[np.float64],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.float64],
-    min_distance: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-) -> tuple[float, float]:
-    """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
+# --------------------------------------------------------------------------------------------
+# Obstacle layout and spatial index
+# --------------------------------------------------------------------------------------------
+@_jit
+def obstacle_layout(
+    obstacles: NDArray[np.floating], radius: NDArray[np.floating], influence_radius: float
+) -> tuple[NDArray[np.floating], NDArray[np.int64], NDArray[np.float64]]:
+    """Copy the obstacles into the padded, grid-sorted layout the force loop reads.
 
-    The leader (``target[i] < 0``) is attracted to the goal and repelled by every obstacle
-    and by every other robot (a moving obstacle of radius 0); a follower is attracted to the
-    robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
-    only. Compiled; called from :func:`step`.
+    Parameters
+    ----------
+    obstacles : ndarray, shape (M, 2)
+        Obstacle centres.
+    radius : ndarray, shape (M,)
+        Obstacle radii.
+    influence_radius : float
+        Beyond it an obstacle exerts no force; ``inf`` means no grid (one cell).
+
+    Returns
+    -------
+    work : ndarray, shape (5, P)
+        Rows ``x``, ``y``, ``radius`` of the obstacles in grid order (``P`` is ``M``
+        rounded up to :data:`LANES`, the padding is zero), and two rows of scratch.
+    cells : ndarray of int64, shape (nx * ny + 1,)
+        Cell ``c`` holds the layout positions ``cells[c]:cells[c + 1]``; cells are
+        row-major, ``c = iy * nx + ix``.
+    grid : ndarray of float64, shape (6,)
+        ``x0, y0, 1 / h, reach, nx, ny``: origin, inverse cell size, the centre distance
+        beyond which no obstacle acts (influence radius plus the largest radius), and the
+        grid size.
     """
-    qx = positions[i, 0]
-    qy = positions[i, 1]
+    n = obstacles.shape[0]
+    padded = (n + LANES - 1) // LANES * LANES
+    work = np.zeros((5, padded), dtype=obstacles.dtype)
+    grid = np.zeros(6, dtype=np.float64)
+    grid[4] = 1.0
+    grid[5] = 1.0
+    reach = math.inf
+    if n > 0:
+        max_radius = 0.0
+        x0 = math.inf
+        y0 = math.inf
+        x1 = -math.inf
+        y1 = -math.inf
+        for m in range(n):
+            max_radius = max(max_radius, float(radius[m]))
+            x0 = min(x0, float(obstacles[m, 0]))
+            y0 = min(y0, float(obstacles[m, 1]))
+            x1 = max(x1, float(obstacles[m, 0]))
+            y1 = max(y1, float(obstacles[m, 1]))
+        reach = float(influence_radius) + max_radius
+    grid[3] = reach
+    cells = np.zeros(2, dtype=np.int64)
+    cells[1] = n
+    if not (reach < math.inf and n > 1 and math.isfinite(x1 - x0) and math.isfinite(y1 - y0)):
+        for m in range(n):
+            work[0, m] = obstacles[m, 0]
+            work[1, m] = obstacles[m, 1]
+            work[2, m] = radius[m]
+        return work, cells, grid
+    # Cells at least `reach` wide (a query spans at most 3 x 3 of them), but never more
+    # than about 3 n cells in all, however spread out the obstacles are.
+    w = x1 - x0
+    h = y1 - y0
+    size = max(reach, math.sqrt(w * h / n), max(w, h) / n)
+    inv = 1.0 / size if size > 0.0 else 0.0
+    nx = int(math.floor(w * inv)) + 1
+    ny = int(math.floor(h * inv)) + 1
+    cell = np.empty(n, dtype=np.int64)
+    cells = np.zeros(nx * ny + 1, dtype=np.int64)
+    for m in range(n):
+        ix = min(int(math.floor((float(obstacles[m, 0]) - x0) * inv)), nx - 1)
+        iy = min(int(math.floor((float(obstacles[m, 1]) - y0) * inv)), ny - 1)
+        cell[m] = iy * nx + ix
+        cells[cell[m] + 1] += 1
+    for c in range(nx * ny):
+        cells[c + 1] += cells[c]
+    fill = cells[:-1].copy()
+    for m in range(n):  # a stable counting sort: the original order within each cell
+        p = fill[cell[m]]
+        fill[cell[m]] += 1
+        work[0, p] = obstacles[m, 0]
+        work[1, p] = obstacles[m, 1]
+        work[2, p] = radius[m]
+    grid[0] = x0
+    grid[1] = y0
+    grid[2] = inv
+    grid[4] = nx
+    grid[5] = ny
+    return work, cells, grid
+
+
+@_inline
+def _cell_range(q: float, origin: float, inv: float, reach: float, n: int) -> tuple[int, int]:
+    # Cells [lo, hi] (clamped to [0, n - 1]; lo > hi if none) that hold every obstacle whose
+    # coordinate is within `reach` of q. The slack covers the rounding of this computation
+    # and of the law's own distance, so that no acting obstacle is ever left out.
+    slack = 1e-5 * (abs(q) + abs(origin) + reach)
+    lo = math.floor((q - reach - slack - origin) * inv)
+    hi = math.floor((q + reach + slack - origin) * inv)
+    if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN or inf: every cell, as all pairs
+        return 0, n - 1
+    return int(max(lo, 0.0)), int(min(hi, n - 1.0))
+
+
+@_inline
+def _obstacle_sum(
+    qx: float,
+    qy: float,
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
+) -> tuple[float, float]:
+    """Sum of the obstacle forces (F_r + F_p) on a robot at ``(qx, qy)``, in lane order."""
     k_r = params[3]
     d_s = params[4]
     eps = params[5]
     infl = params[6]
     side = int(params[7])
+    zero = _lit(0.0, qx)  # a zero of the run's precision
+    x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
+    y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
+    nx = int(grid[4])
+    ny = int(grid[5])
+    use_grid = nx * ny > 1 and (
+        params[9] > 0.0 or (params[9] < 0.0 and cells[-1] >= GRID_MIN_OBSTACLES)
+    )
+    if use_grid:
+        ix0, ix1 = _cell_range(float(qx), grid[0], grid[2], grid[3], nx)
+        iy0, iy1 = _cell_range(float(qy), grid[1], grid[2], grid[3], ny)
+    else:
+        ix0, ix1, iy0, iy1 = 0, 0, 0, 0
+        nx = 1
+    for iy in range(iy0, iy1 + 1):
+        if ix0 > ix1:
+            break
+        a = cells[iy * nx + ix0] if use_grid else 0
+        b = cells[iy * nx + ix1 + 1] if use_grid else cells[-1]
+        if a >= b:
+            continue
+        # whole blocks of LANES around [a, b); counting t from 0 (and the max) lets the
+        # compiler see that every index is non-negative, which it needs to vectorise
+        start = max(a - a % LANES, 0)
+        span = (b - start + LANES - 1) // LANES * LANES
+        for t in range(span):  # the law over obstacles: vectorised
+            p = start + t
+            fx, fy = _obstacle_force_xy(
+                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side
+            )
+            keep = (p >= a) & (p < b)
+            work[3, p] = fx if keep else zero
+            work[4, p] = fy if keep else zero
+        for t in range(0, span, LANES):  # partial sum p % LANES, in increasing p
+            p = start + t
+            x0 += work[3, p]
+            x1 += work[3, p + 1]
+            x2 += work[3, p + 2]
+            x3 += work[3, p + 3]
+            x4 += work[3, p + 4]
+            x5 += work[3, p + 5]
+            x6 += work[3, p + 6]
+            x7 += work[3, p + 7]
+            y0 += work[4, p]
+            y1 += work[4, p + 1]
+            y2 += work[4, p + 2]
+            y3 += work[4, p + 3]
+            y4 += work[4, p + 4]
+            y5 += work[4, p + 5]
+            y6 += work[4, p + 6]
+            y7 += work[4, p + 7]
+    return ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)), (
+        ((y0 + y1) + (y2 + y3)) + ((y4 + y5) + (y6 + y7))
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# One robot, one step, one run
+# --------------------------------------------------------------------------------------------
+@_inline
+def _force_on(
+    i: int,
+    k: int,
+    trajectory: NDArray[np.floating],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
+) -> tuple[float, float]:
+    # Total force on robot i from the snapshot trajectory[k], eqs (8)/(9) or (12)/(13).
+    qx = trajectory[k, i, 0]
+    qy = trajectory[k, i, 1]
     j = target[i]
     if j < 0:
         fx, fy = _attraction_xy(params[0] - qx, params[1] - qy, k_a[i])
     else:
         fx, fy = _follower_attraction_xy(
-            positions[j, 0] - qx, positions[j, 1] - qy, k_a[i], min_distance[i]
+            trajectory[k, j, 0] - qx, trajectory[k, j, 1] - qy, k_a[i], min_distance[i]
         )
-    for m in range(obstacles.shape[0]):
-        ox, oy = _obstacle_force_xy(
-            qx - obstacles[m, 0], qy - obstacles[m, 1], radius[m], k_r, d_s, eps, infl, side
-        )
-        fx += ox
-        fy += oy
+    ox, oy = _obstacle_sum(qx, qy, work, cells, grid, params)
+    fx += ox
+    fy += oy
     if j < 0:
-        for r in range(positions.shape[0]):
+        k_r = params[3]
+        d_s = params[4]
+        eps = params[5]
+        infl = params[6]
+        side = int(params[7])
+        zero = _lit(0.0, qx)
+        for r in range(trajectory.shape[1]):
             if r != i:
                 ox, oy = _obstacle_force_xy(
-                    qx - positions[r, 0], qy - positions[r, 1], 0.0, k_r, d_s, eps, infl, side
+                    qx - trajectory[k, r, 0],
+                    qy - trajectory[k, r, 1],
+                    zero,
+                    k_r,
+                    d_s,
+                    eps,
+                    infl,
+                    side,
                 )
                 fx += ox
                 fy += oy
     return fx, fy
 
 
-@_jit
-def step(
-    positions: NDArray[np.float64],
+@_inline
+def _advance(
+    k: int,
+    trajectory: NDArray[np.floating],
+    force: NDArray[np.floating],
     held: NDArray[np.bool_],
     target: NDArray[np.int64],
-    k_a: NDArray[np.float64],
-    min_distance: NDArray[np.float64],
-    max_step: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-    new_positions: NDArray[np.float64],
-    force: NDArray[np.float64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
 ) -> None:
-    """One synchronous Euler step: every robot sees the same snapshot ``positions``.
-
-    A leader within the goal tolerance is marked ``held`` and keeps its position (its
-    recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
-    scaled down to it. Writes ``new_positions`` and ``force`` (both ``(R, 2)``).
-    """
+    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
     dt = params[8]
     tol = params[2]
-    for i in range(positions.shape[0]):
+    for i in range(trajectory.shape[1]):
+        qx = trajectory[k, i, 0]
+        qy = trajectory[k, i, 1]
         if target[i] < 0 and not held[i]:
-            gx = params[0] - positions[i, 0]
-            gy = params[1] - positions[i, 1]
+            gx = params[0] - qx
+            gy = params[1] - qy
             if math.sqrt(gx * gx + gy * gy) <= tol:
                 held[i] = True
         if held[i]:
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
-            new_positions[i, 0] = positions[i, 0]
-            new_positions[i, 1] = positions[i, 1]
+            force[k, i, 0] = 0.0
+            force[k, i, 1] = 0.0
+            trajectory[k + 1, i, 0] = qx
+            trajectory[k + 1, i, 1] = qy
             continue
-        fx, fy = robot_force(i, positions, target, k_a, min_distance, obstacles, radius, params)
-        force[i, 0] = fx
-        force[i, 1] = fy
+        fx, fy = _force_on(i, k, trajectory, target, k_a, min_distance, work, cells, grid, params)
+        force[k, i, 0] = fx
+        force[k, i, 1] = fy
         sx = dt * fx
         sy = dt * fy
         lim = max_step[i]
@@ -190,42 +417,132 @@ def step(
             if n > lim:
                 sx = sx * (lim / n)
                 sy = sy * (lim / n)
-        new_positions[i, 0] = positions[i, 0] + sx
-        new_positions[i, 1] = positions[i, 1] + sy
+        trajectory[k + 1, i, 0] = qx + sx
+        trajectory[k + 1, i, 1] = qy + sy
+
+
+@_loop_jit
+def _steps(
+    k0: int,
+    k1: int,
+    trajectory: NDArray[np.floating],
+    force: NDArray[np.floating],
+    held: NDArray[np.bool_],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
+) -> None:
+    # Iterations k0 .. k1 - 1: the time loop shared by run and step.
+    for k in range(k0, k1):
+        _advance(
+            k,
+            trajectory,
+            force,
+            held,
+            target,
+            k_a,
+            min_distance,
+            max_step,
+            work,
+            cells,
+            grid,
+            params,
+        )
+
+
+@_jit
+def robot_force(
+    i: int,
+    positions: NDArray[np.floating],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    params: NDArray[np.floating],
+) -> tuple[float, float]:
+    """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
+
+    The leader (``target[i] < 0``) is attracted to the goal and repelled by every obstacle
+    and by every other robot (a moving obstacle of radius 0); a follower is attracted to the
+    robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
+    only. Compiled; the same code as inside :func:`run` (which builds the obstacle layout
+    once per run instead of once per call).
+    """
+    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    snapshot = positions.copy().reshape((1, positions.shape[0], 2))
+    return _force_on(i, 0, snapshot, target, k_a, min_distance, work, cells, grid, params)
+
+
+@_jit
+def step(
+    positions: NDArray[np.floating],
+    held: NDArray[np.bool_],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    params: NDArray[np.floating],
+    new_positions: NDArray[np.floating],
+    force: NDArray[np.floating],
+) -> None:
+    """One synchronous Euler step: every robot sees the same snapshot ``positions``.
+
+    A leader within the goal tolerance is marked ``held`` and keeps its position (its
+    recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
+    scaled down to it. Writes ``new_positions`` and ``force`` (both ``(R, 2)``). The same
+    code as one iteration of :func:`run`.
+    """
+    n_robots = positions.shape[0]
+    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
+    pair[0] = positions
+    out = np.empty((1, n_robots, 2), dtype=force.dtype)
+    _steps(0, 1, pair, out, held, target, k_a, min_distance, max_step, work, cells, grid, params)
+    new_positions[:] = pair[1]
+    force[:] = out[0]
 
 
 @_jit
 def run(
-    start: NDArray[np.float64],
+    start: NDArray[np.floating],
     target: NDArray[np.int64],
-    k_a: NDArray[np.float64],
-    min_distance: NDArray[np.float64],
-    max_step: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-    trajectory: NDArray[np.float64],
-    force: NDArray[np.float64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    params: NDArray[np.floating],
+    trajectory: NDArray[np.floating],
+    force: NDArray[np.floating],
 ) -> None:
     """Run ``force.shape[0]`` iterations from ``start``; fill ``trajectory`` and ``force``.
 
     ``trajectory[0]`` is ``start``; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
     (up to holding at the goal and the speed limit).
     """
-    n_robots = start.shape[0]
-    held = np.zeros(n_robots, dtype=np.bool_)
+    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    held = np.zeros(start.shape[0], dtype=np.bool_)
     trajectory[0] = start
-    for k in range(force.shape[0]):
-        step(
-            trajectory[k],
-            held,
-            target,
-            k_a,
-            min_distance,
-            max_step,
-            obstacles,
-            radius,
-            params,
-            trajectory[k + 1],
-            force[k],
-        )
+    _steps(
+        0,
+        force.shape[0],
+        trajectory,
+        force,
+        held,
+        target,
+        k_a,
+        min_distance,
+        max_step,
+        work,
+        cells,
+        grid,
+        params,
+    )

@@ -22,8 +22,10 @@ Conventions (see the interpretation of the paper, section 1):
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
+import numba.extending
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -50,6 +52,54 @@ _jit = numba.njit(cache=True, inline="always", nogil=True)
 #: laws branch-free (so the compiler may vectorise them and never evaluates ``0 / 0``), and is
 #: bit-identical to dividing by the norm whenever the norm is a normal number.
 _TINY = 2.2250738585072014e-308
+#: Smallest normal float32, the same role in single precision.
+_TINY32 = 1.1754943508222875e-38
+
+
+def _lit(value: float, like: float) -> float:
+    """``value`` in the floating type of ``like`` (compiled: float32 stays float32).
+
+    The laws are written once for both precisions: a bare literal such as ``0.0`` is a
+    float64 in compiled code and would silently promote a float32 computation to float64.
+    In plain Python (the laws' ``.py_func``) this is the identity.
+    """
+    return value
+
+
+def _tiny(like: float) -> float:
+    """Smallest normal number of the floating type of ``like``."""
+    return _TINY
+
+
+@numba.extending.overload(_lit, inline="always")
+def _lit_overload(value: Any, like: Any) -> Any:
+    # The implementations carry the same annotations as the typing signature (numba checks).
+    if isinstance(like, numba.types.Float) and like.bitwidth == 32:
+
+        def lit32(value: Any, like: Any) -> Any:
+            return np.float32(value)
+
+        return lit32
+
+    def lit64(value: Any, like: Any) -> Any:
+        return np.float64(value)
+
+    return lit64
+
+
+@numba.extending.overload(_tiny, inline="always")
+def _tiny_overload(like: Any) -> Any:
+    if isinstance(like, numba.types.Float) and like.bitwidth == 32:
+
+        def tiny32(like: Any) -> Any:
+            return np.float32(_TINY32)
+
+        return tiny32
+
+    def tiny64(like: Any) -> Any:
+        return _TINY
+
+    return tiny64
 
 
 # --------------------------------------------------------------------------------------------
@@ -57,7 +107,7 @@ _TINY = 2.2250738585072014e-308
 # --------------------------------------------------------------------------------------------
 @_jit
 def _unit_xy(vx: float, vy: float) -> tuple[float, float]:
-    n = max(math.sqrt(vx * vx + vy * vy), _TINY)
+    n = max(math.sqrt(vx * vx + vy * vy), _tiny(vx))
     return vx / n, vy / n
 
 
@@ -74,29 +124,43 @@ def _follower_attraction_xy(
 ) -> tuple[float, float]:
     # eqs (2), (3), (5): F_a2 = k_a2 * unit(q_l - q_f) if l >= l_s else 0
     dist = math.sqrt(dx * dx + dy * dy)
-    gain = k_a if dist >= min_distance else 0.0
-    n = max(dist, _TINY)
+    gain = k_a if dist >= min_distance else _lit(0.0, k_a)
+    n = max(dist, _tiny(dx))
     return gain * (dx / n), gain * (dy / n)
+
+
+@_jit
+def _repulsion_per_distance(
+    d: float,
+    c: float,
+    k_r: float,
+    safety_distance: float,
+    epsilon: float,
+    influence_radius: float,
+) -> float:
+    # eq (7) magnitude over c: k_r / ((d - d_s + eps)^2 * c), the gap clamped at 0 inside d_s,
+    # zero beyond the influence radius. Selects, not branches, so that the compiled obstacle
+    # loop vectorises; one division (not two) because the divider bounds its throughput.
+    zero = _lit(0.0, d)
+    gap = d - safety_distance
+    gap = zero if gap < zero else gap
+    s = gap + epsilon
+    m = k_r / (s * s * c)
+    return zero if d > influence_radius else m
 
 
 @_jit
 def _repulsion_magnitude(
     d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
 ) -> float:
-    # eq (7) magnitude k_r / (d - d_s + eps)^2, clamped inside d_s, zero beyond the influence
-    if d > influence_radius:
-        return 0.0
-    gap = d - safety_distance
-    if gap < 0.0:
-        gap = 0.0
-    s = gap + epsilon
-    return float(k_r / (s * s))
+    # eq (7) magnitude k_r / (d - d_s + eps)^2 (the law above with c = 1, exactly)
+    return _repulsion_per_distance(d, _lit(1.0, d), k_r, safety_distance, epsilon, influence_radius)
 
 
 @_jit
 def _perpendicular_xy(ux: float, uy: float, side: int) -> tuple[float, float]:
     # eq (10): right d_p = (-d_o.y, d_o.x); left d_p = (d_o.y, -d_o.x); classic: 0
-    s = float(side)
+    s = _lit(side, ux)
     return -s * uy, s * ux
 
 
@@ -112,12 +176,17 @@ def _obstacle_force_xy(
     side: int,
 ) -> tuple[float, float]:
     # eqs (6), (7), (10), (11): F_r + F_p for the vector (rx, ry) = q_r - q_o.
+    # F_r + F_p = |F_r| * (d_o + d_p) with d_o = (rx, ry) / c, so one gain g = |F_r| / c
+    # multiplies (rx, ry) + d_p(rx, ry). At c == 0 the direction is unit(0) = 0: no force.
     c = math.sqrt(rx * rx + ry * ry)
-    m = _repulsion_magnitude(c - radius, k_r, safety_distance, epsilon, influence_radius)
-    m = m / max(c, _TINY)
-    # F_r + F_p = m * ((rx, ry) + d_p(rx, ry))
+    zero = _lit(0.0, c)
+    inside = c > zero
+    g = _repulsion_per_distance(
+        c - radius, c if inside else _lit(1.0, c), k_r, safety_distance, epsilon, influence_radius
+    )
+    g = g if inside else zero
     px, py = _perpendicular_xy(rx, ry, side)
-    return m * (rx + px), m * (ry + py)
+    return g * (rx + px), g * (ry + py)
 
 
 # --------------------------------------------------------------------------------------------
