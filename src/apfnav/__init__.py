@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
+from apfnav.batch import BatchResult, ScenarioBatch, simulate_batch
 from apfnav.registry import BUILTIN, builtin
 from apfnav.result import Result, RobotResult
 from apfnav.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
@@ -21,13 +22,16 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
 
 __all__ = [
     "BUILTIN",
+    "BatchResult",
     "Result",
     "RobotResult",
     "Scenario",
+    "ScenarioBatch",
     "ScenarioError",
     "__version__",
     "builtin",
     "load_scenario",
     "parse_scenario",
     "simulate",
+    "simulate_batch",
 ]

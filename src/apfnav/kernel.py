@@ -211,13 +211,13 @@ def obstacle_layout(
     h = y1 - y0
     size = max(reach, math.sqrt(w * h / n), max(w, h) / n)
     inv = 1.0 / size if size > 0.0 else 0.0
-    nx = int(math.floor(w * inv)) + 1
-    ny = int(math.floor(h * inv)) + 1
+    nx = int(np.floor(w * inv)) + 1
+    ny = int(np.floor(h * inv)) + 1
     cell = np.empty(n, dtype=np.int64)
     cells = np.zeros(nx * ny + 1, dtype=np.int64)
     for m in range(n):
-        ix = min(int(math.floor((float(obstacles[m, 0]) - x0) * inv)), nx - 1)
-        iy = min(int(math.floor((float(obstacles[m, 1]) - y0) * inv)), ny - 1)
+        ix = min(int(np.floor((float(obstacles[m, 0]) - x0) * inv)), nx - 1)
+        iy = min(int(np.floor((float(obstacles[m, 1]) - y0) * inv)), ny - 1)
         cell[m] = iy * nx + ix
         cells[cell[m] + 1] += 1
     for c in range(nx * ny):
@@ -243,8 +243,8 @@ def _cell_range(q: float, origin: float, inv: float, reach: float, n: int) -> tu
     # coordinate is within `reach` of q. The slack covers the rounding of this computation
     # and of the law's own distance, so that no acting obstacle is ever left out.
     slack = 1e-5 * (abs(q) + abs(origin) + reach)
-    lo = math.floor((q - reach - slack - origin) * inv)
-    hi = math.floor((q + reach + slack - origin) * inv)
+    lo = np.floor((q - reach - slack - origin) * inv)
+    hi = np.floor((q + reach + slack - origin) * inv)
     if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN or inf: every cell, as all pairs
         return 0, n - 1
     return int(max(lo, 0.0)), int(min(hi, n - 1.0))

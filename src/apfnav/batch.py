@@ -1,0 +1,466 @@
+"""The batch engine: thousands of scenarios in one call, in parallel over scenarios.
+
+Each scenario is run by :func:`apfnav.kernel.run` and measured by
+:func:`apfnav.metrics.compute`, the very functions :func:`apfnav.simulate` calls, on slices
+of packed arrays (:class:`~apfnav.packing.ScenarioBatch`) that hold exactly that scenario's
+robots and obstacles. A scenario's result therefore equals running it alone, bit for bit.
+The scenarios are spread over the threads with ``numba.prange``; a thread reuses one scratch
+trajectory for every scenario it runs when the full trajectories are not kept, so memory does
+not grow with what nobody asked for.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numba
+import numba.extending
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav import kernel, metrics
+from apfnav.atomic import atomic_path
+from apfnav.packing import ScenarioBatch
+from apfnav.result import Result
+from apfnav.scenario import Scenario
+from apfnav.simulate import STALL_THRESHOLD, STALL_WINDOW
+
+__all__ = ["BatchResult", "ScenarioBatch", "parse_record", "simulate_batch"]
+
+Dtype = Literal["float64", "float32"]
+_DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
+_FULL, _EVERY, _METRICS = 0, 1, 2
+#: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
+_SUB_CHUNK = 32
+
+
+def parse_record(record: str) -> tuple[int, int]:
+    """Parse a record option: ``"full"``, ``"every:k"`` or ``"metrics"``.
+
+    Parameters
+    ----------
+    record : str
+        ``"full"`` keeps every position and force; ``"every:k"`` keeps positions and forces
+        ``0, k, 2k, ...``; ``"metrics"`` keeps the metrics only.
+
+    Returns
+    -------
+    tuple of int
+        ``(mode, stride)``: mode 0 full, 1 every k-th, 2 metrics only.
+
+    Examples
+    --------
+    >>> parse_record("full"), parse_record("every:10"), parse_record("metrics")
+    ((0, 1), (1, 10), (2, 0))
+    """
+    if record == "full":
+        return _FULL, 1
+    if record == "metrics":
+        return _METRICS, 0
+    head, _, tail = record.partition(":")
+    if head == "every" and tail.isdigit() and int(tail) >= 1:
+        return _EVERY, int(tail)
+    raise ValueError(f"record must be 'full', 'metrics' or 'every:K' with K >= 1, not {record!r}")
+
+
+def _kept(n: NDArray[np.int64], stride: int) -> NDArray[np.int64]:
+    # rows 0, stride, 2 stride, ... < n
+    return np.asarray((n + stride - 1) // stride, dtype=np.int64)
+
+
+def _as_float64(trajectory: NDArray[Any], scratch: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The trajectory in float64: itself, or (float32) its exact copy in ``scratch``."""
+    return np.asarray(trajectory, dtype=np.float64)
+
+
+@numba.extending.overload(_as_float64, inline="always")
+def _as_float64_overload(trajectory: Any, scratch: Any) -> Any:
+    if trajectory.dtype == numba.types.float64:
+
+        def same(trajectory: Any, scratch: Any) -> Any:
+            return trajectory
+
+        return same
+
+    def upcast(trajectory: Any, scratch: Any) -> Any:
+        out = scratch[: trajectory.size].reshape(trajectory.shape)
+        for k in range(trajectory.shape[0]):
+            for r in range(trajectory.shape[1]):
+                out[k, r, 0] = trajectory[k, r, 0]
+                out[k, r, 1] = trajectory[k, r, 1]
+        return out
+
+    return upcast
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _run_batch(
+    b0: int,
+    b1: int,
+    start: NDArray[np.floating],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    robot_off: NDArray[np.int64],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    obstacle_off: NDArray[np.int64],
+    params: NDArray[np.floating],
+    iterations: NDArray[np.int64],
+    min_distance64: NDArray[np.float64],
+    obstacles64: NDArray[np.float64],
+    radius64: NDArray[np.float64],
+    params64: NDArray[np.float64],
+    mode: int,
+    stride: int,
+    traj_out: NDArray[np.floating],
+    traj_off: NDArray[np.int64],
+    force_out: NDArray[np.floating],
+    force_off: NDArray[np.int64],
+    stall_window: int,
+    stall_threshold: float,
+    table: NDArray[np.float64],
+) -> None:
+    n_sub = (b1 - b0 + _SUB_CHUNK - 1) // _SUB_CHUNK
+    for c in numba.prange(n_sub):
+        lo = b0 + c * _SUB_CHUNK
+        hi = min(lo + _SUB_CHUNK, b1)
+        # one scratch trajectory and force buffer per thread's share, sized for its largest
+        need = 0
+        for b in range(lo, hi):
+            need = max(need, (iterations[b] + 1) * (robot_off[b + 1] - robot_off[b]) * 2)
+        scratch_t = np.empty(need if mode != _FULL else 0, dtype=start.dtype)
+        scratch_f = np.empty(need if mode != _FULL else 0, dtype=start.dtype)
+        scratch_64 = np.empty(need if start.itemsize == 4 else 0, dtype=np.float64)
+        for b in range(lo, hi):
+            r0 = robot_off[b]
+            r1 = robot_off[b + 1]
+            o0 = obstacle_off[b]
+            o1 = obstacle_off[b + 1]
+            n = iterations[b]
+            n_r = r1 - r0
+            size_t = (n + 1) * n_r * 2
+            size_f = n * n_r * 2
+            if mode == _FULL:
+                trajectory = traj_out[traj_off[b] : traj_off[b] + size_t].reshape((n + 1, n_r, 2))
+                force = force_out[force_off[b] : force_off[b] + size_f].reshape((n, n_r, 2))
+            else:
+                trajectory = scratch_t[:size_t].reshape((n + 1, n_r, 2))
+                force = scratch_f[:size_f].reshape((n, n_r, 2))
+            kernel.run(
+                start[r0:r1],
+                target[r0:r1],
+                k_a[r0:r1],
+                min_distance[r0:r1],
+                max_step[r0:r1],
+                obstacles[o0:o1],
+                radius[o0:o1],
+                params[b],
+                trajectory,
+                force,
+            )
+            if mode == _EVERY:
+                t_at = traj_off[b]
+                for k in range(0, n + 1, stride):
+                    for r in range(n_r):
+                        traj_out[t_at] = trajectory[k, r, 0]
+                        traj_out[t_at + 1] = trajectory[k, r, 1]
+                        t_at += 2
+                f_at = force_off[b]
+                for k in range(0, n, stride):
+                    for r in range(n_r):
+                        force_out[f_at] = force[k, r, 0]
+                        force_out[f_at + 1] = force[k, r, 1]
+                        f_at += 2
+            metrics.compute(
+                _as_float64(trajectory, scratch_64),
+                target[r0:r1],
+                min_distance64[r0:r1],
+                obstacles64[o0:o1],
+                radius64[o0:o1],
+                params64[b],
+                stall_window,
+                stall_threshold,
+                table[r0:r1],
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """What :func:`simulate_batch` produced, for ``B`` scenarios.
+
+    Attributes
+    ----------
+    batch : ScenarioBatch
+        The packed input.
+    record : str
+        The record option used.
+    dtype : {"float64", "float32"}
+        Precision of the run.
+    metrics : ndarray, shape (sum R_b, len(METRIC_NAMES))
+        Metrics of every robot (rows as in ``batch``), see :func:`apfnav.metrics.compute`.
+    trajectories, forces : ndarray or None
+        Flat buffers of the kept positions and forces (``None`` with ``record="metrics"``);
+        read them with :meth:`trajectory` and :meth:`force`.
+    """
+
+    batch: ScenarioBatch
+    record: str
+    dtype: Dtype
+    metrics: NDArray[np.float64]
+    trajectories: NDArray[np.floating[Any]] | None
+    forces: NDArray[np.floating[Any]] | None
+    _traj_off: NDArray[np.int64]
+    _force_off: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return len(self.batch)
+
+    def _rows(self, b: int, what: str) -> tuple[int, int]:
+        if not 0 <= b < len(self):
+            raise IndexError(f"scenario index {b} out of range for a batch of {len(self)}")
+        mode, stride = parse_record(self.record)
+        if mode == _METRICS:
+            raise ValueError(f"record='metrics' keeps no {what}; use record='full' or 'every:K'")
+        n = int(self.batch.iterations[b]) + (1 if what == "trajectory" else 0)
+        return (n + stride - 1) // stride, int(self.batch.n_robots[b])
+
+    def trajectory(self, b: int) -> NDArray[np.floating[Any]]:
+        """Kept positions of scenario ``b``, shape ``(rows, R_b, 2)`` (rows ``0, k, 2k...``)."""
+        rows, n_r = self._rows(b, "trajectory")
+        assert self.trajectories is not None
+        at = int(self._traj_off[b])
+        return self.trajectories[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
+
+    def force(self, b: int) -> NDArray[np.floating[Any]]:
+        """Kept forces of scenario ``b``, shape ``(rows, R_b, 2)``."""
+        rows, n_r = self._rows(b, "force")
+        assert self.forces is not None
+        at = int(self._force_off[b])
+        return self.forces[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
+
+    def metrics_of(self, b: int) -> NDArray[np.float64]:
+        """Metrics table of scenario ``b``, shape ``(R_b, len(METRIC_NAMES))``."""
+        off = self.batch.robot_offsets
+        return self.metrics[off[b] : off[b + 1]]
+
+    def result(self, b: int) -> Result:
+        """Scenario ``b`` as a :class:`~apfnav.Result`, the same as :func:`apfnav.simulate`.
+
+        Needs ``record="full"`` and a batch built from scenarios.
+        """
+        if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
+            raise ValueError("result() needs record='full' and a batch built from scenarios")
+        return Result(
+            scenario=self.batch.scenarios[b],
+            trajectory=self.trajectory(b),
+            force=self.force(b),
+            metrics=self.metrics_of(b),
+        )
+
+    def summary(self, b: int) -> dict[str, Any]:
+        """JSON-ready record of scenario ``b``: the result contract, trajectories as kept.
+
+        With ``record="full"`` this is :meth:`apfnav.Result.to_dict`; otherwise the same
+        fields with the kept rows (``trajectory_stride``) or without trajectories.
+        """
+        if self.batch.scenarios is None:
+            raise ValueError("summary() needs a batch built from scenarios")
+        mode, stride = parse_record(self.record)
+        if mode == _FULL:
+            return self.result(b).to_dict() | {"dtype": self.dtype}
+        scenario = self.batch.scenarios[b]
+        n_r = int(self.batch.n_robots[b])
+        kept = (
+            self.trajectory(b)
+            if mode == _EVERY
+            else np.empty((0, n_r, 2), dtype=_DTYPES[self.dtype])
+        )
+        # Result derives each robot's status from the metrics table alone
+        partial = Result(
+            scenario=scenario,
+            trajectory=kept,
+            force=np.empty((0, n_r, 2)),
+            metrics=self.metrics_of(b),
+        )
+        out = partial.to_dict()
+        out.pop("leader_follower_distance", None)
+        out["iterations"] = int(self.batch.iterations[b])
+        out["record"] = self.record
+        out["dtype"] = self.dtype
+        for robot in out["robots"]:
+            if mode == _METRICS:
+                robot.pop("trajectory", None)
+        if mode == _EVERY:
+            out["trajectory_stride"] = stride
+        return out
+
+    def summaries(self) -> Iterator[dict[str, Any]]:
+        """:meth:`summary` of every scenario, in order."""
+        for b in range(len(self)):
+            yield self.summary(b)
+
+    def save_jsonl(self, path: str | Path) -> Path:
+        """Write one JSON line per scenario (:meth:`summary`) atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file; untouched if anything fails.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+            for record in self.summaries():
+                fh.write(json.dumps(record, allow_nan=False) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        return Path(path)
+
+
+def simulate_batch(
+    scenarios: Sequence[Scenario] | ScenarioBatch,
+    *,
+    record: str = "full",
+    dtype: Dtype = "float64",
+    method: Literal["classic", "perpendicular"] | None = None,
+    side: Literal["right", "left"] | None = None,
+    iterations: int | None = None,
+    stall_window: int = STALL_WINDOW,
+    stall_threshold: float = STALL_THRESHOLD,
+    threads: int | None = None,
+    progress: Callable[[int], None] | None = None,
+    chunk: int = 8192,
+) -> BatchResult:
+    """Simulate many scenarios in one call, in parallel over scenarios.
+
+    Each scenario is run by the same compiled loop and metrics as :func:`apfnav.simulate`,
+    so with ``dtype="float64"`` its trajectory, forces and metrics equal a single run's,
+    bit for bit.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario, or ScenarioBatch
+        The scenarios (any sizes, methods and sides), or a packed batch (for example from
+        :meth:`ScenarioBatch.from_arrays`).
+    record : {"full", "every:K", "metrics"}, optional
+        What to keep besides the metrics: every position and force (default), every K-th
+        (``0, K, 2K, ...``), or nothing. The metrics are always computed from the full
+        trajectory, so they are the same for every record option.
+    dtype : {"float64", "float32"}, optional
+        Precision of the simulation. float32 is faster for many obstacles; its deviation
+        from float64 is documented in the README's Performance section. Metrics are then
+        evaluated in float64 on the float32 trajectory.
+    method, side, iterations : optional
+        Override every scenario's method, side or number of iterations (sequences of
+        scenarios only).
+    stall_window, stall_threshold : optional
+        As in :func:`apfnav.simulate`.
+    threads : int, optional
+        Number of threads (default: Numba's, normally every core).
+    progress : callable, optional
+        Called with the number of scenarios finished after each chunk.
+    chunk : int, optional
+        Scenarios per compiled call (between two progress reports). Default 8192.
+
+    Returns
+    -------
+    BatchResult
+        Metrics for every robot, and the trajectories kept.
+
+    Examples
+    --------
+    >>> from apfnav import builtin, simulate
+    >>> out = simulate_batch([builtin("paper-1"), builtin("paper-2")], record="metrics")
+    >>> [out.summary(b)["status"] for b in range(len(out))]
+    ['reached', 'reached']
+    """
+    mode, stride = parse_record(record)
+    if dtype not in _DTYPES:
+        raise ValueError(f"dtype must be 'float64' or 'float32', not {dtype!r}")
+    if isinstance(scenarios, ScenarioBatch):
+        if method is not None or side is not None or iterations is not None:
+            raise ValueError("method, side and iterations override scenarios, not a packed batch")
+        batch = scenarios
+    else:
+        batch = ScenarioBatch.from_scenarios(
+            scenarios, method=method, side=side, iterations=iterations
+        )
+    if chunk < 1:
+        raise ValueError("chunk must be at least 1")
+    real = _DTYPES[dtype]
+    n_r = batch.n_robots
+    n = batch.iterations
+    if mode == _METRICS:
+        t_len = np.zeros(len(batch), dtype=np.int64)
+        f_len = t_len
+    else:
+        t_len = _kept(n + 1, stride) * n_r * 2
+        f_len = _kept(n, stride) * n_r * 2
+    t_off = np.concatenate([[0], np.cumsum(t_len)]).astype(np.int64)
+    f_off = np.concatenate([[0], np.cumsum(f_len)]).astype(np.int64)
+    traj_out = np.empty(int(t_off[-1]), dtype=real)
+    force_out = np.empty(int(f_off[-1]), dtype=real)
+    table = np.empty((batch.start.shape[0], len(metrics.METRIC_NAMES)), dtype=np.float64)
+
+    def cast(a: NDArray[Any]) -> NDArray[Any]:
+        return np.ascontiguousarray(a, dtype=real)
+
+    args = (
+        cast(batch.start),
+        batch.target,
+        cast(batch.k_a),
+        cast(batch.min_distance),
+        cast(batch.max_step),
+        batch.robot_offsets,
+        cast(batch.obstacles),
+        cast(batch.radius),
+        batch.obstacle_offsets,
+        cast(batch.params),
+        batch.iterations,
+        batch.min_distance,
+        batch.obstacles,
+        batch.radius,
+        batch.params,
+        mode,
+        max(stride, 1),
+        traj_out,
+        t_off,
+        force_out,
+        f_off,
+        int(stall_window),
+        float(stall_threshold),
+        table,
+    )
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    old_chunksize = numba.set_parallel_chunksize(1)  # hand out sub-chunks dynamically
+    try:
+        for b0 in range(0, len(batch), chunk):
+            b1 = min(b0 + chunk, len(batch))
+            _run_batch(b0, b1, *args)
+            if progress is not None:
+                progress(b1 - b0)
+    finally:
+        numba.set_parallel_chunksize(old_chunksize)
+        numba.set_num_threads(previous)
+    return BatchResult(
+        batch=batch,
+        record=record,
+        dtype=dtype,
+        metrics=table,
+        trajectories=None if mode == _METRICS else traj_out,
+        forces=None if mode == _METRICS else force_out,
+        _traj_off=t_off,
+        _force_off=f_off,
+    )
