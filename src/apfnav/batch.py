@@ -125,6 +125,7 @@ def _run_batch(
     force_off: NDArray[np.int64],
     stall_window: int,
     stall_threshold: float,
+    with_metrics: bool,
     table: NDArray[np.float64],
 ) -> None:
     n_sub = (b1 - b0 + _SUB_CHUNK - 1) // _SUB_CHUNK
@@ -178,6 +179,8 @@ def _run_batch(
                         force_out[f_at] = force[k, r, 0]
                         force_out[f_at + 1] = force[k, r, 1]
                         f_at += 2
+            if not with_metrics:
+                continue
             metrics.compute(
                 _as_float64(trajectory, scratch_64),
                 target[r0:r1],
@@ -340,6 +343,7 @@ def simulate_batch(
     threads: int | None = None,
     progress: Callable[[int], None] | None = None,
     chunk: int = 8192,
+    with_metrics: bool = True,
 ) -> BatchResult:
     """Simulate many scenarios in one call, in parallel over scenarios.
 
@@ -371,6 +375,9 @@ def simulate_batch(
         Called with the number of scenarios finished after each chunk.
     chunk : int, optional
         Scenarios per compiled call (between two progress reports). Default 8192.
+    with_metrics : bool, optional
+        Compute the metrics (default). ``False`` leaves the metrics table NaN and costs
+        only the simulation (the benchmark uses it to time the two apart).
 
     Returns
     -------
@@ -410,7 +417,7 @@ def simulate_batch(
     f_off = np.concatenate([[0], np.cumsum(f_len)]).astype(np.int64)
     traj_out = np.empty(int(t_off[-1]), dtype=real)
     force_out = np.empty(int(f_off[-1]), dtype=real)
-    table = np.empty((batch.start.shape[0], len(metrics.METRIC_NAMES)), dtype=np.float64)
+    table = np.full((batch.start.shape[0], len(metrics.METRIC_NAMES)), np.nan)
 
     def cast(a: NDArray[Any]) -> NDArray[Any]:
         return np.ascontiguousarray(a, dtype=real)
@@ -439,6 +446,7 @@ def simulate_batch(
         f_off,
         int(stall_window),
         float(stall_threshold),
+        bool(with_metrics),
         table,
     )
     previous = numba.get_num_threads()

@@ -159,6 +159,96 @@ def reproduce_cmd(out_dir: str) -> None:
         raise click.exceptions.Exit(1)
 
 
+_SCENARIO_SUFFIXES = (".toml", ".yaml", ".yml", ".json")
+
+
+def _expand_scenario_args(args: Sequence[str]) -> list[str]:
+    # files and built-in names as given; a folder: its scenario files; a glob: its matches
+    import glob
+
+    found: list[str] = []
+    for arg in args:
+        if Path(arg).is_dir():
+            found += sorted(
+                str(p) for p in Path(arg).iterdir() if p.suffix.lower() in _SCENARIO_SUFFIXES
+            )
+        elif glob.has_magic(arg) and not Path(arg).exists():
+            matches = sorted(glob.glob(arg))
+            if not matches:
+                raise InputError(f"{arg}: no scenario file matches")
+            found += matches
+        else:
+            found.append(arg)
+    return found
+
+
+@cli.command("batch")
+@click.argument("scenarios", nargs=-1, required=True)
+@click.option(
+    "--out",
+    "out_path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="Write one JSON line per scenario to this file.",
+)
+@click.option(
+    "--record",
+    default="metrics",
+    show_default=True,
+    help="What to keep per scenario: metrics, full, or every:K (every K-th position).",
+)
+@click.option(
+    "--dtype",
+    type=click.Choice(["float64", "float32"]),
+    default="float64",
+    show_default=True,
+    help="Precision of the simulation.",
+)
+@click.option("--method", type=click.Choice(["classic", "perpendicular"]), default=None)
+@click.option("--side", type=click.Choice(["right", "left"]), default=None)
+@click.option("--iterations", type=click.IntRange(min=1), default=None)
+def batch_cmd(
+    scenarios: tuple[str, ...],
+    out_path: str,
+    record: str,
+    dtype: str,
+    method: str | None,
+    side: str | None,
+    iterations: int | None,
+) -> None:
+    """Simulate many SCENARIOS (files, globs, folders or built-in names) in parallel."""
+    from tqdm import tqdm
+
+    from apfnav.batch import parse_record, simulate_batch
+
+    try:
+        parse_record(record)
+        loaded = [resolve_scenario(arg) for arg in _expand_scenario_args(scenarios)]
+    except (ScenarioError, ValueError) as err:
+        raise InputError(str(err)) from None
+    if not loaded:
+        raise InputError("no scenario given (the folders hold no scenario files)")
+    with tqdm(
+        total=len(loaded), unit="scenario", file=sys.stderr, disable=not sys.stderr.isatty()
+    ) as bar:
+        result = simulate_batch(
+            loaded,
+            record=record,
+            dtype=dtype,  # type: ignore[arg-type]
+            method=method,  # type: ignore[arg-type]
+            side=side,  # type: ignore[arg-type]
+            iterations=iterations,
+            progress=bar.update,
+        )
+    result.save_jsonl(out_path)
+    counts: dict[str, int] = {}
+    for b in range(len(result)):
+        status = result.summary(b)["status"]
+        counts[status] = counts.get(status, 0) + 1
+    summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+    click.echo(f"{len(result)} scenarios -> {out_path}: {summary}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit code.
 
