@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -232,3 +234,48 @@ def test_cli_batch_bad_input_writes_nothing(
     assert "no scenario" in capsys.readouterr().err
     assert main(["batch", str(good), "--out", str(out), "--record", "every:x"]) == 2
     assert not out.exists()
+
+
+def _baselines() -> ModuleType:
+    # benchmarks/ is not installed; load its baselines by path
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "baselines.py"
+    spec = importlib.util.spec_from_file_location("apfnav_bench_baselines", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", ["numpy_run", "python_run"])
+def test_benchmark_baselines_give_apfnav_trajectories(name: str) -> None:
+    # The benchmark compares apfnav with these; they must compute the same motion (to 1e-12
+    # of the path's scale: only the summation order differs).
+    baselines = _baselines()
+    run = getattr(baselines, name)
+    rng = np.random.default_rng(21)
+    cases = [
+        ScenarioBatch.from_scenarios([s.with_overrides(method=m)])
+        for s in (builtin("paper-1"), builtin("paper-2"))
+        for m in ("classic", "perpendicular")
+    ]
+    cases.append(
+        ScenarioBatch.from_arrays(
+            start=rng.uniform(0.0, 10.0, (6, 3, 2)),
+            goal=[100.0, 100.0],
+            obstacles=rng.uniform(20.0, 80.0, (6, 12, 2)),
+            radius=rng.uniform(0.0, 1.0, (6, 12)),
+            target=[-1, 0, 1],
+            min_distance=2.0,
+            max_step=2.0,
+            safety_distance=0.2,
+            influence_radius=15.0,
+            side=[1.0, -1.0, 0.0, 1.0, -1.0, 0.0],
+            iterations=60,
+        )
+    )
+    for batch in cases:
+        out = simulate_batch(batch)
+        expected = np.stack([out.trajectory(b) for b in range(len(batch))], axis=1)
+        got = run(**baselines.padded(batch))
+        assert got.shape == expected.shape
+        assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max())

@@ -119,7 +119,8 @@ def simulate(
     >>> simulate(builtin("paper-1")).robots[0].reached_at
     64
     """
-    scenario = scenario.with_overrides(method=method, side=side, iterations=iterations)
+    if method is not None or side is not None or iterations is not None:
+        scenario = scenario.with_overrides(method=method, side=side, iterations=iterations)
     a = to_arrays(scenario)
     n_robots = a.start.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)

@@ -1,0 +1,494 @@
+"""``python -m benchmarks.run --out out/bench``: apfnav's performance, and what it is against.
+
+Writes ``perf.md`` (tables), ``perf.json`` (the same numbers) and the plots ``scaling.png``
+(interactions per second and time per step against B, R and M, log-log, with the NumPy and
+plain-Python baselines) and ``grid.png`` (the spatial index against all pairs). Every number
+is the best of several repeats after a warm-up (compilation excluded); every row records the
+seed of its random scenarios. Benchmarks report numbers; nothing here asserts a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+
+from apfnav import __version__, builtin, kernel, simulate, simulate_batch
+from apfnav.packing import ScenarioBatch
+from apfnav.simulate import to_arrays
+from benchmarks.baselines import numpy_run, padded, python_run
+from benchmarks.cases import grid_case, random_case
+
+Row = dict[str, Any]
+
+
+def best_of(fn: Callable[[], Any], repeats: int) -> float:
+    """Least wall time of ``repeats`` calls (after one warm-up call)."""
+    fn()
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def machine() -> dict[str, Any]:
+    """CPU model, core count, threads, versions, load."""
+    model = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": model,
+        "cores": os.cpu_count(),
+        "numba_threads": numba.get_num_threads(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "apfnav": __version__,
+        "load_start": os.getloadavg(),
+    }
+
+
+def rate(interactions: int, seconds: float) -> float:
+    """Interactions per second, in G/s."""
+    return interactions / seconds / 1e9
+
+
+def engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
+    """Best wall time of ``simulate_batch`` on a packed batch (metrics only kept)."""
+    return best_of(lambda: simulate_batch(batch, record="metrics", **kw), repeats)
+
+
+def baseline(run: Callable[..., Any], batch: ScenarioBatch, repeats: int) -> float:
+    """Best wall time of a baseline on a packed batch of one size."""
+    arrays = padded(batch)
+    return best_of(lambda: run(**arrays), repeats)
+
+
+def headline(repeats: int) -> list[Row]:
+    """The two large cases of the issue, float64, with the NumPy baseline and float32."""
+    rows = []
+    for name, (b, r, m), seed in (
+        ("many small", (10_000, 2, 16), 1),
+        ("many obstacles", (100, 10, 1_000), 2),
+    ):
+        batch = random_case(b, r, m, seed=seed)
+        n = batch.interactions
+        sim = engine(batch, repeats, with_metrics=False)
+        full = engine(batch, repeats)
+        single = engine(batch, repeats, with_metrics=False, dtype="float32")
+        base = baseline(numpy_run, batch, max(1, repeats // 2))
+        wide = simulate_batch(batch, record="full")
+        narrow = simulate_batch(batch, record="full", dtype="float32")
+        assert wide.trajectories is not None and narrow.trajectories is not None
+        deviation = float(np.abs(wide.trajectories - narrow.trajectories).max())
+        rows.append(
+            {
+                "case": name,
+                "seed": seed,
+                "B": b,
+                "R": r,
+                "M": m,
+                "N": 100,
+                "interactions": n,
+                "apfnav_s": sim,
+                "apfnav_Gps": rate(n, sim),
+                "with_metrics_Gps": rate(n, full),
+                "numpy_Gps": rate(n, base),
+                "ratio_numpy": base / sim,
+                "float32_Gps": rate(n, single),
+                "float32_speedup": sim / single,
+                "float32_max_dev": deviation,
+            }
+        )
+    return rows
+
+
+def paper_one(repeats: int) -> Row:
+    """Paper scenario 1: the compiled loop against a plain-Python loop over the same laws."""
+    scenario = builtin("paper-1")
+    a = to_arrays(scenario)
+    n = a.iterations
+    trajectory = np.empty((n + 1, 1, 2))
+    force = np.empty((n, 1, 2))
+
+    def loop() -> None:
+        kernel.run(
+            a.start,
+            a.target,
+            a.k_a,
+            a.min_distance,
+            a.max_step,
+            a.obstacles,
+            a.radius,
+            a.params,
+            trajectory,
+            force,
+        )
+
+    t_loop = best_of(loop, repeats * 20)
+    t_simulate = best_of(lambda: simulate(scenario), repeats * 4)
+    packed = ScenarioBatch.from_scenarios([scenario])
+    t_python = baseline(python_run, packed, repeats)
+    return {
+        "case": "paper-1 (1 robot, 3 obstacles, 100 iterations)",
+        "seed": "-",
+        "loop_us_per_step": t_loop / n * 1e6,
+        "simulate_us_per_step": t_simulate / n * 1e6,
+        "python_us_per_step": t_python / n * 1e6,
+        "ratio_loop": t_python / t_loop,
+        "ratio_simulate": t_python / t_simulate,
+    }
+
+
+def sweeps(repeats: int, quick: bool) -> dict[str, list[Row]]:
+    """Interactions per second and time per step against B, R and M."""
+    plans: dict[str, list[tuple[int, int, int]]] = {
+        "B": [(b, 2, 16) for b in (1, 10, 100, 1_000, 10_000, 100_000)],
+        "R": [(100, r, 64) for r in (1, 2, 4, 8, 16, 32)],
+        "M": [(100, 2, m) for m in (1, 4, 16, 64, 256, 1_024, 4_096)],
+    }
+    if quick:
+        plans = {k: v[:3] for k, v in plans.items()}
+    out: dict[str, list[Row]] = {}
+    for axis, plan in plans.items():
+        rows = []
+        for i, (b, r, m) in enumerate(plan):
+            seed = 100 + i
+            batch = random_case(b, r, m, seed=seed)
+            n = batch.interactions
+            row: Row = {"axis": axis, "seed": seed, "B": b, "R": r, "M": m, "N": 100}
+            for label, kw in (("float64", {}), ("float32", {"dtype": "float32"})):
+                t = engine(batch, repeats, with_metrics=False, **kw)
+                row[f"apfnav_{label}_Gps"] = rate(n, t)
+                row[f"apfnav_{label}_us_per_step"] = t / 100 * 1e6
+            # baselines on as many scenarios as keep them within a few seconds
+            b_np = min(b, max(1, 3_000_000 // (r * max(m, 1) * 100)))
+            b_py = min(b, max(1, 40_000 // (r * max(m, 1) * 100)))
+            for label, run, count in (("numpy", numpy_run, b_np), ("python", python_run, b_py)):
+                sub = random_case(count, r, m, seed=seed)
+                t = baseline(run, sub, 1 if label == "python" else max(1, repeats // 2))
+                row[f"{label}_B"] = count
+                row[f"{label}_Gps"] = rate(sub.interactions, t)
+                row[f"{label}_us_per_step"] = t / 100 * 1e6 * (b / count)  # for all B
+            rows.append(row)
+        out[axis] = rows
+    return out
+
+
+def spatial_index(repeats: int, quick: bool) -> list[Row]:
+    """Grid against all pairs with a finite influence radius, at a fixed obstacle density."""
+    rows = []
+    sizes = (16, 32, 64, 128, 256, 1_024, 4_096, 16_384)
+    for influence in (2.0, 8.0):
+        for i, m in enumerate(sizes[:4] if quick else sizes):
+            seed = 300 + i
+            row: Row = {"influence_radius": influence, "seed": seed, "B": 20, "R": 2, "M": m}
+            for label, index in (("all_pairs", 0), ("grid", 1)):
+                batch = grid_case(20, m, seed=seed, influence_radius=influence, spatial_index=index)
+                t = engine(batch, repeats, with_metrics=False, threads=1)
+                row[f"{label}_us_per_step"] = t / 100 * 1e6
+            row["speedup"] = row["all_pairs_us_per_step"] / row["grid_us_per_step"]
+            rows.append(row)
+    return rows
+
+
+def _cli(args: list[str], env: dict[str, str] | None = None) -> tuple[float, str]:
+    t = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "apfnav", *args], capture_output=True, text=True, env=env
+    )
+    return time.perf_counter() - t, done.stderr
+
+
+def startup(repeats: int, cold: bool) -> Row:
+    """``apfnav run paper-1`` in fresh processes (warm cache), the import, and a cold start."""
+    _cli(["run", "paper-1"])  # make sure the cache is warm
+    walls = sorted(_cli(["run", "paper-1"])[0] for _ in range(max(3, repeats)))
+    imports = []
+    for _ in range(3):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import apfnav"], check=True)
+        imports.append(time.perf_counter() - t)
+    row: Row = {
+        "run_paper1_best_s": walls[0],
+        "run_paper1_median_s": walls[len(walls) // 2],
+        "import_best_s": min(imports),
+    }
+    if cold:
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            seconds, err = _cli(["run", "paper-1"], env)
+        row["cold_run_s"] = seconds
+        row["cold_notice"] = "compiling kernels" in err
+    return row
+
+
+def memory(quick: bool) -> list[Row]:
+    """Peak RSS of B = 100,000 paper-sized scenarios per record option, each in its own process."""
+    rows = []
+    plan = [(100_000, "metrics"), (100_000, "every:10"), (100_000, "full")]
+    for b, record in plan[:1] if quick else plan:
+        done = subprocess.run(
+            [sys.executable, "-m", "benchmarks.memory", str(b), record, "7"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    return rows
+
+
+def _table(rows: list[Row], columns: list[tuple[str, str, str]]) -> str:
+    head = "| " + " | ".join(title for _, title, _ in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
+    body = []
+    for row in rows:
+        cells = []
+        for key, _, fmt in columns:
+            v = row.get(key, "")
+            cells.append(format(v, fmt) if isinstance(v, int | float) and fmt else str(v))
+        body.append("| " + " | ".join(cells) + " |")
+    return "\n".join([head, rule, *body])
+
+
+def report(data: dict[str, Any]) -> str:
+    """perf.md from the measured data."""
+    m = data["machine"]
+    lines = [
+        "# apfnav performance",
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores (`os.cpu_count()`), {m['numba_threads']} Numba"
+        f" threads; Python {m['python']}, NumPy {m['numpy']}, Numba {m['numba']}, apfnav"
+        f" {m['apfnav']}. Load average (1, 5, 15 min) at the start"
+        f" {tuple(round(x, 2) for x in m['load_start'])}, at the end"
+        f" {tuple(round(x, 2) for x in m['load_end'])}: on a shared machine the numbers are"
+        " pessimistic. Each figure is the best of several repeats after a warm-up run"
+        " (compilation excluded); one interaction is one robot–obstacle pair in one step.",
+        "",
+        "## Large batches (float64)",
+        "",
+        "`simulation` times the engine alone (`with_metrics=False`); `with metrics` adds"
+        " `metrics.compute` for every robot. The NumPy baseline broadcasts the same step over"
+        " `(B, R, M)` arrays (`benchmarks/baselines.py`, checked against apfnav to 1e-12).",
+        "",
+        _table(
+            data["headline"],
+            [
+                ("case", "case", ""),
+                ("seed", "seed", ""),
+                ("B", "B", ""),
+                ("R", "R", ""),
+                ("M", "M", ""),
+                ("interactions", "interactions", ".3g"),
+                ("apfnav_s", "simulation s", ".3f"),
+                ("apfnav_Gps", "simulation G/s", ".3f"),
+                ("with_metrics_Gps", "with metrics G/s", ".3f"),
+                ("numpy_Gps", "NumPy G/s", ".4f"),
+                ("ratio_numpy", "apfnav / NumPy", ".1f"),
+            ],
+        ),
+        "",
+        "## float32",
+        "",
+        _table(
+            data["headline"],
+            [
+                ("case", "case", ""),
+                ("seed", "seed", ""),
+                ("apfnav_Gps", "float64 G/s", ".3f"),
+                ("float32_Gps", "float32 G/s", ".3f"),
+                ("float32_speedup", "speed-up", ".2f"),
+                ("float32_max_dev", "max trajectory deviation", ".2g"),
+            ],
+        ),
+        "",
+        "## One small scenario: paper scenario 1 against a plain-Python loop",
+        "",
+        "The plain-Python loop calls the `.py_func` of apfnav's own scalar laws (the same"
+        " source). `kernel.run` is one call of the compiled loop from Python; `simulate`"
+        " adds the scenario handling, the metrics and the result object.",
+        "",
+        _table(
+            [data["paper1"]],
+            [
+                ("case", "case", ""),
+                ("loop_us_per_step", "kernel.run µs/step", ".3f"),
+                ("simulate_us_per_step", "simulate µs/step", ".2f"),
+                ("python_us_per_step", "plain Python µs/step", ".2f"),
+                ("ratio_loop", "Python / kernel.run", ".0f"),
+                ("ratio_simulate", "Python / simulate", ".1f"),
+            ],
+        ),
+        "",
+        "## Start-up",
+        "",
+        _table(
+            [data["startup"]],
+            [
+                ("run_paper1_best_s", "`apfnav run paper-1`, fresh process, best s", ".2f"),
+                ("run_paper1_median_s", "median s", ".2f"),
+                ("import_best_s", "`import apfnav` s", ".2f"),
+                ("cold_run_s", "first run, empty cache s", ".1f"),
+                ("cold_notice", "said it was compiling", ""),
+            ],
+        ),
+        "",
+        "## Memory: B = 100,000 paper-sized scenarios (2 robots, 4 obstacles, 100 iterations)",
+        "",
+        _table(
+            data["memory"],
+            [
+                ("B", "B", ""),
+                ("record", "record", ""),
+                ("seed", "seed", ""),
+                ("seconds", "s", ".2f"),
+                ("peak_before_mib", "peak RSS before the batch MiB", ".0f"),
+                ("peak_mib", "peak RSS MiB", ".0f"),
+            ],
+        ),
+        "",
+        "## Spatial index: grid against all pairs (finite influence radius)",
+        "",
+        "Obstacles at a fixed density (0.05 per unit area), so the field grows with M; B = 20"
+        " scenarios of 2 robots, 100 iterations, one thread (the algorithm, not the threading)."
+        " Both give equal trajectories (tested).",
+        "",
+        _table(
+            data["grid"],
+            [
+                ("influence_radius", "influence radius", ""),
+                ("seed", "seed", ""),
+                ("M", "M", ""),
+                ("all_pairs_us_per_step", "all pairs µs/step", ".2f"),
+                ("grid_us_per_step", "grid µs/step", ".2f"),
+                ("speedup", "speed-up", ".2f"),
+            ],
+        ),
+        "",
+        "## Scaling (scaling.png)",
+        "",
+        "Time per step is for the whole batch; the baselines ran on the first `B` scenarios"
+        " shown in their column and are scaled to the batch.",
+    ]
+    for axis, rows in data["sweeps"].items():
+        lines += [
+            "",
+            f"### Against {axis}",
+            "",
+            _table(
+                rows,
+                [
+                    ("seed", "seed", ""),
+                    ("B", "B", ""),
+                    ("R", "R", ""),
+                    ("M", "M", ""),
+                    ("apfnav_float64_Gps", "apfnav G/s", ".3g"),
+                    ("apfnav_float64_us_per_step", "apfnav µs/step", ".3g"),
+                    ("apfnav_float32_Gps", "float32 G/s", ".3g"),
+                    ("numpy_B", "NumPy B", ""),
+                    ("numpy_Gps", "NumPy G/s", ".3g"),
+                    ("python_B", "Python B", ""),
+                    ("python_Gps", "Python G/s", ".3g"),
+                ],
+            ),
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def plots(data: dict[str, Any], out: Path) -> None:
+    """scaling.png and grid.png."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(14, 8), constrained_layout=True)
+    series = (
+        ("apfnav_float64", "apfnav float64", "o-"),
+        ("apfnav_float32", "apfnav float32", "s--"),
+        ("numpy", "NumPy broadcasting", "^-"),
+        ("python", "plain Python", "v-"),
+    )
+    for col, (axis, rows) in enumerate(data["sweeps"].items()):
+        x = [row[axis] for row in rows]
+        for key, label, style in series:
+            axes[0, col].loglog(x, [row[f"{key}_Gps"] for row in rows], style, label=label)
+            axes[1, col].loglog(x, [row[f"{key}_us_per_step"] for row in rows], style)
+        fixed = {"B": "R = 2, M = 16", "R": "B = 100, M = 64", "M": "B = 100, R = 2"}[axis]
+        axes[0, col].set_title(f"against {axis} ({fixed})")
+        axes[1, col].set_xlabel(axis)
+    axes[0, 0].set_ylabel("G interactions / s")
+    axes[1, 0].set_ylabel("time per step, µs (whole batch)")
+    axes[0, 0].legend()
+    fig.savefig(out / "scaling.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+    for influence in sorted({row["influence_radius"] for row in data["grid"]}):
+        rows = [row for row in data["grid"] if row["influence_radius"] == influence]
+        x = [row["M"] for row in rows]
+        ax.loglog(
+            x,
+            [row["all_pairs_us_per_step"] for row in rows],
+            "o-",
+            label=f"all pairs, r={influence}",
+        )
+        ax.loglog(x, [row["grid_us_per_step"] for row in rows], "s--", label=f"grid, r={influence}")
+    ax.set_xlabel("M (obstacles, fixed density)")
+    ax.set_ylabel("time per step, µs (B = 20, one thread)")
+    ax.legend()
+    fig.savefig(out / "grid.png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run every benchmark and write the report."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("out/bench"))
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--quick", action="store_true", help="a smaller, faster run")
+    parser.add_argument("--no-cold", action="store_true", help="skip the empty-cache start")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    data: dict[str, Any] = {"machine": machine()}
+    steps: list[tuple[str, Callable[[], Any]]] = [
+        ("headline", lambda: headline(args.repeats)),
+        ("paper1", lambda: paper_one(args.repeats)),
+        ("grid", lambda: spatial_index(args.repeats, args.quick)),
+        ("sweeps", lambda: sweeps(max(2, args.repeats // 2), args.quick)),
+        ("memory", lambda: memory(args.quick)),
+        ("startup", lambda: startup(args.repeats, not (args.quick or args.no_cold))),
+    ]
+    for name, step in steps:
+        t = time.perf_counter()
+        data[name] = step()
+        print(f"bench: {name} done in {time.perf_counter() - t:.1f} s", file=sys.stderr)
+    data["machine"]["load_end"] = os.getloadavg()
+    data["machine"]["total_s"] = time.perf_counter() - t0
+    (args.out / "perf.json").write_text(json.dumps(data, indent=1, default=str) + "\n")
+    (args.out / "perf.md").write_text(report(data), encoding="utf-8")
+    plots(data, args.out)
+    print(f"bench: wrote {args.out / 'perf.md'} in {data['machine']['total_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
