@@ -74,6 +74,8 @@ def numpy_run(
     leader = target < 0
     follows = np.where(leader, 0, target)
     others = leader[:, None] & ~np.eye(n_r, dtype=bool)  # leader i is repelled by robot r
+    obstacles_x = np.ascontiguousarray(obstacles[..., 0])[:, None, :]
+    obstacles_y = np.ascontiguousarray(obstacles[..., 1])[:, None, :]
     out = np.empty((iterations + 1, n_b, n_r, 2))
     out[0] = start
     held = np.zeros((n_b, n_r), dtype=bool)
@@ -86,21 +88,25 @@ def numpy_run(
         dist = np.sqrt((d**2).sum(-1))
         gain = np.where(leader | (dist >= min_distance), k_a, 0.0)
         f = gain[..., None] * (d / np.maximum(dist, laws._TINY)[..., None])
-        # obstacles (B, R, M) and, for the leader, the other robots (B, R, R)
-        for centres, rad, mask in (
-            (obstacles[:, None, :, :], radius[:, None, :], None),
-            (q[:, None, :, :], np.zeros((1, 1, n_r)), others),
+        # obstacles (B, R, M) and, for the leader, the other robots (B, R, R); x and y
+        # kept apart (contiguous), the form that NumPy evaluates fastest
+        qx = q[..., 0][:, :, None]
+        qy = q[..., 1][:, :, None]
+        for cx, cy, rad, mask in (
+            (obstacles_x, obstacles_y, radius[:, None, :], None),
+            (q[..., 0][:, None, :], q[..., 1][:, None, :], 0.0, others),
         ):
-            r = q[:, :, None, :] - centres
-            c = np.sqrt((r**2).sum(-1))
+            rx = qx - cx
+            ry = qy - cy
+            c = np.sqrt(rx * rx + ry * ry)
             dd = c - rad
             s = np.maximum(dd - d_s, 0.0) + eps
             g = k_r / (s * s * np.where(c > 0.0, c, 1.0))
-            g = np.where((dd > infl) | (c <= 0.0), 0.0, g)
+            g[(dd > infl) | (c <= 0.0)] = 0.0
             if mask is not None:
-                g = np.where(mask[None], g, 0.0)
-            f[..., 0] += (g * (r[..., 0] - side * r[..., 1])).sum(-1)
-            f[..., 1] += (g * (r[..., 1] + side * r[..., 0])).sum(-1)
+                g *= mask[None]
+            f[..., 0] += (g * (rx - side * ry)).sum(-1)
+            f[..., 1] += (g * (ry + side * rx)).sum(-1)
         step = dt[..., None] * f
         n = np.sqrt((step**2).sum(-1))
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -234,14 +234,14 @@ class BatchResult:
         n = int(self.batch.iterations[b]) + (1 if what == "trajectory" else 0)
         return (n + stride - 1) // stride, int(self.batch.n_robots[b])
 
-    def trajectory(self, b: int) -> NDArray[np.floating[Any]]:
+    def trajectory(self, b: int) -> NDArray[Any]:
         """Kept positions of scenario ``b``, shape ``(rows, R_b, 2)`` (rows ``0, k, 2k...``)."""
         rows, n_r = self._rows(b, "trajectory")
         assert self.trajectories is not None
         at = int(self._traj_off[b])
         return self.trajectories[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
 
-    def force(self, b: int) -> NDArray[np.floating[Any]]:
+    def force(self, b: int) -> NDArray[Any]:
         """Kept forces of scenario ``b``, shape ``(rows, R_b, 2)``."""
         rows, n_r = self._rows(b, "force")
         assert self.forces is not None
@@ -341,7 +341,7 @@ def simulate_batch(
     stall_window: int = STALL_WINDOW,
     stall_threshold: float = STALL_THRESHOLD,
     threads: int | None = None,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[int], object] | None = None,
     chunk: int = 8192,
     with_metrics: bool = True,
 ) -> BatchResult:

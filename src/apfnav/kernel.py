@@ -35,6 +35,7 @@ How the obstacle sum is evaluated (the order is part of the result, to the last 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -95,7 +96,7 @@ def pack_params(
     dt: float,
     spatial_index: int = -1,
     dtype: type[np.floating] | np.dtype[np.floating] = np.float64,
-) -> NDArray[np.floating]:
+) -> NDArray[Any]:
     """Pack the scalar parameters of one scenario in the order of :data:`PARAM_NAMES`.
 
     Parameters
@@ -270,9 +271,8 @@ def _obstacle_sum(
     y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
     nx = int(grid[4])
     ny = int(grid[5])
-    use_grid = nx * ny > 1 and (
-        params[9] > 0.0 or (params[9] < 0.0 and cells[-1] >= GRID_MIN_OBSTACLES)
-    )
+    choice = params[9] if params.shape[0] > 9 else -1.0  # (a 9-entry vector: automatic)
+    use_grid = nx * ny > 1 and (choice > 0.0 or (choice < 0.0 and cells[-1] >= GRID_MIN_OBSTACLES))
     if use_grid:
         ix0, ix1 = _cell_range(float(qx), grid[0], grid[2], grid[3], nx)
         iy0, iy1 = _cell_range(float(qy), grid[1], grid[2], grid[3], ny)
@@ -476,7 +476,8 @@ def robot_force(
     """
     work, cells, grid = obstacle_layout(obstacles, radius, params[6])
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
-    return _force_on(i, 0, snapshot, target, k_a, min_distance, work, cells, grid, params)
+    fx, fy = _force_on(i, 0, snapshot, target, k_a, min_distance, work, cells, grid, params)
+    return fx, fy
 
 
 @_jit

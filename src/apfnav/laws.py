@@ -154,7 +154,10 @@ def _repulsion_magnitude(
     d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
 ) -> float:
     # eq (7) magnitude k_r / (d - d_s + eps)^2 (the law above with c = 1, exactly)
-    return _repulsion_per_distance(d, _lit(1.0, d), k_r, safety_distance, epsilon, influence_radius)
+    m: float = _repulsion_per_distance(
+        d, _lit(1.0, d), k_r, safety_distance, epsilon, influence_radius
+    )
+    return m
 
 
 @_jit
@@ -273,7 +276,8 @@ def _obstacle_force_gu(
 def _repulsion_magnitude_uf(
     d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
 ) -> float:
-    return _repulsion_magnitude(d, k_r, safety_distance, epsilon, influence_radius)
+    m: float = _repulsion_magnitude(d, k_r, safety_distance, epsilon, influence_radius)
+    return m
 
 
 # --------------------------------------------------------------------------------------------

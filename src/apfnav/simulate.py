@@ -119,8 +119,7 @@ def simulate(
     >>> simulate(builtin("paper-1")).robots[0].reached_at
     64
     """
-    if method is not None or side is not None or iterations is not None:
-        scenario = scenario.with_overrides(method=method, side=side, iterations=iterations)
+    scenario = scenario.with_overrides(method=method, side=side, iterations=iterations)
     a = to_arrays(scenario)
     n_robots = a.start.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
