@@ -245,6 +245,8 @@ def memory(quick: bool) -> list[Row]:
     """Peak RSS of B = 100,000 paper-sized scenarios per record option, each in its own process."""
     rows = []
     plan = [(100_000, "metrics"), (100_000, "every:10"), (100_000, "full")]
+    # a first small run in a process of its own, so that nothing is left to compile
+    subprocess.run([sys.executable, "-m", "benchmarks.memory", "100", "metrics", "7"], check=True)
     for b, record in plan[:1] if quick else plan:
         done = subprocess.run(
             [sys.executable, "-m", "benchmarks.memory", str(b), record, "7"],
