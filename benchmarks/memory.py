@@ -2,7 +2,11 @@
 
 ``python -m benchmarks.memory B RECORD SEED`` builds ``B`` paper-sized scenarios (a leader and
 a follower, four obstacles, 100 iterations), runs them with ``record=RECORD`` and prints one
-JSON line: the peak resident set size (``resource.getrusage``) before and after the run.
+JSON line: the peak resident set size before and after the run.
+
+The peak is ``VmHWM`` of ``/proc/self/status`` where there is one: ``resource.getrusage``'s
+``ru_maxrss`` (reported too) starts from the parent's resident size at ``fork``, so a process
+started by a large one would be charged with its parent's memory.
 """
 
 from __future__ import annotations
@@ -13,8 +17,19 @@ import sys
 import time
 
 
-def _peak_mib() -> float:
+def _rusage_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # KiB on Linux
+
+
+def _peak_mib() -> float:
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return _rusage_mib()
 
 
 def main() -> None:
@@ -38,6 +53,7 @@ def main() -> None:
                 "seconds": seconds,
                 "peak_before_mib": before,
                 "peak_mib": _peak_mib(),
+                "ru_maxrss_mib": _rusage_mib(),
                 "robots": int(out.metrics.shape[0]),
             }
         )

@@ -246,7 +246,11 @@ def memory(quick: bool) -> list[Row]:
     rows = []
     plan = [(100_000, "metrics"), (100_000, "every:10"), (100_000, "full")]
     # a first small run in a process of its own, so that nothing is left to compile
-    subprocess.run([sys.executable, "-m", "benchmarks.memory", "100", "metrics", "7"], check=True)
+    subprocess.run(
+        [sys.executable, "-m", "benchmarks.memory", "100", "metrics", "7"],
+        check=True,
+        capture_output=True,
+    )
     for b, record in plan[:1] if quick else plan:
         done = subprocess.run(
             [sys.executable, "-m", "benchmarks.memory", str(b), record, "7"],
@@ -355,6 +359,10 @@ def report(data: dict[str, Any]) -> str:
         "",
         "## Memory: B = 100,000 paper-sized scenarios (2 robots, 4 obstacles, 100 iterations)",
         "",
+        "Each in a process of its own; the peak is VmHWM (`getrusage`'s `ru_maxrss` counts the"
+        " benchmark process it was forked from). The process itself (Python, NumPy, Numba,"
+        " the compiled kernels) is about 160 MiB of it.",
+        "",
         _table(
             data["memory"],
             [
@@ -364,6 +372,7 @@ def report(data: dict[str, Any]) -> str:
                 ("seconds", "s", ".2f"),
                 ("peak_before_mib", "peak RSS before the batch MiB", ".0f"),
                 ("peak_mib", "peak RSS MiB", ".0f"),
+                ("ru_maxrss_mib", "getrusage ru_maxrss MiB", ".0f"),
             ],
         ),
         "",
