@@ -221,15 +221,20 @@ def batch_cmd(
 
     from apfnav.batch import parse_record, simulate_batch
 
+    quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
     try:
         parse_record(record)
-        loaded = [resolve_scenario(arg) for arg in _expand_scenario_args(scenarios)]
+        names = _expand_scenario_args(scenarios)
+        loaded = [
+            resolve_scenario(arg)
+            for arg in tqdm(names, desc="loading", unit="file", file=sys.stderr, disable=quiet)
+        ]
     except (ScenarioError, ValueError) as err:
         raise InputError(str(err)) from None
     if not loaded:
         raise InputError("no scenario given (the folders hold no scenario files)")
     with tqdm(
-        total=len(loaded), unit="scenario", file=sys.stderr, disable=not sys.stderr.isatty()
+        total=len(loaded), desc="simulating", unit="scenario", file=sys.stderr, disable=quiet
     ) as bar:
         result = simulate_batch(
             loaded,
