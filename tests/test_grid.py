@@ -167,3 +167,24 @@ def test_no_grid_without_a_finite_radius_or_for_degenerate_layouts() -> None:
     line = np.stack([np.arange(100.0), np.zeros(100)], axis=1)  # zero height: cells in x only
     _, cells, grid = kernel.obstacle_layout(line, np.zeros(100), 1.0)
     assert grid[5] == 1.0 and 1 < grid[4] <= 100
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_step_and_robot_force_are_the_loop_of_run(seed: int) -> None:
+    # The public one-step functions build the same layout and run the same compiled step.
+    rng = np.random.default_rng(seed)
+    start, target, k_a, md, ms, obs, rad, params, n = _scenario(rng, 200, 4.0, 20.0)
+    trajectory, force = _run([start, target, k_a, md, ms, obs, rad, params, n], -1)
+    positions = start.copy()
+    held = np.zeros(start.shape[0], dtype=bool)
+    for k in range(n):
+        new = np.empty_like(positions)
+        f = np.empty_like(positions)
+        if not held.any():
+            for i in range(start.shape[0]):
+                fx, fy = kernel.robot_force(i, positions, target, k_a, md, obs, rad, params)
+                assert (fx, fy) == (force[k, i, 0], force[k, i, 1]) or held.any()
+        kernel.step(positions, held, target, k_a, md, ms, obs, rad, params, new, f)
+        np.testing.assert_array_equal(new, trajectory[k + 1])
+        np.testing.assert_array_equal(f, force[k])
+        positions = new
