@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from apfnav import kernel
+from apfnav.grid import LANES, obstacle_layout
 from apfnav.laws import attraction, obstacle_force
 
 
@@ -80,7 +81,7 @@ def test_obstacles_exactly_at_the_influence_radius_are_found() -> None:
         near = q + ring * (influence + radius_ring[:, None])
         obstacles = np.concatenate([far, near])
         radius = np.concatenate([np.zeros(400), radius_ring])
-        layout = kernel.obstacle_layout(obstacles, radius, influence)
+        layout = obstacle_layout(obstacles, radius, influence)
         assert layout[2][4] * layout[2][5] > 1  # a real grid, not one cell
         params = kernel.pack_params(
             goal=(1000.0, 0.0),
@@ -136,12 +137,12 @@ def test_layout_holds_every_obstacle_once_in_stable_cell_order() -> None:
     rng = np.random.default_rng(5)
     obstacles = rng.uniform(0.0, 30.0, (500, 2))
     radius = rng.uniform(0.0, 0.5, 500)
-    work, cells, grid = kernel.obstacle_layout(obstacles, radius, 1.0)
+    work, cells, grid = obstacle_layout(obstacles, radius, 1.0)
     nx, ny = int(grid[4]), int(grid[5])
     assert nx * ny > 1 and cells.shape == (nx * ny + 1,)
     assert cells[0] == 0 and cells[-1] == 500 and np.all(np.diff(cells) >= 0)
     # padded to the lane width with zeros
-    assert work.shape[1] % kernel.LANES == 0 and np.all(work[:3, 500:] == 0.0)
+    assert work.shape[1] % LANES == 0 and np.all(work[:3, 500:] == 0.0)
     placed = {(x, y, r) for x, y, r in work[:3, :500].T}
     assert placed == {(x, y, r) for (x, y), r in zip(obstacles, radius, strict=True)}
     h = 1.0 / grid[2]
@@ -158,14 +159,14 @@ def test_layout_holds_every_obstacle_once_in_stable_cell_order() -> None:
 
 def test_no_grid_without_a_finite_radius_or_for_degenerate_layouts() -> None:
     obstacles = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 1.0]])
-    work, cells, grid = kernel.obstacle_layout(obstacles, np.zeros(3), math.inf)
+    work, cells, grid = obstacle_layout(obstacles, np.zeros(3), math.inf)
     assert cells.tolist() == [0, 3] and grid[4] == grid[5] == 1.0
     np.testing.assert_array_equal(work[:2, :3], obstacles.T)  # the scenario's order
     same_point = np.full((5, 2), 2.0)
-    _, cells, grid = kernel.obstacle_layout(same_point, np.zeros(5), 1.0)
+    _, cells, grid = obstacle_layout(same_point, np.zeros(5), 1.0)
     assert cells.tolist() == [0, 5]
     line = np.stack([np.arange(100.0), np.zeros(100)], axis=1)  # zero height: cells in x only
-    _, cells, grid = kernel.obstacle_layout(line, np.zeros(100), 1.0)
+    _, cells, grid = obstacle_layout(line, np.zeros(100), 1.0)
     assert grid[5] == 1.0 and 1 < grid[4] <= 100
 
 

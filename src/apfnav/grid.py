@@ -1,0 +1,131 @@
+"""The obstacle layout of the force loop, and its spatial index (a uniform grid).
+
+:func:`obstacle_layout` copies a scenario's obstacles once per run into the padded
+structure-of-arrays layout that :mod:`apfnav.kernel` reads, sorted (stably) by the cell of a
+uniform grid when the influence radius is finite. A robot then visits only the cells within
+reach (:func:`cell_range`). Every obstacle it skips is beyond the influence radius, where the
+law is exactly zero, and the ones it visits keep their place in the layout, so the grid and
+the all-pairs loop over the same layout give equal results.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["GRID_MIN_OBSTACLES", "LANES", "cell_range", "obstacle_layout"]
+
+#: Number of partial sums of the obstacle loop (the vector width it is written for); the
+#: layout is padded to a multiple of it.
+LANES = 8
+#: With ``spatial_index = -1`` (automatic) the grid is used from this many obstacles on,
+#: when the influence radius is finite (see the benchmark for where it starts to pay).
+GRID_MIN_OBSTACLES = 64
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
+
+
+@_jit
+def obstacle_layout(
+    obstacles: NDArray[np.floating], radius: NDArray[np.floating], influence_radius: float
+) -> tuple[NDArray[np.floating], NDArray[np.int64], NDArray[np.float64]]:
+    """Copy the obstacles into the padded, grid-sorted layout the force loop reads.
+
+    Parameters
+    ----------
+    obstacles : ndarray, shape (M, 2)
+        Obstacle centres.
+    radius : ndarray, shape (M,)
+        Obstacle radii.
+    influence_radius : float
+        Beyond it an obstacle exerts no force; ``inf`` means no grid (one cell).
+
+    Returns
+    -------
+    work : ndarray, shape (5, P)
+        Rows ``x``, ``y``, ``radius`` of the obstacles in grid order (``P`` is ``M``
+        rounded up to :data:`LANES`, the padding is zero), and two rows of scratch.
+    cells : ndarray of int64, shape (nx * ny + 1,)
+        Cell ``c`` holds the layout positions ``cells[c]:cells[c + 1]``; cells are
+        row-major, ``c = iy * nx + ix``.
+    grid : ndarray of float64, shape (6,)
+        ``x0, y0, 1 / h, reach, nx, ny``: origin, inverse cell size, the centre distance
+        beyond which no obstacle acts (influence radius plus the largest radius), and the
+        grid size.
+    """
+    n = obstacles.shape[0]
+    padded = (n + LANES - 1) // LANES * LANES
+    work = np.zeros((5, padded), dtype=obstacles.dtype)
+    grid = np.zeros(6, dtype=np.float64)
+    grid[4] = 1.0
+    grid[5] = 1.0
+    reach = math.inf
+    if n > 0:
+        max_radius = 0.0
+        x0 = math.inf
+        y0 = math.inf
+        x1 = -math.inf
+        y1 = -math.inf
+        for m in range(n):
+            max_radius = max(max_radius, float(radius[m]))
+            x0 = min(x0, float(obstacles[m, 0]))
+            y0 = min(y0, float(obstacles[m, 1]))
+            x1 = max(x1, float(obstacles[m, 0]))
+            y1 = max(y1, float(obstacles[m, 1]))
+        reach = float(influence_radius) + max_radius
+    grid[3] = reach
+    cells = np.zeros(2, dtype=np.int64)
+    cells[1] = n
+    if not (reach < math.inf and n > 1 and math.isfinite(x1 - x0) and math.isfinite(y1 - y0)):
+        for m in range(n):
+            work[0, m] = obstacles[m, 0]
+            work[1, m] = obstacles[m, 1]
+            work[2, m] = radius[m]
+        return work, cells, grid
+    # Cells at least `reach` wide (a query spans at most 3 x 3 of them), but never more
+    # than about 3 n cells in all, however spread out the obstacles are.
+    w = x1 - x0
+    h = y1 - y0
+    size = max(reach, math.sqrt(w * h / n), max(w, h) / n)
+    inv = 1.0 / size if size > 0.0 else 0.0
+    nx = int(np.floor(w * inv)) + 1
+    ny = int(np.floor(h * inv)) + 1
+    cell = np.empty(n, dtype=np.int64)
+    cells = np.zeros(nx * ny + 1, dtype=np.int64)
+    for m in range(n):
+        ix = min(int(np.floor((float(obstacles[m, 0]) - x0) * inv)), nx - 1)
+        iy = min(int(np.floor((float(obstacles[m, 1]) - y0) * inv)), ny - 1)
+        cell[m] = iy * nx + ix
+        cells[cell[m] + 1] += 1
+    for c in range(nx * ny):
+        cells[c + 1] += cells[c]
+    fill = cells[:-1].copy()
+    for m in range(n):  # a stable counting sort: the original order within each cell
+        p = fill[cell[m]]
+        fill[cell[m]] += 1
+        work[0, p] = obstacles[m, 0]
+        work[1, p] = obstacles[m, 1]
+        work[2, p] = radius[m]
+    grid[0] = x0
+    grid[1] = y0
+    grid[2] = inv
+    grid[4] = nx
+    grid[5] = ny
+    return work, cells, grid
+
+
+@_inline
+def cell_range(q: float, origin: float, inv: float, reach: float, n: int) -> tuple[int, int]:
+    # Cells [lo, hi] (clamped to [0, n - 1]; lo > hi if none) that hold every obstacle whose
+    # coordinate is within `reach` of q. The slack covers the rounding of this computation
+    # and of the law's own distance, so that no acting obstacle is ever left out.
+    slack = 1e-5 * (abs(q) + abs(origin) + reach)
+    lo = np.floor((q - reach - slack - origin) * inv)
+    hi = np.floor((q + reach + slack - origin) * inv)
+    if not (math.isfinite(lo) and math.isfinite(hi)):  # NaN or inf: every cell, as all pairs
+        return 0, n - 1
+    return int(max(lo, 0.0)), int(min(hi, n - 1.0))
