@@ -279,3 +279,22 @@ def test_benchmark_baselines_give_apfnav_trajectories(name: str) -> None:
         got = run(**baselines.padded(batch))
         assert got.shape == expected.shape
         assert np.abs(got - expected).max() <= 1e-12 * max(1.0, np.abs(expected).max())
+
+
+def test_cache_stamp_covers_every_compiled_module(tmp_path: Path) -> None:
+    # Numba alone would keep a cached kernel.run compiled with old laws after an edit of
+    # laws.py; apfnav stamps its cache entries with all its compiled modules instead.
+    from apfnav import _cache, kernel
+
+    (tmp_path / "laws.py").write_text("import numba\nA = 1\n", "utf-8")
+    (tmp_path / "kernel.py").write_text("import numba\nB = 2\n", "utf-8")
+    (tmp_path / "cli.py").write_text("import click\n", "utf-8")
+    before = _cache.package_digest(tmp_path)
+    (tmp_path / "cli.py").write_text("import click  # not compiled: no effect\n", "utf-8")
+    assert _cache.package_digest(tmp_path) == before
+    (tmp_path / "laws.py").write_text("import numba\nA = 3\n", "utf-8")
+    assert _cache.package_digest(tmp_path) != before
+    assert _cache.install()  # idempotent
+    locator = kernel.run._cache._impl.locator
+    assert isinstance(locator, _cache._PackageStamp)
+    assert locator.get_source_stamp()[1] == _cache.package_digest()

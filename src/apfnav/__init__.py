@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-# First: it watches what follows, and says so on stderr if compiling takes long
-from apfnav import _compile_notice  # noqa: F401
+# First: a cache stamp over every compiled module, and a notice if compiling takes long
+from apfnav import _cache, _compile_notice  # noqa: F401
 from apfnav.batch import BatchResult, ScenarioBatch, simulate_batch
 from apfnav.registry import BUILTIN, builtin
 from apfnav.result import Result, RobotResult

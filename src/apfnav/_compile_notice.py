@@ -21,7 +21,7 @@ from numba.core.compiler_lock import global_compiler_lock
 __all__ = ["DELAY", "MESSAGE", "start"]
 
 DELAY = 1.0
-MESSAGE = "apfnav: compiling kernels (first run after installation)…"
+MESSAGE = "apfnav: compiling kernels (first run after installation or an update)…"
 
 _state = {"announced": False, "compiling": 0}
 _guard = threading.Lock()

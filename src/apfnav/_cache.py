@@ -1,0 +1,80 @@
+"""Numba's on-disk cache for apfnav, invalidated by a change to any compiled module.
+
+Numba stamps a cached function with the hash of its own source file only: after an edit of
+``laws.py`` alone, the cached ``kernel.run`` (which has the laws compiled into it) would keep
+running the old laws, silently. For apfnav's functions the stamp here is the hash of every
+module of the package that compiles code, so any such edit recompiles everything that could
+depend on it. It changes nothing else (where the cache lives, other packages' functions), and
+if Numba's caching internals ever differ from what this expects, it steps aside.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from pathlib import Path
+from typing import Any
+
+__all__ = ["install", "package_digest"]
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def package_digest(folder: Path = _PACKAGE) -> str:
+    """SHA-256 of the package's modules that use Numba, in name order.
+
+    Parameters
+    ----------
+    folder : Path, optional
+        The package folder (default: apfnav's own).
+
+    Returns
+    -------
+    str
+        The hex digest.
+    """
+    h = hashlib.sha256()
+    for path in sorted(folder.glob("*.py")):
+        data = path.read_bytes()
+        if b"numba" in data:
+            h.update(path.name.encode() + b"\0" + data + b"\0")
+    return h.hexdigest()
+
+
+_digest = functools.lru_cache(maxsize=None)(package_digest)
+
+
+class _PackageStamp:
+    """Mixin for a Numba cache locator: apfnav functions only, stamped with the package."""
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> Any:
+        if not str(getattr(py_func, "__module__", "") or "").startswith("apfnav"):
+            return None
+        return super().from_function(py_func, py_file)  # type: ignore[misc]
+
+    def get_source_stamp(self) -> Any:
+        return (super().get_source_stamp(), _digest())  # type: ignore[misc]
+
+
+def install() -> bool:
+    """Put the package-stamped locators first in Numba's list (once); False if impossible."""
+    try:
+        from numba.core import caching
+
+        impl: Any = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        if any(issubclass(c, _PackageStamp) for c in impl._locator_classes):
+            return True
+        bases = [
+            caching.UserProvidedCacheLocator,
+            caching.InTreeCacheLocator,
+            caching.UserWideCacheLocator,
+        ]
+        ours = [type(f"Apfnav{b.__name__}", (_PackageStamp, b), {}) for b in bases]
+        impl._locator_classes = ours + list(impl._locator_classes)
+    except (ImportError, AttributeError, TypeError):  # pragma: no cover - another Numba
+        return False
+    return True
+
+
+install()
