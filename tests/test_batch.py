@@ -234,6 +234,10 @@ def test_cli_batch_bad_input_writes_nothing(
     assert "no scenario" in capsys.readouterr().err
     assert main(["batch", str(good), "--out", str(out), "--record", "every:x"]) == 2
     assert not out.exists()
+    blocked = tmp_path / "file"
+    blocked.write_text("", "utf-8")
+    assert main(["batch", str(good), "--out", str(blocked / "results.jsonl")]) == 2
+    assert "cannot write" in capsys.readouterr().err
 
 
 def _baselines() -> ModuleType:

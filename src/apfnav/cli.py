@@ -245,7 +245,10 @@ def batch_cmd(
             iterations=iterations,
             progress=bar.update,
         )
-    result.save_jsonl(out_path)
+    try:
+        result.save_jsonl(out_path)
+    except OSError as err:
+        raise InputError(f"{out_path}: cannot write: {err.strerror or err}") from None
     counts: dict[str, int] = {}
     for b in range(len(result)):
         status = result.summary(b)["status"]
