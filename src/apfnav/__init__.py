@@ -9,6 +9,9 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
+# First: a cache stamp over every compiled module, and a notice if compiling takes long
+from apfnav import _cache, _compile_notice  # noqa: F401
+from apfnav.batch import BatchResult, ScenarioBatch, simulate_batch
 from apfnav.registry import BUILTIN, builtin
 from apfnav.result import Result, RobotResult
 from apfnav.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
@@ -21,13 +24,16 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
 
 __all__ = [
     "BUILTIN",
+    "BatchResult",
     "Result",
     "RobotResult",
     "Scenario",
+    "ScenarioBatch",
     "ScenarioError",
     "__version__",
     "builtin",
     "load_scenario",
     "parse_scenario",
     "simulate",
+    "simulate_batch",
 ]

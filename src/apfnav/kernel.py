@@ -11,22 +11,47 @@ Array conventions (one scenario, ``R`` robots, ``M`` obstacles, ``N`` iterations
   goal), otherwise the index of the robot followed;
 * ``k_a``, ``min_distance``, ``max_step`` ``(R,)``; ``max_step = inf`` means no speed limit;
 * ``obstacles`` ``(M, 2)``, ``radius`` ``(M,)``;
-* ``params`` ``(9,)`` float64, see :data:`PARAM_NAMES`;
+* ``params`` ``(10,)``, see :data:`PARAM_NAMES`;
 * outputs ``trajectory`` ``(N + 1, R, 2)`` and ``force`` ``(N, R, 2)``.
+
+Every array may be float64 or float32 (all of one precision); the laws are written once for
+both.
+
+How the obstacle sum is evaluated (the order is part of the result, to the last bit):
+
+* The obstacles are copied once per run into a structure-of-arrays layout padded to a
+  multiple of :data:`LANES`, so that the compiler vectorises the law over obstacles.
+* Obstacle ``p`` of that layout is added to partial sum ``p % LANES``, in increasing ``p``;
+  the partial sums are then combined pairwise, ``((s0 + s1) + (s2 + s3)) + (...)``, and
+  added to the attraction. Followers (moving obstacles of the leader) are added after, in
+  robot order.
+* With a finite influence radius the layout is sorted (stably) by the cell of a uniform grid
+  whose cells are at least the influence reach wide, and a robot visits only the cells within
+  reach (:mod:`apfnav.grid`). Every skipped obstacle is beyond the influence radius, where the
+  law is exactly zero, and the visited ones keep their partial sum and their order, so the
+  grid and the all-pairs loop over the same layout give equal results.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.laws import _attraction_xy, _follower_attraction_xy, _obstacle_force_xy
+from apfnav.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
+from apfnav.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
 from apfnav.metrics import team_settled
 
-__all__ = ["PARAM_NAMES", "pack_params", "robot_force", "run", "step"]
+__all__ = [
+    "PARAM_NAMES",
+    "pack_params",
+    "robot_force",
+    "run",
+    "step",
+]
 
 #: Order of the scalar parameters in the ``params`` vector of the kernels.
 PARAM_NAMES = (
@@ -39,9 +64,17 @@ PARAM_NAMES = (
     "influence_radius",
     "side",
     "dt",
+    "spatial_index",
 )
 
-_jit = numba.njit(cache=True, nogil=True)
+# error_model="numpy": a division by zero gives inf/nan instead of raising, so no check
+# (and no branch) is inserted; the laws never divide by zero anyway. The time loop and what
+# it inlines allocate nothing, so they are compiled without reference counting (_nrt=False):
+# with it, every array handed to an inlined helper costs atomic reference-count updates in
+# the innermost loop, more than the physics of a small scenario.
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_loop_jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+_inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
 
 
 def pack_params(
@@ -54,7 +87,9 @@ def pack_params(
     influence_radius: float,
     side: int,
     dt: float,
-) -> NDArray[np.float64]:
+    spatial_index: int = -1,
+    dtype: type[np.floating] | np.dtype[np.floating] = np.float64,
+) -> NDArray[Any]:
     """Pack the scalar parameters of one scenario in the order of :data:`PARAM_NAMES`.
 
     Parameters
@@ -69,10 +104,16 @@ def pack_params(
         ``+1`` right, ``-1`` left, ``0`` classic.
     dt : float
         Euler step, ``q(k+1) = q(k) + dt * F(k)``.
+    spatial_index : int, optional
+        ``-1`` (default) uses the grid when the influence radius is finite and there are at
+        least :data:`GRID_MIN_OBSTACLES` obstacles, ``0`` never, ``1`` whenever the radius
+        is finite. The results are equal either way; only the time differs.
+    dtype : numpy floating type, optional
+        Precision of the run (float64 by default).
 
     Returns
     -------
-    ndarray, shape (9,)
+    ndarray, shape (10,)
         The parameter vector.
 
     Examples
@@ -92,97 +133,173 @@ def pack_params(
             influence_radius,
             float(side),
             dt,
+            float(spatial_index),
         ],
-        dtype=np.float64,
+        dtype=dtype,
     )
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def robot_force(
-    i: int,
-    positions: NDArray[np.float64],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.float64],
-    min_distance: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
+# --------------------------------------------------------------------------------------------
+# The obstacle sum
+# --------------------------------------------------------------------------------------------
+@_inline
+def _obstacle_sum(
+    qx: float,
+    qy: float,
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
 ) -> tuple[float, float]:
-    """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
-
-    The leader (``target[i] < 0``) is attracted to the goal and repelled by every obstacle
-    and by every other robot (a moving obstacle of radius 0); a follower is attracted to the
-    robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
-    only. Compiled; called from :func:`step`.
-    """
-    qx = positions[i, 0]
-    qy = positions[i, 1]
+    """Sum of the obstacle forces (F_r + F_p) on a robot at ``(qx, qy)``, in lane order."""
     k_r = params[3]
     d_s = params[4]
     eps = params[5]
     infl = params[6]
     side = int(params[7])
+    zero = _lit(0.0, qx)  # a zero of the run's precision
+    x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
+    y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
+    nx = int(grid[4])
+    ny = int(grid[5])
+    choice = params[9] if params.shape[0] > 9 else -1.0  # (a 9-entry vector: automatic)
+    use_grid = nx * ny > 1 and (choice > 0.0 or (choice < 0.0 and cells[-1] >= GRID_MIN_OBSTACLES))
+    if use_grid:
+        ix0, ix1 = cell_range(float(qx), grid[0], grid[2], grid[3], nx)
+        iy0, iy1 = cell_range(float(qy), grid[1], grid[2], grid[3], ny)
+    else:
+        ix0, ix1, iy0, iy1 = 0, 0, 0, 0
+        nx = 1
+    for iy in range(iy0, iy1 + 1):
+        if ix0 > ix1:
+            break
+        a = cells[iy * nx + ix0] if use_grid else 0
+        b = cells[iy * nx + ix1 + 1] if use_grid else cells[-1]
+        if a >= b:
+            continue
+        # whole blocks of LANES around [a, b); counting t from 0 (and the max) lets the
+        # compiler see that every index is non-negative, which it needs to vectorise
+        start = max(a - a % LANES, 0)
+        span = (b - start + LANES - 1) // LANES * LANES
+        for t in range(span):  # the law over obstacles: vectorised
+            p = start + t
+            fx, fy = _obstacle_force_xy(
+                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side
+            )
+            keep = (p >= a) & (p < b)
+            work[3, p] = fx if keep else zero
+            work[4, p] = fy if keep else zero
+        for t in range(0, span, LANES):  # partial sum p % LANES, in increasing p
+            p = start + t
+            x0 += work[3, p]
+            x1 += work[3, p + 1]
+            x2 += work[3, p + 2]
+            x3 += work[3, p + 3]
+            x4 += work[3, p + 4]
+            x5 += work[3, p + 5]
+            x6 += work[3, p + 6]
+            x7 += work[3, p + 7]
+            y0 += work[4, p]
+            y1 += work[4, p + 1]
+            y2 += work[4, p + 2]
+            y3 += work[4, p + 3]
+            y4 += work[4, p + 4]
+            y5 += work[4, p + 5]
+            y6 += work[4, p + 6]
+            y7 += work[4, p + 7]
+    return ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)), (
+        ((y0 + y1) + (y2 + y3)) + ((y4 + y5) + (y6 + y7))
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# One robot, one step, one run
+# --------------------------------------------------------------------------------------------
+@_inline
+def _force_on(
+    i: int,
+    k: int,
+    trajectory: NDArray[np.floating],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
+) -> tuple[float, float]:
+    # Total force on robot i from the snapshot trajectory[k], eqs (8)/(9) or (12)/(13).
+    qx = trajectory[k, i, 0]
+    qy = trajectory[k, i, 1]
     j = target[i]
     if j < 0:
         fx, fy = _attraction_xy(params[0] - qx, params[1] - qy, k_a[i])
     else:
         fx, fy = _follower_attraction_xy(
-            positions[j, 0] - qx, positions[j, 1] - qy, k_a[i], min_distance[i]
+            trajectory[k, j, 0] - qx, trajectory[k, j, 1] - qy, k_a[i], min_distance[i]
         )
-    for m in range(obstacles.shape[0]):
-        ox, oy = _obstacle_force_xy(
-            qx - obstacles[m, 0], qy - obstacles[m, 1], radius[m], k_r, d_s, eps, infl, side
-        )
-        fx += ox
-        fy += oy
+    ox, oy = _obstacle_sum(qx, qy, work, cells, grid, params)
+    fx += ox
+    fy += oy
     if j < 0:
-        for r in range(positions.shape[0]):
+        k_r = params[3]
+        d_s = params[4]
+        eps = params[5]
+        infl = params[6]
+        side = int(params[7])
+        zero = _lit(0.0, qx)
+        for r in range(trajectory.shape[1]):
             if r != i:
                 ox, oy = _obstacle_force_xy(
-                    qx - positions[r, 0], qy - positions[r, 1], 0.0, k_r, d_s, eps, infl, side
+                    qx - trajectory[k, r, 0],
+                    qy - trajectory[k, r, 1],
+                    zero,
+                    k_r,
+                    d_s,
+                    eps,
+                    infl,
+                    side,
                 )
                 fx += ox
                 fy += oy
     return fx, fy
 
 
-@_jit
-def step(
-    positions: NDArray[np.float64],
+@_inline
+def _advance(
+    k: int,
+    trajectory: NDArray[np.floating],
+    force: NDArray[np.floating],
     held: NDArray[np.bool_],
     target: NDArray[np.int64],
-    k_a: NDArray[np.float64],
-    min_distance: NDArray[np.float64],
-    max_step: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-    new_positions: NDArray[np.float64],
-    force: NDArray[np.float64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
 ) -> None:
-    """One synchronous Euler step: every robot sees the same snapshot ``positions``.
-
-    A leader within the goal tolerance is marked ``held`` and keeps its position (its
-    recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
-    scaled down to it. Writes ``new_positions`` and ``force`` (both ``(R, 2)``).
-    """
+    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
     dt = params[8]
     tol = params[2]
-    for i in range(positions.shape[0]):
+    for i in range(trajectory.shape[1]):
+        qx = trajectory[k, i, 0]
+        qy = trajectory[k, i, 1]
         if target[i] < 0 and not held[i]:
-            gx = params[0] - positions[i, 0]
-            gy = params[1] - positions[i, 1]
+            gx = params[0] - qx
+            gy = params[1] - qy
             if math.sqrt(gx * gx + gy * gy) <= tol:
                 held[i] = True
         if held[i]:
-            force[i, 0] = 0.0
-            force[i, 1] = 0.0
-            new_positions[i, 0] = positions[i, 0]
-            new_positions[i, 1] = positions[i, 1]
+            force[k, i, 0] = 0.0
+            force[k, i, 1] = 0.0
+            trajectory[k + 1, i, 0] = qx
+            trajectory[k + 1, i, 1] = qy
             continue
-        fx, fy = robot_force(i, positions, target, k_a, min_distance, obstacles, radius, params)
-        force[i, 0] = fx
-        force[i, 1] = fy
+        fx, fy = _force_on(i, k, trajectory, target, k_a, min_distance, work, cells, grid, params)
+        force[k, i, 0] = fx
+        force[k, i, 1] = fy
         sx = dt * fx
         sy = dt * fy
         lim = max_step[i]
@@ -191,22 +308,112 @@ def step(
             if n > lim:
                 sx = sx * (lim / n)
                 sy = sy * (lim / n)
-        new_positions[i, 0] = positions[i, 0] + sx
-        new_positions[i, 1] = positions[i, 1] + sy
+        trajectory[k + 1, i, 0] = qx + sx
+        trajectory[k + 1, i, 1] = qy + sy
+
+
+@_loop_jit
+def _steps(
+    k0: int,
+    k1: int,
+    trajectory: NDArray[np.floating],
+    force: NDArray[np.floating],
+    held: NDArray[np.bool_],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    work: NDArray[np.floating],
+    cells: NDArray[np.int64],
+    grid: NDArray[np.float64],
+    params: NDArray[np.floating],
+) -> None:
+    # Iterations k0 .. k1 - 1: the time loop shared by run and step.
+    for k in range(k0, k1):
+        _advance(
+            k,
+            trajectory,
+            force,
+            held,
+            target,
+            k_a,
+            min_distance,
+            max_step,
+            work,
+            cells,
+            grid,
+            params,
+        )
+
+
+@_jit
+def robot_force(
+    i: int,
+    positions: NDArray[np.floating],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    params: NDArray[np.floating],
+) -> tuple[float, float]:
+    """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
+
+    The leader (``target[i] < 0``) is attracted to the goal and repelled by every obstacle
+    and by every other robot (a moving obstacle of radius 0); a follower is attracted to the
+    robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
+    only. Compiled; the same code as inside :func:`run` (which builds the obstacle layout
+    once per run instead of once per call).
+    """
+    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    snapshot = positions.copy().reshape((1, positions.shape[0], 2))
+    fx, fy = _force_on(i, 0, snapshot, target, k_a, min_distance, work, cells, grid, params)
+    return fx, fy
+
+
+@_jit
+def step(
+    positions: NDArray[np.floating],
+    held: NDArray[np.bool_],
+    target: NDArray[np.int64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    params: NDArray[np.floating],
+    new_positions: NDArray[np.floating],
+    force: NDArray[np.floating],
+) -> None:
+    """One synchronous Euler step: every robot sees the same snapshot ``positions``.
+
+    A leader within the goal tolerance is marked ``held`` and keeps its position (its
+    recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
+    scaled down to it. Writes ``new_positions`` and ``force`` (both ``(R, 2)``). The same
+    code as one iteration of :func:`run`.
+    """
+    n_robots = positions.shape[0]
+    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
+    pair[0] = positions
+    out = np.empty((1, n_robots, 2), dtype=force.dtype)
+    _steps(0, 1, pair, out, held, target, k_a, min_distance, max_step, work, cells, grid, params)
+    new_positions[:] = pair[1]
+    force[:] = out[0]
 
 
 @_jit
 def run(
-    start: NDArray[np.float64],
+    start: NDArray[np.floating],
     target: NDArray[np.int64],
-    k_a: NDArray[np.float64],
-    min_distance: NDArray[np.float64],
-    max_step: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-    trajectory: NDArray[np.float64],
-    force: NDArray[np.float64],
+    k_a: NDArray[np.floating],
+    min_distance: NDArray[np.floating],
+    max_step: NDArray[np.floating],
+    obstacles: NDArray[np.floating],
+    radius: NDArray[np.floating],
+    params: NDArray[np.floating],
+    trajectory: NDArray[np.floating],
+    force: NDArray[np.floating],
     stop_window: int = 0,
     stop_threshold: float = 0.0,
     stop_period: int = 0,
@@ -220,24 +427,44 @@ def run(
     stall window, threshold, oscillation period and tolerance given. Returns the number of
     iterations run (rows of ``force`` filled).
     """
-    n_robots = start.shape[0]
-    held = np.zeros(n_robots, dtype=np.bool_)
+    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    held = np.zeros(start.shape[0], dtype=np.bool_)
     trajectory[0] = start
-    for k in range(force.shape[0]):
-        step(
-            trajectory[k],
+    n: int = force.shape[0]
+    if stop_window <= 0:
+        _steps(
+            0,
+            n,
+            trajectory,
+            force,
             held,
             target,
             k_a,
             min_distance,
             max_step,
-            obstacles,
-            radius,
+            work,
+            cells,
+            grid,
             params,
-            trajectory[k + 1],
-            force[k],
         )
-        if stop_window > 0 and team_settled(
+        return n
+    for k in range(n):
+        _steps(
+            k,
+            k + 1,
+            trajectory,
+            force,
+            held,
+            target,
+            k_a,
+            min_distance,
+            max_step,
+            work,
+            cells,
+            grid,
+            params,
+        )
+        if team_settled(
             trajectory,
             k + 1,
             target,
@@ -249,4 +476,4 @@ def run(
             stop_tolerance,
         ):
             return k + 1
-    return int(force.shape[0])
+    return n

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,9 +12,28 @@ from apfnav import kernel, metrics
 from apfnav.laws import side_code
 from apfnav.metrics import STALL_THRESHOLD, STALL_WINDOW
 from apfnav.result import Result
-from apfnav.scenario import Scenario
+from apfnav.scenario import Detection, Scenario
 
-__all__ = ["STALL_THRESHOLD", "STALL_WINDOW", "ScenarioArrays", "simulate", "to_arrays"]
+__all__ = [
+    "DETECTION_NAMES",
+    "STALL_THRESHOLD",
+    "STALL_WINDOW",
+    "ScenarioArrays",
+    "detection_row",
+    "resolve",
+    "simulate",
+    "to_arrays",
+    "violation_events",
+]
+
+#: Columns of a packed detection row (see :func:`detection_row`).
+DETECTION_NAMES = (
+    "stall_window",
+    "stall_threshold",
+    "oscillation_period",
+    "oscillation_tolerance",
+    "stop_at_stall",
+)
 
 
 @dataclass(frozen=True)
@@ -75,6 +94,82 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
     )
 
 
+def detection_row(detection: Detection) -> NDArray[np.float64]:
+    """Pack a scenario's detection settings in the order of :data:`DETECTION_NAMES`.
+
+    Parameters
+    ----------
+    detection : Detection
+        The settings.
+
+    Returns
+    -------
+    ndarray, shape (5,)
+        ``stop_at_stall`` as 0 or 1.
+
+    Examples
+    --------
+    >>> from apfnav.scenario import Detection
+    >>> detection_row(Detection()).tolist()
+    [10.0, 0.01, 4.0, 0.001, 0.0]
+    """
+    return np.array([float(getattr(detection, name)) for name in DETECTION_NAMES])
+
+
+def resolve(
+    scenario: Scenario,
+    *,
+    method: Literal["classic", "perpendicular"] | None = None,
+    side: Literal["right", "left"] | None = None,
+    iterations: int | None = None,
+    stall_window: int | None = None,
+    stall_threshold: float | None = None,
+    oscillation_period: int | None = None,
+    oscillation_tolerance: float | None = None,
+    stop_at_stall: bool | None = None,
+) -> Scenario:
+    """Apply the overrides of :func:`simulate` to a scenario (``None`` keeps its value).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    method, side, iterations, stall_window, stall_threshold, oscillation_period, \
+oscillation_tolerance, stop_at_stall : optional
+        As in :func:`simulate`.
+
+    Returns
+    -------
+    Scenario
+        The scenario as it will run: the same object when nothing changes, else a new,
+        re-validated one.
+
+    Examples
+    --------
+    >>> from apfnav import builtin
+    >>> s = builtin("paper-1")
+    >>> resolve(s) is s, resolve(s, method="classic").method
+    (True, 'classic')
+    """
+    top: dict[str, Any] = {"method": method, "side": side, "iterations": iterations}
+    top = {k: v for k, v in top.items() if v is not None and v != getattr(scenario, k)}
+    detect = {
+        "stall_window": stall_window,
+        "stall_threshold": stall_threshold,
+        "oscillation_period": oscillation_period,
+        "oscillation_tolerance": oscillation_tolerance,
+        "stop_at_stall": stop_at_stall,
+    }
+    detect = {
+        k: v for k, v in detect.items() if v is not None and v != getattr(scenario.detection, k)
+    }
+    if not top and not detect:
+        return scenario
+    if detect:
+        top["detection"] = {**scenario.detection.model_dump(), **detect}
+    return scenario.with_overrides(**top)
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -130,19 +225,16 @@ def simulate(
     >>> simulate(builtin("paper-1")).robots[0].reached_at
     64
     """
-    detect = {
-        "stall_window": stall_window,
-        "stall_threshold": stall_threshold,
-        "oscillation_period": oscillation_period,
-        "oscillation_tolerance": oscillation_tolerance,
-        "stop_at_stall": stop_at_stall,
-    }
-    detection = {
-        **scenario.detection.model_dump(),
-        **{k: v for k, v in detect.items() if v is not None},
-    }
-    scenario = scenario.with_overrides(
-        method=method, side=side, iterations=iterations, detection=detection
+    scenario = resolve(
+        scenario,
+        method=method,
+        side=side,
+        iterations=iterations,
+        stall_window=stall_window,
+        stall_threshold=stall_threshold,
+        oscillation_period=oscillation_period,
+        oscillation_tolerance=oscillation_tolerance,
+        stop_at_stall=stop_at_stall,
     )
     det = scenario.detection
     a = to_arrays(scenario)
@@ -181,11 +273,37 @@ def simulate(
         det.oscillation_period,
         det.oscillation_tolerance,
     )
-    events = (
-        metrics.violations(trajectory, a.target, a.obstacles, a.radius, a.params)
-        if table[:, metrics.column("n_violations")].any()
-        else np.empty((0, 3), dtype=np.int64)
-    )
     return Result(
-        scenario=scenario, trajectory=trajectory, force=force, metrics=table, violations=events
+        scenario=scenario,
+        trajectory=trajectory,
+        force=force,
+        metrics=table,
+        violations=violation_events(trajectory, a, table),
+    )
+
+
+def violation_events(
+    trajectory: NDArray[np.floating], arrays: ScenarioArrays, table: NDArray[np.float64]
+) -> NDArray[np.int64]:
+    """Every violation episode of a run, or an empty table when its metrics count none.
+
+    Parameters
+    ----------
+    trajectory : ndarray, shape (iterations + 1, R, 2)
+        The positions (float32 positions are checked in float64, as the metrics are).
+    arrays : ScenarioArrays
+        The scenario's arrays.
+    table : ndarray, shape (R, len(METRIC_NAMES))
+        The run's metrics.
+
+    Returns
+    -------
+    ndarray of int64, shape (n, 3)
+        See :func:`apfnav.metrics.violations`.
+    """
+    if not table[:, metrics.column("n_violations")].any():
+        return np.empty((0, 3), dtype=np.int64)
+    positions = np.asarray(trajectory, dtype=np.float64)
+    return np.asarray(
+        metrics.violations(positions, arrays.target, arrays.obstacles, arrays.radius, arrays.params)
     )
