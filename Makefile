@@ -12,8 +12,11 @@ $(BIN)/activate:
 
 # The runtime install (for `make demo`) and the dev install (for `make test`) are stamped
 # separately, so `make test` after `make demo` still adds the dev extras.
+# Installing ends by compiling the kernels once (Numba caches them on disk), so that the
+# first real run does not pay for it.
 $(VENV)/.stamp-run: pyproject.toml | $(BIN)/activate
 	$(PY) -m pip install --quiet -e .
+	$(BIN)/apfnav run paper-2 > /dev/null
 	touch $@
 
 $(VENV)/.stamp-dev: pyproject.toml | $(BIN)/activate
