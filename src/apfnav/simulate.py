@@ -10,14 +10,11 @@ from numpy.typing import NDArray
 
 from apfnav import kernel, metrics
 from apfnav.laws import side_code
-from apfnav.metrics import STALL_THRESHOLD, STALL_WINDOW
 from apfnav.result import Result
 from apfnav.scenario import Detection, Scenario
 
 __all__ = [
     "DETECTION_NAMES",
-    "STALL_THRESHOLD",
-    "STALL_WINDOW",
     "ScenarioArrays",
     "detection_row",
     "resolve",
