@@ -126,8 +126,13 @@ class _Frozen(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-def _infinite_if_none(v: Any) -> Any:
-    return math.inf if v is None else v
+def _none_is_infinite(v: Any) -> Any:
+    # ``null`` (or a missing key) means infinite; NaN is refused before the number checks
+    if v is None:
+        return math.inf
+    if isinstance(v, float) and math.isnan(v):
+        raise ValueError("must be a number or infinite, not NaN")
+    return v
 
 
 class Forces(_Frozen):
@@ -138,13 +143,7 @@ class Forces(_Frozen):
     epsilon: Positive = 1e-3
     influence_radius: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
 
-    @field_validator("influence_radius", mode="before")
-    @classmethod
-    def _none_is_infinite(cls, v: Any) -> Any:
-        v = _infinite_if_none(v)
-        if isinstance(v, float) and math.isnan(v):
-            raise ValueError("must be a number or infinite, not NaN")
-        return v
+    _influence_radius = field_validator("influence_radius", mode="before")(_none_is_infinite)
 
 
 class Goal(_Frozen):
@@ -165,13 +164,7 @@ class Robot(_Frozen):
     min_distance: NonNegative = 0.0
     max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
 
-    @field_validator("max_step", mode="before")
-    @classmethod
-    def _none_is_unbounded(cls, v: Any) -> Any:
-        v = _infinite_if_none(v)
-        if isinstance(v, float) and math.isnan(v):
-            raise ValueError("must be a number or infinite, not NaN")
-        return v
+    _max_step = field_validator("max_step", mode="before")(_none_is_infinite)
 
 
 class Obstacle(_Frozen):
@@ -226,7 +219,7 @@ class Scenario(_Frozen):
     @property
     def leader(self) -> Robot:
         """The one robot whose role is ``leader``."""
-        return next(r for r in self.robots if r.role == "leader")
+        return self.robots[self.leader_index]
 
     @property
     def leader_index(self) -> int:
