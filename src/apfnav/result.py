@@ -90,7 +90,15 @@ class RobotResult:
     stall_kind: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the JSON-ready dictionary of the result contract."""
+        """Return the JSON-ready dictionary of the result contract.
+
+        Returns
+        -------
+        dict
+            The attributes above by name, the trajectory as a list of ``[x, y]``, an
+            infinite ``min_clearance`` or ``min_robot_distance`` as ``None``, and each
+            violation as ``[step, what]``.
+        """
         return {
             "name": self.name,
             "role": self.role,
@@ -242,8 +250,9 @@ class Result:
         Returns
         -------
         dict
+            ``apfnav_version``, ``parameters`` (:meth:`apfnav.Scenario.parameters`),
             ``scenario``, ``method``, ``side``, ``iterations``, ``dt``, ``status``,
-            ``robots`` and ``leader_follower_distance``.
+            ``robots`` (:meth:`RobotResult.to_dict` each) and ``leader_follower_distance``.
         """
         from apfnav import __version__
 
@@ -263,7 +272,13 @@ class Result:
         }
 
     def to_json(self) -> str:
-        """Return :meth:`to_dict` as strict JSON text (no NaN or infinity)."""
+        """Return :meth:`to_dict` as strict JSON text (no NaN or infinity).
+
+        Returns
+        -------
+        str
+            The JSON text, indented by one space, ending in a newline.
+        """
         return json.dumps(self.to_dict(), allow_nan=False, indent=1) + "\n"
 
     def save(self, path: str | Path) -> Path:
