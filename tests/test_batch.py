@@ -124,6 +124,7 @@ def test_record_modes_give_the_same_metrics(mixed: list[Scenario]) -> None:
         np.testing.assert_array_equal(every.trajectory(b), full.trajectory(b)[::7])
         np.testing.assert_array_equal(every.force(b), full.force(b)[::7])
         assert only.summary(b)["status"] == full.result(b).status
+        assert only.status(b) == every.status(b) == full.status(b) == full.result(b).status
     with pytest.raises(ValueError, match="keeps no trajectory"):
         only.trajectory(0)
 

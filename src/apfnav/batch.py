@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from apfnav import kernel, metrics
 from apfnav.atomic import atomic_path
 from apfnav.packing import ScenarioBatch
-from apfnav.result import Result
+from apfnav.result import Result, Status
 from apfnav.scenario import Scenario
 from apfnav.simulate import to_arrays, violation_events
 
@@ -284,40 +284,66 @@ class BatchResult:
             violations=violation_events(trajectory, to_arrays(self.batch.scenarios[b]), table),
         )
 
+    def _from_metrics(self, b: int, kept: NDArray[Any] | None = None) -> Result:
+        # Result derives each robot's status from the metrics table alone
+        if self.batch.scenarios is None:
+            raise ValueError("summary() and status() need a batch built from scenarios")
+        n_r = int(self.batch.n_robots[b])
+        empty = np.empty((0, n_r, 2))
+        return Result(
+            scenario=self.batch.scenarios[b],
+            trajectory=empty if kept is None else kept,
+            force=empty,
+            metrics=self.metrics_of(b),
+        )
+
+    def status(self, b: int) -> Status:
+        """End status of scenario ``b``, the :attr:`apfnav.Result.status` of its run.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        {"reached", "stalled", "collided", "max_iterations"}
+            The status, from the metrics alone (any record option).
+        """
+        return self._from_metrics(b).status
+
     def summary(self, b: int) -> dict[str, Any]:
         """JSON-ready record of scenario ``b``: the result contract, trajectories as kept.
 
         With ``record="full"`` this is :meth:`apfnav.Result.to_dict`; otherwise the same
-        fields with the kept rows (``trajectory_stride``) or without trajectories.
+        fields with the kept rows (``trajectory_stride``) or without trajectories, and
+        without ``leader_follower_distance``; each robot's ``violations`` then lists its
+        first episode only (the others need the full trajectory).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        dict
+            The record, with ``dtype`` (and, unless ``record="full"``, ``record``).
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
         mode, stride = parse_record(self.record)
         if mode == _FULL:
             return self.result(b).to_dict() | {"dtype": self.dtype}
-        scenario = self.batch.scenarios[b]
-        n_r = int(self.batch.n_robots[b])
-        kept = (
-            self.trajectory(b)
-            if mode == _EVERY
-            else np.empty((0, n_r, 2), dtype=_DTYPES[self.dtype])
-        )
-        # Result derives each robot's status from the metrics table alone
-        partial = Result(
-            scenario=scenario,
-            trajectory=kept,
-            force=np.empty((0, n_r, 2)),
-            metrics=self.metrics_of(b),
-        )
-        out = partial.to_dict()
+        out = self._from_metrics(b, self.trajectory(b) if mode == _EVERY else None).to_dict()
         out.pop("leader_follower_distance", None)
         out["iterations"] = int(self.iterations_run[b])
         out["record"] = self.record
         out["dtype"] = self.dtype
-        for robot in out["robots"]:
-            if mode == _METRICS:
+        if mode == _METRICS:
+            for robot in out["robots"]:
                 robot.pop("trajectory", None)
-        if mode == _EVERY:
+        else:
             out["trajectory_stride"] = stride
         return out
 

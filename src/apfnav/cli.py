@@ -14,6 +14,7 @@ import difflib
 import signal
 import sys
 import threading
+from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -320,10 +321,7 @@ def batch_cmd(
         result.save_jsonl(out_path)
     except OSError as err:
         raise InputError(f"{out_path}: cannot write: {err.strerror or err}") from None
-    counts: dict[str, int] = {}
-    for b in range(len(result)):
-        status = result.summary(b)["status"]
-        counts[status] = counts.get(status, 0) + 1
+    counts = Counter(result.status(b) for b in range(len(result)))
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     click.echo(f"{len(result)} scenarios -> {out_path}: {summary}")
 
