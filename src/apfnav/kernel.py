@@ -162,7 +162,7 @@ def _obstacle_sum(
     y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
     nx = int(grid[4])
     ny = int(grid[5])
-    choice = params[9] if params.shape[0] > 9 else -1.0  # (a 9-entry vector: automatic)
+    choice = params[9]  # spatial_index: -1 automatic, 0 never, 1 always
     use_grid = nx * ny > 1 and (choice > 0.0 or (choice < 0.0 and cells[-1] >= GRID_MIN_OBSTACLES))
     if use_grid:
         ix0, ix1 = cell_range(float(qx), grid[0], grid[2], grid[3], nx)
