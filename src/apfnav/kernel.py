@@ -364,6 +364,20 @@ def robot_force(
     robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
     only. Compiled; the same code as inside :func:`run` (which builds the obstacle layout
     once per run instead of once per call).
+
+    Parameters
+    ----------
+    i : int
+        The robot.
+    positions : ndarray, shape (R, 2)
+        The snapshot.
+    target, k_a, min_distance, obstacles, radius, params
+        As in :func:`run`.
+
+    Returns
+    -------
+    tuple of float
+        ``(fx, fy)``.
     """
     work, cells, grid = obstacle_layout(obstacles, radius, params[6])
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
@@ -389,8 +403,23 @@ def step(
 
     A leader within the goal tolerance is marked ``held`` and keeps its position (its
     recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
-    scaled down to it. Writes ``new_positions`` and ``force`` (both ``(R, 2)``). The same
-    code as one iteration of :func:`run`.
+    scaled down to it. The same code as one iteration of :func:`run`. Compiled.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (R, 2)
+        The snapshot.
+    held : ndarray of bool, shape (R,)
+        Which robots hold their position; updated in place.
+    target, k_a, min_distance, max_step, obstacles, radius, params
+        As in :func:`run`.
+    new_positions, force : ndarray, shape (R, 2)
+        Written: the positions after the step, and the force of each robot.
+
+    Returns
+    -------
+    None
+        The results are written into ``new_positions``, ``force`` and ``held``.
     """
     n_robots = positions.shape[0]
     work, cells, grid = obstacle_layout(obstacles, radius, params[6])
@@ -422,19 +451,52 @@ def run(
     """Run ``force.shape[0]`` iterations from ``start``; fill ``trajectory`` and ``force``.
 
     ``trajectory[0]`` is ``start``; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
-    (up to holding at the goal and the speed limit). With ``stop_window > 0`` the run stops
-    early at the first position where :func:`apfnav.metrics.team_settled` holds for the
-    stall window, threshold, oscillation period and tolerance given. Returns the number of
-    iterations run (rows of ``force`` filled).
+    (up to holding at the goal and the speed limit). Compiled.
+
+    Parameters
+    ----------
+    start : ndarray, shape (R, 2)
+        Start positions.
+    target : ndarray of int64, shape (R,)
+        ``-1`` for the leader, otherwise the index of the robot followed.
+    k_a, min_distance, max_step : ndarray, shape (R,)
+        Attractive gains, ``l_s`` and speed limits (``inf``: none) per robot.
+    obstacles : ndarray, shape (M, 2)
+        Obstacle centres.
+    radius : ndarray, shape (M,)
+        Obstacle radii.
+    params : ndarray, shape (10,)
+        The scalar parameters, see :data:`PARAM_NAMES` and :func:`pack_params`.
+    trajectory : ndarray, shape (N + 1, R, 2)
+        Written: the positions, the start first.
+    force : ndarray, shape (N, R, 2)
+        Written: the total force on every robot at each step.
+    stop_window : int, optional
+        With ``stop_window > 0`` the run stops early at the first position where
+        :func:`apfnav.metrics.team_settled` holds for this stall window and the threshold,
+        oscillation period and tolerance below. Default 0: no early stop.
+    stop_threshold, stop_period, stop_tolerance : optional
+        Stall threshold, longest oscillation period and oscillation tolerance of the early
+        stop.
+
+    Returns
+    -------
+    int
+        The number of iterations run, ``n``: rows ``trajectory[: n + 1]`` and
+        ``force[:n]`` are filled (``n = N`` unless the run stopped early).
     """
     work, cells, grid = obstacle_layout(obstacles, radius, params[6])
     held = np.zeros(start.shape[0], dtype=np.bool_)
     trajectory[0] = start
     n: int = force.shape[0]
-    if stop_window <= 0:
+    # without an early stop the whole run is one call of the time loop; with one, a call
+    # per iteration, each followed by the test
+    stride = 1 if stop_window > 0 else max(n, 1)
+    for k0 in range(0, n, stride):
+        k1 = min(k0 + stride, n)
         _steps(
-            0,
-            n,
+            k0,
+            k1,
             trajectory,
             force,
             held,
@@ -447,26 +509,9 @@ def run(
             grid,
             params,
         )
-        return n
-    for k in range(n):
-        _steps(
-            k,
-            k + 1,
+        if stop_window > 0 and team_settled(
             trajectory,
-            force,
-            held,
-            target,
-            k_a,
-            min_distance,
-            max_step,
-            work,
-            cells,
-            grid,
-            params,
-        )
-        if team_settled(
-            trajectory,
-            k + 1,
+            k1,
             target,
             min_distance,
             params,
@@ -475,5 +520,5 @@ def run(
             stop_period,
             stop_tolerance,
         ):
-            return k + 1
+            return k1
     return n
