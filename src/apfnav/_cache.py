@@ -58,7 +58,13 @@ class _PackageStamp:
 
 
 def install() -> bool:
-    """Put the package-stamped locators first in Numba's list (once); False if impossible."""
+    """Put the package-stamped locators first in Numba's list (once).
+
+    Returns
+    -------
+    bool
+        ``True`` if they are in place, ``False`` if this Numba's caching differs.
+    """
     try:
         from numba.core import caching
 

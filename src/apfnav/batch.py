@@ -249,21 +249,54 @@ class BatchResult:
         return (n + stride - 1) // stride, int(self.batch.n_robots[b])
 
     def trajectory(self, b: int) -> NDArray[Any]:
-        """Kept positions of scenario ``b``, shape ``(rows, R_b, 2)`` (rows ``0, k, 2k...``)."""
+        """Kept positions of scenario ``b`` (positions ``0, k, 2k, ...`` with ``every:k``).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b, 2)
+            The positions, in the batch's precision.
+        """
         rows, n_r = self._rows(b, "trajectory")
         assert self.trajectories is not None
         at = int(self._traj_off[b])
         return self.trajectories[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
 
     def force(self, b: int) -> NDArray[Any]:
-        """Kept forces of scenario ``b``, shape ``(rows, R_b, 2)``."""
+        """Kept forces of scenario ``b``.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b, 2)
+            The forces, in the batch's precision.
+        """
         rows, n_r = self._rows(b, "force")
         assert self.forces is not None
         at = int(self._force_off[b])
         return self.forces[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
 
     def metrics_of(self, b: int) -> NDArray[np.float64]:
-        """Metrics table of scenario ``b``, shape ``(R_b, len(METRIC_NAMES))``."""
+        """Metrics table of scenario ``b``.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (R_b, len(METRIC_NAMES))
+            A view of :attr:`metrics`.
+        """
         off = self.batch.robot_offsets
         return self.metrics[off[b] : off[b + 1]]
 
@@ -271,6 +304,16 @@ class BatchResult:
         """Scenario ``b`` as a :class:`~apfnav.Result`, the same as :func:`apfnav.simulate`.
 
         Needs ``record="full"`` and a batch built from scenarios.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        Result
+            The result, with every violation episode.
         """
         if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
             raise ValueError("result() needs record='full' and a batch built from scenarios")
@@ -348,7 +391,13 @@ class BatchResult:
         return out
 
     def summaries(self) -> Iterator[dict[str, Any]]:
-        """:meth:`summary` of every scenario, in order."""
+        """:meth:`summary` of every scenario, in order.
+
+        Yields
+        ------
+        dict
+            One record per scenario.
+        """
         for b in range(len(self)):
             yield self.summary(b)
 
@@ -420,7 +469,8 @@ stop_at_stall : optional
     threads : int, optional
         Number of threads (default: Numba's, normally every core).
     progress : callable, optional
-        Called with the number of scenarios finished after each chunk.
+        Called after each chunk with the number of scenarios that chunk finished (an
+        increment, as ``tqdm.update`` takes).
     chunk : int, optional
         Scenarios per compiled call (between two progress reports). Default 8192.
     with_metrics : bool, optional

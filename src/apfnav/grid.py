@@ -120,9 +120,27 @@ def obstacle_layout(
 
 @_inline
 def cell_range(q: float, origin: float, inv: float, reach: float, n: int) -> tuple[int, int]:
-    # Cells [lo, hi] (clamped to [0, n - 1]; lo > hi if none) that hold every obstacle whose
-    # coordinate is within `reach` of q. The slack covers the rounding of this computation
-    # and of the law's own distance, so that no acting obstacle is ever left out.
+    """Cells along one axis that hold every obstacle whose coordinate is within ``reach``.
+
+    The slack covers the rounding of this computation and of the law's own distance, so
+    that no acting obstacle is ever left out. Compiled, inlined.
+
+    Parameters
+    ----------
+    q : float
+        The robot's coordinate.
+    origin, inv, reach : float
+        The grid's origin, inverse cell size and reach on this axis (see
+        :func:`obstacle_layout`).
+    n : int
+        Number of cells along the axis.
+
+    Returns
+    -------
+    tuple of int
+        ``(lo, hi)``, clamped to ``[0, n - 1]`` (``lo > hi`` if none); every cell when ``q``
+        is not finite, as the all-pairs loop.
+    """
     slack = 1e-5 * (abs(q) + abs(origin) + reach)
     lo = np.floor((q - reach - slack - origin) * inv)
     hi = np.floor((q + reach + slack - origin) * inv)

@@ -128,6 +128,18 @@ def point_segment_distance(
     Never larger than the distance from ``c`` to either endpoint computed directly as
     ``sqrt(dx * dx + dy * dy)``, rounding included: the least of the squared distances to
     the nearest interior point and to both endpoints is taken before the square root.
+
+    Parameters
+    ----------
+    ax, ay, bx, by : float
+        The segment's ends ``a`` and ``b`` (equal ends: the distance to that point).
+    cx, cy : float
+        The point ``c``.
+
+    Returns
+    -------
+    float
+        The distance.
     """
     return float(math.sqrt(_point_segment_d2(ax, ay, bx, by, cx, cy, True)))
 
@@ -147,6 +159,18 @@ def segment_pair_distance(
 
     Both move linearly over the same step, so their difference moves along the segment
     ``(a0 - b0) → (a1 - b1)``; the answer is that segment's distance to the origin.
+
+    Parameters
+    ----------
+    a0x, a0y, a1x, a1y : float
+        Start and end of the first robot's step.
+    b0x, b0y, b1x, b1y : float
+        Start and end of the second robot's step.
+
+    Returns
+    -------
+    float
+        The least distance during the step.
     """
     return float(point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0))
 
@@ -289,10 +313,34 @@ def stall_state(
 ) -> tuple[int, int, bool]:
     """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
 
-    Returns ``(kind, p, at_rest)``: ``kind`` 0 (not stalled), 1 (standstill) or 2
-    (oscillation, of period ``p``); ``at_rest`` is true when the robot moved less than the
-    threshold over the window, stalled or resting at its target. Nothing is detected before
-    ``window`` steps have been made. Compiled.
+    Nothing is detected before ``window`` steps have been made. Compiled.
+
+    Parameters
+    ----------
+    trajectory : ndarray, shape (N + 1, R, 2)
+        Positions; only positions ``0 .. k`` are read.
+    k, i : int
+        The position and the robot.
+    target, min_distance, params
+        As in :func:`compute`.
+    window : int
+        Stall window, in steps (below 1: nothing is detected).
+    threshold : float
+        Least total displacement over the window of a moving robot.
+    period : int
+        Longest cycle recognised as an oscillation.
+    tolerance : float
+        Distance within which a position repeats the one ``p`` steps before.
+
+    Returns
+    -------
+    kind : int
+        0 (not stalled), 1 (standstill) or 2 (oscillation).
+    p : int
+        The oscillation's period (0 unless ``kind == 2``).
+    at_rest : bool
+        True when the robot moved less than the threshold over the window, stalled or
+        resting at its target.
     """
     if window < 1 or k < window:
         return 0, 0, False
@@ -317,8 +365,19 @@ def team_settled(
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
-    This is the early-stop test of :func:`apfnav.kernel.run` (``stop_at_stall``): from then
-    on nothing changes but by less than the stall threshold. Compiled.
+    This is the early-stop test of :func:`apfnav.kernel.run` (with ``stop_window > 0``, as
+    :func:`apfnav.simulate` runs a scenario whose ``detection.stop_at_stall`` is set): from
+    then on nothing changes but by less than the stall threshold. Compiled.
+
+    Parameters
+    ----------
+    trajectory, k, target, min_distance, params, window, threshold, period, tolerance
+        As in :func:`stall_state`, for every robot.
+
+    Returns
+    -------
+    bool
+        Whether the team has settled at position ``k``.
     """
     any_stalled = False
     for i in range(trajectory.shape[1]):
@@ -389,9 +448,19 @@ def violations(
 ) -> NDArray[np.int64]:
     """Every violation episode of every robot, as rows ``(robot, segment, what)``.
 
-    ``what`` is the obstacle index, or ``-2 - r`` for robot ``r``; rows are ordered by robot,
-    then segment, then obstacles before robots. The arguments are those of :func:`compute`.
     Compiled.
+
+    Parameters
+    ----------
+    trajectory, target, obstacles, radius, params
+        As in :func:`compute`.
+
+    Returns
+    -------
+    ndarray of int64, shape (n, 3)
+        One row per episode: the robot, the episode's first segment ``k`` and ``what``, the
+        obstacle index or ``-2 - r`` for robot ``r``; ordered by robot, then segment, then
+        obstacles before robots.
     """
     n_robots = trajectory.shape[1]
     counts = np.zeros(n_robots, dtype=np.int64)
@@ -429,14 +498,30 @@ def compute(
     oscillation_period: int = OSCILLATION_PERIOD,
     oscillation_tolerance: float = OSCILLATION_TOLERANCE,
 ) -> None:
-    """Fill ``out`` ``(R, len(METRIC_NAMES))`` with the metrics of one trajectory.
+    """Fill ``out`` with the metrics of one trajectory, a row per robot.
 
-    ``trajectory`` is ``(N + 1, R, 2)`` with ``N >= 1``; the other arguments are those of
-    :func:`apfnav.kernel.run`. The target of the leader is the goal (tolerance
-    ``params[2]``); the target of a follower is the robot it follows, and it is "at target"
-    when within ``min_distance`` of it. The stall and oscillation parameters are described
-    in the module docstring. Compiled; safe to call from a parallel loop (no Python
-    objects).
+    The target of the leader is the goal (tolerance ``params[2]``); the target of a
+    follower is the robot it follows, and it is "at target" when within ``min_distance`` of
+    it. Compiled; safe to call from a parallel loop (no Python objects).
+
+    Parameters
+    ----------
+    trajectory : ndarray of float64, shape (N + 1, R, 2)
+        Positions, the start first, ``N >= 1``.
+    target, min_distance, obstacles, radius, params
+        As in :func:`apfnav.kernel.run` (float64; ``params[4]`` is ``d_s``).
+    stall_window, stall_threshold : int, float
+        Window and threshold of the stall detector (see the module docstring).
+    out : ndarray of float64, shape (R, len(METRIC_NAMES))
+        Written: the metrics, columns :data:`METRIC_NAMES`.
+    oscillation_period, oscillation_tolerance : int, float, optional
+        Longest oscillation recognised, and the distance within which a position repeats.
+        Defaults :data:`OSCILLATION_PERIOD`, :data:`OSCILLATION_TOLERANCE`.
+
+    Returns
+    -------
+    None
+        The metrics are written into ``out``.
     """
     n1 = trajectory.shape[0]
     last = n1 - 1
