@@ -52,11 +52,16 @@ def _watch(until: Callable[[], bool]) -> None:
         threading.Thread(target=loop, name="apfnav-compile-notice", daemon=True).start()
 
 
+def _ours(ev: event.Event) -> bool:
+    # whether the compile event is about one of apfnav's functions
+    dispatcher = (ev.data or {}).get("dispatcher")
+    module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+    return bool(module.startswith("apfnav"))
+
+
 class _Listener(event.Listener):  # type: ignore[misc]
     def on_start(self, ev: event.Event) -> None:
-        dispatcher = (ev.data or {}).get("dispatcher")
-        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        if not module.startswith("apfnav"):
+        if not _ours(ev):
             return
         with _guard:
             _state["compiling"] += 1
@@ -65,9 +70,7 @@ class _Listener(event.Listener):  # type: ignore[misc]
             _watch(lambda: _state["compiling"] == 0)
 
     def on_end(self, ev: event.Event) -> None:
-        dispatcher = (ev.data or {}).get("dispatcher")
-        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-        if module.startswith("apfnav"):
+        if _ours(ev):
             with _guard:
                 _state["compiling"] = max(0, _state["compiling"] - 1)
 
