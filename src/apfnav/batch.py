@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from apfnav import kernel, metrics
 from apfnav.atomic import atomic_path
 from apfnav.packing import ScenarioBatch
-from apfnav.result import Result
+from apfnav.result import Result, Status
 from apfnav.scenario import Scenario
 from apfnav.simulate import to_arrays, violation_events
 
@@ -249,21 +249,54 @@ class BatchResult:
         return (n + stride - 1) // stride, int(self.batch.n_robots[b])
 
     def trajectory(self, b: int) -> NDArray[Any]:
-        """Kept positions of scenario ``b``, shape ``(rows, R_b, 2)`` (rows ``0, k, 2k...``)."""
+        """Kept positions of scenario ``b`` (positions ``0, k, 2k, ...`` with ``every:k``).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b, 2)
+            The positions, in the batch's precision.
+        """
         rows, n_r = self._rows(b, "trajectory")
         assert self.trajectories is not None
         at = int(self._traj_off[b])
         return self.trajectories[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
 
     def force(self, b: int) -> NDArray[Any]:
-        """Kept forces of scenario ``b``, shape ``(rows, R_b, 2)``."""
+        """Kept forces of scenario ``b``.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b, 2)
+            The forces, in the batch's precision.
+        """
         rows, n_r = self._rows(b, "force")
         assert self.forces is not None
         at = int(self._force_off[b])
         return self.forces[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
 
     def metrics_of(self, b: int) -> NDArray[np.float64]:
-        """Metrics table of scenario ``b``, shape ``(R_b, len(METRIC_NAMES))``."""
+        """Metrics table of scenario ``b``.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (R_b, len(METRIC_NAMES))
+            A view of :attr:`metrics`.
+        """
         off = self.batch.robot_offsets
         return self.metrics[off[b] : off[b + 1]]
 
@@ -271,6 +304,16 @@ class BatchResult:
         """Scenario ``b`` as a :class:`~apfnav.Result`, the same as :func:`apfnav.simulate`.
 
         Needs ``record="full"`` and a batch built from scenarios.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        Result
+            The result, with every violation episode.
         """
         if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
             raise ValueError("result() needs record='full' and a batch built from scenarios")
@@ -284,45 +327,77 @@ class BatchResult:
             violations=violation_events(trajectory, to_arrays(self.batch.scenarios[b]), table),
         )
 
+    def _from_metrics(self, b: int, kept: NDArray[Any] | None = None) -> Result:
+        # Result derives each robot's status from the metrics table alone
+        if self.batch.scenarios is None:
+            raise ValueError("summary() and status() need a batch built from scenarios")
+        n_r = int(self.batch.n_robots[b])
+        empty = np.empty((0, n_r, 2))
+        return Result(
+            scenario=self.batch.scenarios[b],
+            trajectory=empty if kept is None else kept,
+            force=empty,
+            metrics=self.metrics_of(b),
+        )
+
+    def status(self, b: int) -> Status:
+        """End status of scenario ``b``, the :attr:`apfnav.Result.status` of its run.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        {"reached", "stalled", "collided", "max_iterations"}
+            The status, from the metrics alone (any record option).
+        """
+        return self._from_metrics(b).status
+
     def summary(self, b: int) -> dict[str, Any]:
         """JSON-ready record of scenario ``b``: the result contract, trajectories as kept.
 
         With ``record="full"`` this is :meth:`apfnav.Result.to_dict`; otherwise the same
-        fields with the kept rows (``trajectory_stride``) or without trajectories.
+        fields with the kept rows (``trajectory_stride``) or without trajectories, and
+        without ``leader_follower_distance``; each robot's ``violations`` then lists its
+        first episode only (the others need the full trajectory).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        dict
+            The record, with ``dtype`` (and, unless ``record="full"``, ``record``).
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
         mode, stride = parse_record(self.record)
         if mode == _FULL:
             return self.result(b).to_dict() | {"dtype": self.dtype}
-        scenario = self.batch.scenarios[b]
-        n_r = int(self.batch.n_robots[b])
-        kept = (
-            self.trajectory(b)
-            if mode == _EVERY
-            else np.empty((0, n_r, 2), dtype=_DTYPES[self.dtype])
-        )
-        # Result derives each robot's status from the metrics table alone
-        partial = Result(
-            scenario=scenario,
-            trajectory=kept,
-            force=np.empty((0, n_r, 2)),
-            metrics=self.metrics_of(b),
-        )
-        out = partial.to_dict()
+        out = self._from_metrics(b, self.trajectory(b) if mode == _EVERY else None).to_dict()
         out.pop("leader_follower_distance", None)
         out["iterations"] = int(self.iterations_run[b])
         out["record"] = self.record
         out["dtype"] = self.dtype
-        for robot in out["robots"]:
-            if mode == _METRICS:
+        if mode == _METRICS:
+            for robot in out["robots"]:
                 robot.pop("trajectory", None)
-        if mode == _EVERY:
+        else:
             out["trajectory_stride"] = stride
         return out
 
     def summaries(self) -> Iterator[dict[str, Any]]:
-        """:meth:`summary` of every scenario, in order."""
+        """:meth:`summary` of every scenario, in order.
+
+        Yields
+        ------
+        dict
+            One record per scenario.
+        """
         for b in range(len(self)):
             yield self.summary(b)
 
@@ -394,7 +469,8 @@ stop_at_stall : optional
     threads : int, optional
         Number of threads (default: Numba's, normally every core).
     progress : callable, optional
-        Called with the number of scenarios finished after each chunk.
+        Called after each chunk with the number of scenarios that chunk finished (an
+        increment, as ``tqdm.update`` takes).
     chunk : int, optional
         Scenarios per compiled call (between two progress reports). Default 8192.
     with_metrics : bool, optional
