@@ -165,6 +165,10 @@ def test_detection_and_early_stop_follow_each_scenario(mixed: list[Scenario]) ->
                 assert batched.to_json() == single.to_json()
             elif record == "every:3":
                 np.testing.assert_array_equal(out.trajectory(b), single.trajectory[::3])
+            if record != "full":  # settling needs every position: not claimed from a part
+                assert all(r["settled_at"] is None for r in out.summary(b)["robots"])
+            lead = out.summary(b)["robots"][scenario.leader_index]
+            assert lead["path_ratio"] == single.leader.path_ratio
     # an override applies to every scenario, like simulate's
     out = simulate_batch([classic, classic], stop_at_stall=True, stall_window=5)
     single = simulate(classic, stop_at_stall=True, stall_window=5)

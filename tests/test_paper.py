@@ -102,6 +102,11 @@ def test_s1_right_reaches_the_goal_at_iteration_64(s1_right: Result) -> None:
     g = s1_right.goal_distance
     assert g[63] > 2.0 >= g[64]
     assert np.all(g[64:] <= 2.0)
+    # section 4: path length and its ratio to the straight start-goal distance, 100 * sqrt 2
+    steps = np.diff(lead.trajectory, axis=0)
+    assert lead.path_length == pytest.approx(np.hypot(steps[:, 0], steps[:, 1]).sum(), rel=1e-12)
+    assert lead.path_ratio == pytest.approx(lead.path_length / (100.0 * math.sqrt(2.0)))
+    assert 1.0 < lead.path_ratio < 1.1  # the detour to the right costs about 6 %
 
 
 def test_s1_right_passes_the_obstacles_on_the_right(s1_right: Result) -> None:
@@ -149,6 +154,10 @@ def test_s2_right_distance_comes_down_to_l_s_and_settles_at_73(s2_right: Result)
     band = s2_right.scenario.dt * s2_right.scenario.robots[1].k_a  # one follower step
     assert band == 1.0
     assert settling_iteration(d, 2.0, band) == 73  # the paper: about iteration 70
+    follower = s2_right.robots[1]
+    assert follower.settled_at == 73 and s2_right.leader.settled_at is None
+    assert follower.path_ratio is None
+    assert follower.to_dict()["settled_at"] == 73
     assert np.all(d[73:] <= 2.0 + band)
     # The documented departure: it does not stay at or below l_s, it chatters around it.
     assert d[73:].max() > 2.0

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.atomic import atomic_write_text
+from apfnav.follow import settling_iteration
 from apfnav.metrics import STALL_KINDS, column
 from apfnav.scenario import Scenario
 
@@ -71,6 +72,15 @@ class RobotResult:
     stall_kind : {"standstill", "oscillation"} or None
         How the final stall of ``stalled_at`` looks (``None`` if the robot does not end
         stalled; a robot that collided may also end stalled).
+    path_ratio : float or None
+        Leader only: ``path_length`` over the straight start–goal distance (``None`` for a
+        follower, or when the leader starts at the goal).
+    settled_at : int or None
+        Followers only: the iteration from which the distance to the robot followed has
+        settled at ``min_distance``, within one follower step (``dt * k_a``) above it, see
+        :func:`apfnav.follow.settling_iteration`; ``None`` for the leader, if it never
+        settles, or when the result keeps only part of the trajectory (a batch recorded
+        with ``record="metrics"`` or ``"every:K"``).
     """
 
     name: str
@@ -88,6 +98,8 @@ class RobotResult:
     min_robot_distance: float
     violations: list[tuple[int, str]] = field(default_factory=list)
     stall_kind: str | None = None
+    path_ratio: float | None = None
+    settled_at: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON-ready dictionary of the result contract.
@@ -115,6 +127,8 @@ class RobotResult:
             "min_robot_distance": _finite_or_none(self.min_robot_distance),
             "violations": [list(v) for v in self.violations],
             "stall_kind": self.stall_kind,
+            "path_ratio": self.path_ratio,
+            "settled_at": self.settled_at,
         }
 
 
@@ -168,8 +182,19 @@ class Result:
         """One :class:`RobotResult` per robot, in scenario order."""
         out = []
         names = self.scenario.robot_names
+        complete = self.iterations > 0 and self.trajectory.shape[0] == self.iterations + 1
+        follow = self.leader_follower_distance if complete else {}
         for i, robot in enumerate(self.scenario.robots):
             row = self.metrics[i]
+            path_length = float(row[column("path_length")])
+            path_ratio = settled_at = None
+            if robot.follows is None:
+                straight = math.dist(self.scenario.goal.position, robot.start)
+                path_ratio = path_length / straight if straight > 0.0 else None
+            elif complete:
+                settled_at = settling_iteration(
+                    follow[robot.name], robot.min_distance, self.scenario.dt * robot.k_a
+                )
             violation = _opt_int(row[column("first_violation")])
             v = int(row[column("violated_obstacle")])
             violated = (
@@ -202,7 +227,7 @@ class Result:
                     min_clearance=float(row[column("min_clearance")]),
                     first_violation=violation,
                     violated=violated,
-                    path_length=float(row[column("path_length")]),
+                    path_length=path_length,
                     final_distance=float(row[column("final_distance")]),
                     stalled_at=stalled_at,
                     min_robot_distance=float(row[column("min_robot_distance")]),
@@ -210,6 +235,8 @@ class Result:
                         (k, f"obstacles[{w}]" if w >= 0 else names[-2 - w]) for k, w in events
                     ],
                     stall_kind=STALL_KINDS[int(row[column("stall_kind")])],
+                    path_ratio=path_ratio,
+                    settled_at=settled_at,
                 )
             )
         return out
