@@ -366,3 +366,15 @@ def test_json_output_that_cannot_be_written(
     code, _, err = _run(["run", "paper-1", "--json", str(target)], capsys)
     _assert_one_line_error(code, err, str(target), "cannot write")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+
+
+def test_run_plot_writes_a_png_of_the_paths(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "p2.png"
+    assert main(["run", "paper-2", "--side", "left", "--plot", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"  # a PNG file, complete: it ends with IEND
+    assert data[-12:-4] == b"\x00\x00\x00\x00IEND"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p2.png"]  # no temporary left
