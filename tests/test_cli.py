@@ -378,3 +378,24 @@ def test_run_plot_writes_a_png_of_the_paths(
     assert data[:8] == b"\x89PNG\r\n\x1a\n"  # a PNG file, complete: it ends with IEND
     assert data[-12:-4] == b"\x00\x00\x00\x00IEND"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p2.png"]  # no temporary left
+
+
+def test_stop_at_stall_option_ends_the_classic_run_early(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # paper-1 classic stalls from iteration 34; the early stop ends the run 10 later
+    out = tmp_path / "r.json"
+    argv = ["run", "paper-1", "--method", "classic", "--stop-at-stall", "--json", str(out)]
+    assert main(argv) == 0
+    assert "iterations=44 status=stalled" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["iterations"] == 44 and len(data["robots"][0]["trajectory"]) == 45
+    assert data["parameters"]["detection"]["stop_at_stall"] is True
+    lines = tmp_path / "b.jsonl"
+    assert (
+        main(["batch", "paper-1", "--method", "classic", "--stop-at-stall", "--out", str(lines)])
+        == 0
+    )
+    assert json.loads(lines.read_text())["iterations"] == 44
+    assert main(["run", "paper-1", "--method", "classic", "--no-stop-at-stall"]) == 0
+    assert "iterations=100 status=stalled" in capsys.readouterr().out

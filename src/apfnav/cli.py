@@ -106,6 +106,14 @@ def _summary_line(robot: RobotResult) -> str:
     )
 
 
+_stop_option = click.option(
+    "--stop-at-stall/--no-stop-at-stall",
+    default=None,
+    help="Stop a run once some robot is stalled and every robot is stalled or at rest"
+    " (default: the scenario's detection.stop_at_stall, false unless set).",
+)
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="apfnav")
 def cli() -> None:
@@ -151,6 +159,7 @@ def cli() -> None:
     metavar="OUT.png",
     help="Write a figure of the paths to this PNG file.",
 )
+@_stop_option
 def run_cmd(
     scenario: str,
     method: str | None,
@@ -158,6 +167,7 @@ def run_cmd(
     iterations: int | None,
     json_out: str | None,
     plot_out: str | None,
+    stop_at_stall: bool | None,
 ) -> None:
     """Simulate SCENARIO and print one summary line per robot.
 
@@ -172,7 +182,13 @@ def run_cmd(
         raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
     try:
         s = resolve_scenario(scenario)
-        result = simulate(s, method=method, side=side, iterations=iterations)  # type: ignore[arg-type]
+        result = simulate(
+            s,
+            method=method,  # type: ignore[arg-type]
+            side=side,  # type: ignore[arg-type]
+            iterations=iterations,
+            stop_at_stall=stop_at_stall,
+        )
     except ScenarioError as err:
         raise InputError(str(err)) from None
     click.echo(
@@ -279,6 +295,7 @@ def _expand_scenario_args(args: Sequence[str]) -> list[str]:
 @click.option("--method", type=click.Choice(["classic", "perpendicular"]), default=None)
 @click.option("--side", type=click.Choice(["right", "left"]), default=None)
 @click.option("--iterations", type=click.IntRange(min=1), default=None)
+@_stop_option
 def batch_cmd(
     scenarios: tuple[str, ...],
     out_path: str,
@@ -287,6 +304,7 @@ def batch_cmd(
     method: str | None,
     side: str | None,
     iterations: int | None,
+    stop_at_stall: bool | None,
 ) -> None:
     """Simulate many SCENARIOS (files, globs, folders or built-in names) in parallel."""
     from tqdm import tqdm
@@ -315,6 +333,7 @@ def batch_cmd(
             method=method,  # type: ignore[arg-type]
             side=side,  # type: ignore[arg-type]
             iterations=iterations,
+            stop_at_stall=stop_at_stall,
             progress=bar.update,
         )
     try:
