@@ -399,3 +399,29 @@ def test_stop_at_stall_option_ends_the_classic_run_early(
     assert json.loads(lines.read_text())["iterations"] == 44
     assert main(["run", "paper-1", "--method", "classic", "--no-stop-at-stall"]) == 0
     assert "iterations=100 status=stalled" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("which", ["--json", "--plot"])
+def test_run_checks_every_output_before_writing_any(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], which: str
+) -> None:
+    # one output fine, the other under a regular file: nothing may be written at all
+    blocker = tmp_path / "afile"
+    blocker.write_text("not a folder")
+    good = {"--json": tmp_path / "ok.png", "--plot": tmp_path / "ok.json"}[which]
+    other = "--plot" if which == "--json" else "--json"
+    bad = blocker / ("x.json" if which == "--json" else "x.png")
+    code, out, err = _run(["run", "paper-1", which, str(bad), other, str(good)], capsys)
+    _assert_one_line_error(code, err, str(bad), "is not a folder")
+    assert out == ""  # refused before the run: no summary, no file
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_outputs_that_are_folders_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, _, err = _run(["run", "paper-1", "--json", str(tmp_path)], capsys)
+    _assert_one_line_error(code, err, str(tmp_path), "is a directory")  # click's own check
+    code, _, err = _run(["batch", "paper-1", "--out", str(tmp_path)], capsys)
+    _assert_one_line_error(code, err, str(tmp_path), "is a directory")
+    assert list(tmp_path.iterdir()) == []

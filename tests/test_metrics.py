@@ -342,3 +342,34 @@ def test_without_the_episode_list_the_first_violation_is_still_listed() -> None:
     )
     assert full.robots[0].violations == bare.robots[0].violations == [(0, "obstacles[0]")]
     assert bare.robots[0].status == "collided"
+
+
+def test_a_stalled_follower_makes_the_run_stalled_even_when_the_leader_reaches() -> None:
+    # The follower starts behind an obstacle exactly on its line to the leader (SAROG for the
+    # follower, classic APF): it stalls on the line, while the leader walks to its goal.
+    s = parse_scenario(
+        {
+            "name": "stuck follower",
+            "method": "classic",
+            "goal": {"position": [0.0, 10.0]},
+            "robots": [
+                {"name": "lead", "role": "leader", "start": [0.0, 0.0]},
+                {
+                    "name": "tail",
+                    "role": "follower",
+                    "follows": "lead",
+                    "start": [0.0, -25.0],
+                    "min_distance": 2.0,
+                },
+            ],
+            "obstacles": [{"position": [0.0, -10.0]}],
+        }
+    )
+    r = simulate(s)
+    lead, tail = r.robots
+    assert lead.status == "reached"
+    assert tail.status == "stalled" and tail.stall_kind == "standstill"
+    assert tail.final_distance > 20.0
+    np.testing.assert_array_equal(tail.trajectory[:, 0], 0.0)  # it never leaves the line
+    assert r.status == "stalled"  # never "reached" while a teammate is stuck
+    assert r.to_dict()["status"] == "stalled"

@@ -11,6 +11,7 @@ and the reason) with no traceback, and no output file is written.
 from __future__ import annotations
 
 import difflib
+import os
 import signal
 import sys
 import threading
@@ -76,6 +77,23 @@ def resolve_scenario(arg: str) -> Scenario:
             source=arg,
         )
     return load_scenario(path)
+
+
+def _check_writable(path: str) -> None:
+    """Refuse, before any work is done, an output path that cannot be written.
+
+    So that a run with several outputs never writes one and then fails on the next.
+    """
+    target = Path(path)
+    if target.is_dir():
+        raise InputError(f"{path}: cannot write the file: it is a folder")
+    folder = target.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent  # missing folders are created on writing
+    if not folder.is_dir():
+        raise InputError(f"{path}: cannot write the file: {folder} is not a folder")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"{path}: cannot write the file: {folder} is not writable")
 
 
 def _write_output(write: Callable[[Result, str], object], result: Result, path: str) -> None:
@@ -180,6 +198,9 @@ def run_cmd(
 
     if plot_out and Path(plot_out).suffix.lower() != ".png":
         raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
+    for out in (json_out, plot_out):
+        if out:
+            _check_writable(out)
     try:
         s = resolve_scenario(scenario)
         result = simulate(
@@ -312,6 +333,7 @@ def batch_cmd(
     from apfnav.batch import parse_record, simulate_batch
 
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
+    _check_writable(out_path)
     try:
         parse_record(record)
         names = _expand_scenario_args(scenarios)

@@ -248,9 +248,16 @@ class Result:
 
     @property
     def status(self) -> Status:
-        """The run's status: ``collided`` if any robot collided, else the leader's."""
-        if any(r.status == "collided" for r in self.robots):
-            return "collided"
+        """The run's status: the worst of any robot's failures, else the leader's.
+
+        ``collided`` if any robot collided, else ``stalled`` if any robot ends stalled (a
+        stalled follower is never hidden behind a leader that reached its goal), else the
+        leader's status.
+        """
+        statuses = {r.status for r in self.robots}
+        for failure in ("collided", "stalled"):
+            if failure in statuses:
+                return failure
         return self.leader.status
 
     @property
