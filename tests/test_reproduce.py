@@ -199,3 +199,37 @@ def test_hold_iteration_by_hand() -> None:
     assert hold_iteration([9.0, 2.0, 1.0, 1.0], 2.0) == 1  # the tolerance is inclusive
     assert hold_iteration([9.0, 1.0, 2.5, 1.0], 2.0) == 3
     assert hold_iteration([1.0, 1.0, 2.5], 2.0) is None
+
+
+def test_each_figure_draws_the_run_it_is_captioned_with() -> None:
+    # the wiring of fig2..fig6 to the runs, through the data of the artists (not pixels)
+    from apfnav import plotting
+    from apfnav.reproduce import _figures
+
+    runs = paper_runs()
+    drawn = {}
+    for name, draw in _figures(runs).items():
+        fig = plotting.figure()
+        drawn[name] = draw(fig.add_subplot())
+    assert sorted(drawn) == sorted(FIGURES)
+
+    def path_of(artists: object, robot: str) -> np.ndarray:
+        return np.asarray(artists.paths[robot].get_xydata())  # type: ignore[attr-defined]
+
+    np.testing.assert_array_equal(
+        path_of(drawn["fig2.png"], "leader"), runs["paper-1/classic"].trajectory[:, 0]
+    )
+    np.testing.assert_array_equal(
+        path_of(drawn["fig3.png"], "leader"), runs["paper-1/right"].trajectory[:, 0]
+    )
+    s2 = runs["paper-2/right"]
+    for i, robot in enumerate(["leader", "follower"]):
+        np.testing.assert_array_equal(path_of(drawn["fig4.png"], robot), s2.trajectory[:, i])
+    fig5 = np.asarray(drawn["fig5.png"].lines["leader"].get_xydata())
+    np.testing.assert_array_equal(fig5[:, 1], s2.goal_distance)
+    np.testing.assert_array_equal(fig5[:, 0], np.arange(101))
+    fig6 = np.asarray(drawn["fig6.png"].lines["follower"].get_xydata())
+    np.testing.assert_array_equal(fig6[:, 1], s2.leader_follower_distance["follower"])
+    assert drawn["fig2.png"].ax.get_title().startswith("Fig. 2")
+    assert "paper-1, classic" in drawn["fig2.png"].ax.get_title()
+    assert "(right)" in drawn["fig3.png"].ax.get_title()
