@@ -88,6 +88,9 @@ def test_a_directory_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[st
     folder = tmp_path / "scenario.toml"
     folder.mkdir()
     assert "it is a directory" in run_bad(folder, tmp_path, capsys)
+    plain = tmp_path / "scenarios"  # no extension: still said to be a directory, not a format
+    plain.mkdir()
+    assert "it is a directory" in run_bad(plain, tmp_path, capsys)
 
 
 def test_a_broken_symlink_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -643,6 +643,8 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     p = Path(path)
     source = str(path)
+    if p.is_dir():
+        raise ScenarioError("cannot read the file: it is a directory", source=source)
     fmt = _FORMATS.get(p.suffix.lower())
     if fmt is None:
         raise ScenarioError(
