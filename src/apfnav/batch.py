@@ -248,6 +248,19 @@ class BatchResult:
         n = int(self.iterations_run[b]) + (1 if what == "trajectory" else 0)
         return (n + stride - 1) // stride, int(self.batch.n_robots[b])
 
+    def _kept(
+        self,
+        b: int,
+        what: str,
+        buffer: NDArray[np.floating[Any]] | None,
+        offsets: NDArray[np.int64],
+    ) -> NDArray[Any]:
+        # scenario b's kept rows of a flat trajectory or force buffer, shaped (rows, R_b, 2)
+        rows, n_r = self._rows(b, what)
+        assert buffer is not None
+        at = int(offsets[b])
+        return buffer[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
+
     def trajectory(self, b: int) -> NDArray[Any]:
         """Kept positions of scenario ``b`` (positions ``0, k, 2k, ...`` with ``every:k``).
 
@@ -261,10 +274,7 @@ class BatchResult:
         ndarray, shape (rows, R_b, 2)
             The positions, in the batch's precision.
         """
-        rows, n_r = self._rows(b, "trajectory")
-        assert self.trajectories is not None
-        at = int(self._traj_off[b])
-        return self.trajectories[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
+        return self._kept(b, "trajectory", self.trajectories, self._traj_off)
 
     def force(self, b: int) -> NDArray[Any]:
         """Kept forces of scenario ``b``.
@@ -279,10 +289,7 @@ class BatchResult:
         ndarray, shape (rows, R_b, 2)
             The forces, in the batch's precision.
         """
-        rows, n_r = self._rows(b, "force")
-        assert self.forces is not None
-        at = int(self._force_off[b])
-        return self.forces[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
+        return self._kept(b, "force", self.forces, self._force_off)
 
     def metrics_of(self, b: int) -> NDArray[np.float64]:
         """Metrics table of scenario ``b``.

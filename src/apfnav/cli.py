@@ -84,10 +84,7 @@ def _check_writable(path: str) -> None:
 
     So that a run with several outputs never writes one and then fails on the next.
     """
-    target = Path(path)
-    if target.is_dir():
-        raise InputError(f"{path}: cannot write the file: it is a folder")
-    folder = target.parent
+    folder = Path(path).parent  # a path that is itself a folder: click's dir_okay=False
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent  # missing folders are created on writing
     if not folder.is_dir():
