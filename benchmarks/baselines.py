@@ -5,7 +5,7 @@
   benchmarks (never in ``src/``); a test checks that it gives apfnav's trajectories to
   1e-12, so it cannot drift from the physics it is compared with.
 * :func:`python_run` is a plain-Python loop over the laws' own scalar source: it calls the
-  ``.py_func`` of :mod:`apfnav.laws`' compiled laws (with every law they call also taken
+  ``.py_func`` of :mod:`apfnav.physics.laws`' compiled laws (with every law they call also taken
   as its ``.py_func``), so the physics is apfnav's, run by the interpreter.
 """
 
@@ -20,8 +20,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav import laws
-from apfnav.packing import ScenarioBatch
+from apfnav.engine.packing import ScenarioBatch
+from apfnav.physics import laws
 
 __all__ = ["numpy_run", "padded", "python_run"]
 

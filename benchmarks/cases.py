@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from apfnav.packing import ScenarioBatch
+from apfnav.engine.packing import ScenarioBatch
 
 __all__ = ["grid_case", "random_case"]
 

@@ -24,9 +24,10 @@ from typing import Any
 import numba
 import numpy as np
 
-from apfnav import __version__, builtin, kernel, simulate, simulate_batch
-from apfnav.packing import ScenarioBatch
-from apfnav.simulate import to_arrays
+from apfnav import __version__, builtin, simulate, simulate_batch
+from apfnav.engine.packing import ScenarioBatch
+from apfnav.engine.simulate import to_arrays
+from apfnav.physics import kernel
 from benchmarks.baselines import numpy_run, padded, python_run
 from benchmarks.cases import grid_case, random_case
 from benchmarks.report import plots, report

@@ -1,6 +1,6 @@
 """Meta-tests of the public API, in the spirit of python-control's ``docstrings_test``.
 
-Every public function of ``apfnav`` and ``apfnav.laws`` has a numpydoc docstring whose
+Every public function of ``apfnav`` and ``apfnav.physics.laws`` has a numpydoc docstring whose
 Parameters section documents exactly the parameters of its signature (grouped names such as
 ``q, q_o, k_r`` count for each) and whose Returns section exists; gains and the other
 optional settings are keyword-only, and no function swallows unknown keywords.
@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 import apfnav
-from apfnav import laws
+from apfnav.physics import laws
 
 _SECTION = re.compile(r"^(?P<title>[A-Z][A-Za-z ]+)\n-{3,}$", re.MULTILINE)
 

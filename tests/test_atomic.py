@@ -20,7 +20,8 @@ from pathlib import Path
 import pytest
 
 import apfnav
-from apfnav import atomic, builtin, simulate
+from apfnav import builtin, simulate
+from apfnav.io import atomic
 
 SRC = Path(apfnav.__file__).parent
 OLD = "the old contents\n"
@@ -73,7 +74,8 @@ def test_a_failing_sync_keeps_the_old_result(
 WRITER = textwrap.dedent(
     """
     import os, sys, time
-    from apfnav import atomic, cli
+    from apfnav import cli
+    from apfnav.io import atomic
 
     cli._exit_on_sigterm()  # what the apfnav command does at start-up
 
@@ -113,13 +115,13 @@ def test_a_process_killed_mid_write_leaves_the_old_file(tmp_path: Path, sig: int
 
 
 # --------------------------------------------------------------------------------------------
-# Every output of the package goes through apfnav.atomic
+# Every output of the package goes through apfnav.io.atomic
 # --------------------------------------------------------------------------------------------
 _RAW_WRITERS = {"write_text", "write_bytes", "savetxt", "savez", "tofile", "dump"}
 
 
 def _raw_writes(tree: ast.AST) -> list[str]:
-    """Calls that write a file other than through ``apfnav.atomic`` (line: call)."""
+    """Calls that write a file other than through ``apfnav.io.atomic`` (line: call)."""
     found: list[str] = []
 
     def visit(node: ast.AST, inside_atomic: bool) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from apfnav.cli import main
-from apfnav.scenario import MAX_DOCUMENT_BYTES, ScenarioError, load_scenario
+from apfnav.world.scenario import MAX_DOCUMENT_BYTES, ScenarioError, load_scenario
 
 BAD = Path(__file__).parent / "data" / "bad"
 EXPECTED: dict[str, str] = tomllib.loads((BAD / "expected.toml").read_text("utf-8"))["expected"]

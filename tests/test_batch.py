@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from apfnav import Scenario, ScenarioBatch, builtin, parse_scenario, simulate, simulate_batch
-from apfnav.batch import parse_record
 from apfnav.cli import main
+from apfnav.engine.batch import parse_record
 
 N_GENERATED = 220
 
@@ -321,7 +321,7 @@ def test_benchmark_baselines_give_apfnav_trajectories(name: str) -> None:
 def test_cache_stamp_covers_every_compiled_module(tmp_path: Path) -> None:
     # Numba alone would keep a cached kernel.run compiled with old laws after an edit of
     # laws.py; apfnav stamps its cache entries with all its compiled modules instead.
-    from apfnav import _cache, kernel
+    from apfnav.physics import _cache, kernel
 
     (tmp_path / "laws.py").write_text("import numba\nA = 1\n", "utf-8")
     (tmp_path / "kernel.py").write_text("import numba\nB = 2\n", "utf-8")

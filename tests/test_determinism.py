@@ -17,7 +17,7 @@ import pytest
 import apfnav
 from apfnav import builtin, simulate
 from apfnav.cli import main
-from apfnav.scenario import Detection, Forces, Goal, Obstacle, Robot, Scenario, load_scenario
+from apfnav.world.scenario import Detection, Forces, Goal, Obstacle, Robot, Scenario, load_scenario
 
 
 def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> None:

@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from apfnav import ScenarioBatch, builtin, kernel, simulate_batch
-from apfnav.simulate import to_arrays
+from apfnav import ScenarioBatch, builtin, simulate_batch
+from apfnav.engine.simulate import to_arrays
+from apfnav.physics import kernel
 
 PAPER = [
     builtin(name).with_overrides(method=method, side=side)

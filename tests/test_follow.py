@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from apfnav.follow import settling_iteration
+from apfnav.analysis.follow import settling_iteration
 
 
 def test_settles_when_it_first_comes_down_and_stays_in_the_band() -> None:

@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 import yaml
 
-from apfnav.registry import builtin
-from apfnav.scenario import ScenarioError, parse_scenario, parse_text
+from apfnav.world.registry import builtin
+from apfnav.world.scenario import ScenarioError, parse_scenario, parse_text
 
 SEED = 20260613
 N_STRUCTURED = 5_000

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from apfnav import kernel
-from apfnav.grid import LANES, obstacle_layout
-from apfnav.laws import attraction, obstacle_force
+from apfnav.physics import kernel
+from apfnav.physics.grid import LANES, obstacle_layout
+from apfnav.physics.laws import attraction, obstacle_force
 
 
 def _run(args: list[np.ndarray], spatial_index: int) -> tuple[np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from apfnav import kernel, laws
+from apfnav.physics import kernel, laws
 
 SQRT_HALF = math.sqrt(0.5)  # 1/√2
 SQRT10 = math.sqrt(10.0)

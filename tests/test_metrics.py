@@ -12,11 +12,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from apfnav import builtin, kernel, metrics, simulate
-from apfnav.metrics import METRIC_NAMES, column
-from apfnav.result import Result
-from apfnav.scenario import ScenarioError, parse_scenario
-from apfnav.simulate import to_arrays
+from apfnav import builtin, simulate
+from apfnav.analysis.result import Result
+from apfnav.engine.simulate import to_arrays
+from apfnav.physics import kernel, metrics
+from apfnav.physics.metrics import METRIC_NAMES, column
+from apfnav.world.scenario import ScenarioError, parse_scenario
 
 
 def measure(

@@ -16,7 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
 from apfnav import Result, builtin, parse_scenario, simulate
-from apfnav.plotting import (
+from apfnav.viz.plotting import (
     PathArtists,
     figure,
     plot_follower_distance,

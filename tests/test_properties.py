@@ -34,11 +34,12 @@ import numpy as np
 from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
-from apfnav import kernel, laws, simulate
-from apfnav.metrics import METRIC_NAMES, column, violations
-from apfnav.result import Result
-from apfnav.scenario import LIMIT, Scenario, ScenarioError, parse_scenario
-from apfnav.simulate import to_arrays
+from apfnav import simulate
+from apfnav.analysis.result import Result
+from apfnav.engine.simulate import to_arrays
+from apfnav.physics import kernel, laws
+from apfnav.physics.metrics import METRIC_NAMES, column, violations
+from apfnav.world.scenario import LIMIT, Scenario, ScenarioError, parse_scenario
 
 SETTINGS = settings(
     derandomize=True,
@@ -491,7 +492,7 @@ def test_a_step_across_an_obstacle_is_always_caught(
     assert sampled[k] > 0 and sampled[k + 1] > 0  # both ends of the step are clear
     target = np.array([-1], dtype=np.int64)
     out = np.empty((1, len(METRIC_NAMES)))
-    from apfnav import metrics
+    from apfnav.physics import metrics
 
     metrics.compute(traj, target, np.zeros(1), obstacles, rad, params, 10, 0.01, out)
     events = violations(traj, target, obstacles, rad, params).tolist()

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from apfnav.cli import main
-from apfnav.scenario import parse_scenario, parse_text
+from apfnav.world.scenario import parse_scenario, parse_text
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 _FENCE = re.compile(r"^```(?P<lang>\w+)\n(?P<body>.*?)^```$", re.MULTILINE | re.DOTALL)

@@ -3,19 +3,35 @@
 Implements the modified APF with a perpendicular force (the repulsion rotated by 90°) that
 lets a robot escape the local minimum of a Symmetrically Aligned Robot-Obstacle-Goal (SAROG)
 configuration, for a leader and its followers.
+
+The package is layered by concept (see the README's Architecture section): ``io`` (file
+plumbing), ``physics`` (the compiled laws, loop and measures), ``world`` (scenarios and the
+registry), ``analysis`` (result objects), ``engine`` (``simulate``, ``simulate_batch``),
+``viz`` (figures), ``paper`` (the reproduction of the paper), ``bench`` (benchmark suites)
+and ``cli`` on top. The old flat module paths (``apfnav.laws``, ``apfnav.metrics``, ...)
+still import, as the same module objects.
 """
 
 from __future__ import annotations
 
+import importlib
+import sys
 from importlib.metadata import PackageNotFoundError, version
+from types import ModuleType
 
-# First: a cache stamp over every compiled module, and a notice if compiling takes long
-from apfnav import _cache, _compile_notice  # noqa: F401
-from apfnav.batch import BatchResult, ScenarioBatch, simulate_batch
-from apfnav.registry import BUILTIN, builtin
-from apfnav.result import Result, RobotResult
-from apfnav.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from apfnav.simulate import simulate
+from apfnav import _compat
+
+_compat.install()
+
+from apfnav.analysis.result import Result, RobotResult  # noqa: E402
+from apfnav.engine import simulate as _simulate_module  # noqa: E402
+from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch  # noqa: E402
+from apfnav.engine.simulate import simulate  # noqa: E402
+from apfnav.world.registry import BUILTIN, builtin  # noqa: E402
+from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario  # noqa: E402
+
+# ``apfnav.simulate`` is the function; the module of the same old path stays importable
+sys.modules.setdefault("apfnav.simulate", _simulate_module)
 
 try:
     __version__ = version("apfnav")
@@ -37,3 +53,10 @@ __all__ = [
     "simulate",
     "simulate_batch",
 ]
+
+
+def __getattr__(name: str) -> ModuleType:
+    """The old flat module paths as attributes (``apfnav.laws``), loaded on first use."""
+    if name in _compat.MOVED:
+        return importlib.import_module(f"apfnav.{name}")
+    raise AttributeError(f"module 'apfnav' has no attribute {name!r}")

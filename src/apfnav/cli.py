@@ -23,9 +23,9 @@ from typing import Any
 import click
 
 from apfnav import __version__
-from apfnav.registry import BUILTIN, builtin
-from apfnav.result import Result, RobotResult
-from apfnav.scenario import Scenario, ScenarioError, load_scenario
+from apfnav.analysis.result import Result, RobotResult
+from apfnav.world.registry import BUILTIN, builtin
+from apfnav.world.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["cli", "main", "resolve_scenario"]
 
@@ -107,7 +107,7 @@ def _save_json(result: Result, path: str) -> None:
 
 
 def _save_plot(result: Result, path: str) -> None:
-    from apfnav.plotting import save_paths_figure
+    from apfnav.viz.plotting import save_paths_figure
 
     save_paths_figure(result, path)
 
@@ -191,7 +191,7 @@ def run_cmd(
     robot's status, the iteration it first reached its target, its least clearance to an
     obstacle (minus the safety distance) and its final distance to its target.
     """
-    from apfnav.simulate import simulate
+    from apfnav.engine.simulate import simulate
 
     if plot_out and Path(plot_out).suffix.lower() != ".png":
         raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
@@ -240,7 +240,7 @@ def list_cmd() -> None:
 )
 def reproduce_cmd(out_dir: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
-    from apfnav.reproduce import reproduce
+    from apfnav.paper.reproduce import reproduce
 
     table = reproduce(Path(out_dir))
     click.echo(table.to_markdown())
@@ -327,7 +327,7 @@ def batch_cmd(
     """Simulate many SCENARIOS (files, globs, folders or built-in names) in parallel."""
     from tqdm import tqdm
 
-    from apfnav.batch import parse_record, simulate_batch
+    from apfnav.engine.batch import parse_record, simulate_batch
 
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
     _check_writable(out_path)

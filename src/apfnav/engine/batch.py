@@ -1,8 +1,8 @@
 """The batch engine: thousands of scenarios in one call, in parallel over scenarios.
 
-Each scenario is run by :func:`apfnav.kernel.run` and measured by
-:func:`apfnav.metrics.compute`, the very functions :func:`apfnav.simulate` calls, on slices
-of packed arrays (:class:`~apfnav.packing.ScenarioBatch`) that hold exactly that scenario's
+Each scenario is run by :func:`apfnav.physics.kernel.run` and measured by
+:func:`apfnav.physics.metrics.compute`, the very functions :func:`apfnav.simulate` calls, on slices
+of packed arrays (:class:`~apfnav.engine.packing.ScenarioBatch`) that hold exactly that scenario's
 robots and obstacles. A scenario's result therefore equals running it alone, bit for bit.
 The scenarios are spread over the threads with ``numba.prange``; a thread reuses one scratch
 trajectory for every scenario it runs when the full trajectories are not kept, so memory does
@@ -23,12 +23,12 @@ import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav import kernel, metrics
-from apfnav.atomic import atomic_path
-from apfnav.packing import ScenarioBatch
-from apfnav.result import Result, Status
-from apfnav.scenario import Scenario
-from apfnav.simulate import to_arrays, violation_events
+from apfnav.analysis.result import Result, Status
+from apfnav.engine.packing import ScenarioBatch
+from apfnav.engine.simulate import to_arrays, violation_events
+from apfnav.io.atomic import atomic_path
+from apfnav.physics import kernel, metrics
+from apfnav.world.scenario import Scenario
 
 __all__ = ["BatchResult", "ScenarioBatch", "parse_record", "simulate_batch"]
 
@@ -217,7 +217,7 @@ class BatchResult:
     dtype : {"float64", "float32"}
         Precision of the run.
     metrics : ndarray, shape (sum R_b, len(METRIC_NAMES))
-        Metrics of every robot (rows as in ``batch``), see :func:`apfnav.metrics.compute`.
+        Metrics of every robot (rows as in ``batch``), see :func:`apfnav.physics.metrics.compute`.
     trajectories, forces : ndarray or None
         Flat buffers of the kept positions and forces (``None`` with ``record="metrics"``);
         read them with :meth:`trajectory` and :meth:`force`.

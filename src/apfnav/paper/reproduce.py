@@ -12,7 +12,7 @@ than ``l_s`` its attraction is off (eq 5) while the obstacles keep pushing it, s
 around ``l_s`` with an amplitude of up to one follower step (in ``paper-2`` between about 1.5
 and 2.6 after iteration 73). apfnav counts the follower as settled from the first iteration at
 which the distance is at most ``l_s`` and after which it stays within one follower step
-(``dt * k_a2``) of ``l_s`` or below it (:func:`apfnav.follow.settling_iteration`).
+(``dt * k_a2``) of ``l_s`` or below it (:func:`apfnav.analysis.follow.settling_iteration`).
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from apfnav.atomic import atomic_write_text
-from apfnav.claims import RUNS, Claim, ClaimTable, evaluate_claims
-from apfnav.registry import builtin
-from apfnav.result import Result
-from apfnav.simulate import simulate
+from apfnav.analysis.result import Result
+from apfnav.engine.simulate import simulate
+from apfnav.io.atomic import atomic_write_text
+from apfnav.paper.claims import RUNS, Claim, ClaimTable, evaluate_claims
+from apfnav.world.registry import builtin
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -37,7 +37,7 @@ FIGURES = ("fig2.png", "fig3.png", "fig4.png", "fig5.png", "fig6.png")
 
 
 def paper_runs() -> dict[str, Result]:
-    """Run every entry of :data:`apfnav.claims.RUNS`.
+    """Run every entry of :data:`apfnav.paper.claims.RUNS`.
 
     Returns
     -------
@@ -51,7 +51,7 @@ def paper_runs() -> dict[str, Result]:
 
 
 def _figures(runs: Mapping[str, Result]) -> dict[str, Callable[[Axes], object]]:
-    from apfnav import plotting
+    from apfnav.viz import plotting
 
     def paths(key: str, caption: str) -> Callable[[Axes], object]:
         r = runs[key]
@@ -94,7 +94,7 @@ def reproduce(out_dir: Path) -> ClaimTable:
         The claims with their measured values; ``all_passed`` tells whether the
         reproduction succeeded.
     """
-    from apfnav import plotting
+    from apfnav.viz import plotting
 
     out = Path(out_dir)
     runs = paper_runs()

@@ -1,7 +1,7 @@
 """The obstacle layout of the force loop, and its spatial index (a uniform grid).
 
 :func:`obstacle_layout` copies a scenario's obstacles once per run into the padded
-structure-of-arrays layout that :mod:`apfnav.kernel` reads, sorted (stably) by the cell of a
+structure-of-arrays layout that :mod:`apfnav.physics.kernel` reads, sorted (stably) by the cell of a
 uniform grid when the influence radius is finite. A robot then visits only the cells within
 reach (:func:`cell_range`). Every obstacle it skips is beyond the influence radius, where the
 law is exactly zero, and the ones it visits keep their place in the layout, so the grid and

@@ -2,12 +2,13 @@
 
 One row per claim of the paper (section 3 of apfnav's interpretation): the claim stated
 precisely, the value measured, PASS or FAIL. :func:`evaluate_claims` takes the results of the
-runs named in :data:`RUNS`; :func:`apfnav.reproduce.reproduce` makes them and writes the table.
+runs named in :data:`RUNS`; :func:`apfnav.paper.reproduce.reproduce` makes them and writes
+the table.
 
 One departure from the paper is built in and stated in the table (claim
 ``S2-right-distance-settles``): the follower cannot stay at or below ``l_s`` for good under the
 laws as written, so it counts as settled within one follower step of ``l_s`` (see
-:mod:`apfnav.follow`).
+:mod:`apfnav.analysis.follow`).
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav.follow import settling_iteration
-from apfnav.result import Result
-from apfnav.scenario import Scenario
+from apfnav.analysis.follow import settling_iteration
+from apfnav.analysis.result import Result
+from apfnav.world.scenario import Scenario
 
 __all__ = [
     "RUNS",

@@ -19,10 +19,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav import kernel
-from apfnav.laws import side_code
-from apfnav.scenario import Detection, Scenario
-from apfnav.simulate import detection_row, resolve, to_arrays
+from apfnav.engine.simulate import detection_row, resolve, to_arrays
+from apfnav.physics import kernel
+from apfnav.physics.laws import side_code
+from apfnav.world.scenario import Detection, Scenario
 
 __all__ = ["ScenarioBatch"]
 
@@ -49,12 +49,12 @@ class ScenarioBatch:
     obstacle_offsets : ndarray of int64, shape (B + 1,)
         Scenario ``b``'s obstacles are rows ``obstacle_offsets[b]:obstacle_offsets[b + 1]``.
     params : ndarray, shape (B, len(PARAM_NAMES))
-        One parameter vector per scenario, see :data:`apfnav.kernel.PARAM_NAMES`.
+        One parameter vector per scenario, see :data:`apfnav.physics.kernel.PARAM_NAMES`.
     iterations : ndarray of int64, shape (B,)
         Iterations per scenario.
     detection : ndarray, shape (B, len(DETECTION_NAMES))
         Stall and oscillation detection per scenario, columns :data:`DETECTION_NAMES`
-        (``stop_at_stall`` as 0 or 1); the defaults of :class:`apfnav.scenario.Detection`
+        (``stop_at_stall`` as 0 or 1); the defaults of :class:`apfnav.world.scenario.Detection`
         when omitted.
     scenarios : tuple of Scenario, optional
         The scenarios themselves, when the batch was built from them.
@@ -210,7 +210,7 @@ class ScenarioBatch:
         iterations : int, optional
             Iterations (the same for every scenario). Default 100.
         spatial_index : int, optional
-            See :func:`apfnav.kernel.pack_params`.
+            See :func:`apfnav.physics.kernel.pack_params`.
 
         Returns
         -------

@@ -1,6 +1,6 @@
 """Compiled simulation loop: synchronous explicit-Euler stepping of a robot team.
 
-The loop calls the scalar laws of :mod:`apfnav.laws` and nothing else for the physics. It is
+The loop calls the scalar laws of :mod:`apfnav.physics.laws` and nothing else for the physics. It is
 the one loop used by :func:`apfnav.simulate` (one scenario) and by the batch engine (many
 scenarios, each run by this same function), so a scenario gives bit-identical results
 whichever way it is run.
@@ -27,8 +27,8 @@ How the obstacle sum is evaluated (the order is part of the result, to the last 
   robot order.
 * With a finite influence radius the layout is sorted (stably) by the cell of a uniform grid
   whose cells are at least the influence reach wide, and a robot visits only the cells within
-  reach (:mod:`apfnav.grid`). Every skipped obstacle is beyond the influence radius, where the
-  law is exactly zero, and the visited ones keep their partial sum and their order, so the
+  reach (:mod:`apfnav.physics.grid`). Every skipped obstacle is beyond the influence radius,
+  where the law is exactly zero, and the visited ones keep their partial sum and their order, so the
   grid and the all-pairs loop over the same layout give equal results.
 """
 
@@ -41,9 +41,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
-from apfnav.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
-from apfnav.metrics import team_settled
+from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
+from apfnav.physics.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
+from apfnav.physics.metrics import team_settled
 
 __all__ = [
     "PARAM_NAMES",
@@ -99,7 +99,7 @@ def pack_params(
     tolerance : float
         Goal tolerance: the leader stops once within it.
     k_r, safety_distance, epsilon, influence_radius : float
-        Repulsion parameters, see :func:`apfnav.laws.obstacle_force`.
+        Repulsion parameters, see :func:`apfnav.physics.laws.obstacle_force`.
     side : int
         ``+1`` right, ``-1`` left, ``0`` classic.
     dt : float
@@ -473,7 +473,7 @@ def run(
         Written: the total force on every robot at each step.
     stop_window : int, optional
         With ``stop_window > 0`` the run stops early at the first position where
-        :func:`apfnav.metrics.team_settled` holds for this stall window and the threshold,
+        :func:`apfnav.physics.metrics.team_settled` holds for this stall window and the threshold,
         oscillation period and tolerance below. Default 0: no early stop.
     stop_threshold, stop_period, stop_tolerance : optional
         Stall threshold, longest oscillation period and oscillation tolerance of the early

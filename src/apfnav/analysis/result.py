@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.atomic import atomic_write_text
-from apfnav.follow import settling_iteration
-from apfnav.metrics import STALL_KINDS, column
-from apfnav.scenario import Scenario
+from apfnav.analysis.follow import settling_iteration
+from apfnav.io.atomic import atomic_write_text
+from apfnav.physics.metrics import STALL_KINDS, column
+from apfnav.world.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -47,7 +47,7 @@ class RobotResult:
     status : {"reached", "stalled", "collided", "max_iterations"}
         ``collided`` if any segment of the path violates a safety distance; else
         ``stalled`` if it ends in a standstill away from its target or in an oscillation
-        (see :mod:`apfnav.metrics`); else ``reached`` if within tolerance of the target at
+        (see :mod:`apfnav.physics.metrics`); else ``reached`` if within tolerance of the target at
         the last iteration (for a follower: within ``min_distance`` of the robot followed);
         else ``max_iterations``.
     reached_at : int or None
@@ -78,7 +78,7 @@ class RobotResult:
     settled_at : int or None
         Followers only: the iteration from which the distance to the robot followed has
         settled at ``min_distance``, within one follower step (``dt * k_a``) above it, see
-        :func:`apfnav.follow.settling_iteration`; ``None`` for the leader, if it never
+        :func:`apfnav.analysis.follow.settling_iteration`; ``None`` for the leader, if it never
         settles, or when the result keeps only part of the trajectory (a batch recorded
         with ``record="metrics"`` or ``"every:K"``).
     """
@@ -149,10 +149,10 @@ class Result:
     force : ndarray, shape (iterations, R, 2)
         Total force on every robot at each step (zero once the leader holds at the goal).
     metrics : ndarray, shape (R, len(METRIC_NAMES))
-        The raw metrics table of :func:`apfnav.metrics.compute`.
+        The raw metrics table of :func:`apfnav.physics.metrics.compute`.
     violations : ndarray, shape (K, 3), optional
         Every violation episode, rows ``(robot, step, what)`` of
-        :func:`apfnav.metrics.violations`; if ``None``, only the first one of each robot
+        :func:`apfnav.physics.metrics.violations`; if ``None``, only the first one of each robot
         (from the table) is listed.
     """
 
@@ -331,20 +331,20 @@ class Result:
         return atomic_write_text(path, self.to_json())
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Any:
-        """Plot the paths; delegates to :func:`apfnav.plotting.plot_paths`.
+        """Plot the paths; delegates to :func:`apfnav.viz.plotting.plot_paths`.
 
         Parameters
         ----------
         ax : matplotlib.axes.Axes, optional
             Axes to draw on; a new figure if ``None``.
         **kwargs
-            Passed on to :func:`apfnav.plotting.plot_paths`.
+            Passed on to :func:`apfnav.viz.plotting.plot_paths`.
 
         Returns
         -------
         Any
             What the plotting function returns (the artists it drew).
         """
-        from apfnav.plotting import plot_paths
+        from apfnav.viz.plotting import plot_paths
 
         return plot_paths(self, ax=ax, **kwargs)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from apfnav.atomic import atomic_path
+from apfnav.io.atomic import atomic_path
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.artist import Artist
@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
-    from apfnav.result import Result
+    from apfnav.analysis.result import Result
 
 __all__ = [
     "DistanceArtists",
@@ -342,7 +342,7 @@ def plot_follower_distance(
 
     With ``settling_band`` a dotted line also marks ``l_s + dt * k_a2``, one follower step
     above ``l_s``: the band within which apfnav counts the follower as settled (see
-    :func:`apfnav.follow.settling_iteration`).
+    :func:`apfnav.analysis.follow.settling_iteration`).
 
     Parameters
     ----------

@@ -31,7 +31,7 @@ from pydantic import (
     field_validator,
 )
 
-from apfnav.metrics import (
+from apfnav.physics.metrics import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
     STALL_THRESHOLD,
@@ -175,7 +175,7 @@ class Obstacle(_Frozen):
 
 
 class Detection(_Frozen):
-    """Stall and oscillation detection (see :mod:`apfnav.metrics`) and the early stop.
+    """Stall and oscillation detection (see :mod:`apfnav.physics.metrics`) and the early stop.
 
     ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
     over the window, default 0.01) define a standstill; ``oscillation_period`` (longest

@@ -1,9 +1,9 @@
 """Numba's on-disk cache for apfnav, invalidated by a change to any compiled module.
 
 Numba stamps a cached function with the hash of its own source file only: after an edit of
-``laws.py`` alone, the cached ``kernel.run`` (which has the laws compiled into it) would keep
-running the old laws, silently. For apfnav's functions the stamp here is the hash of every
-module of the package that compiles code, so any such edit recompiles everything that could
+``physics/laws.py`` alone, the cached ``kernel.run`` (which has the laws compiled into it)
+would keep running the old laws, silently. For apfnav's functions the stamp here is the hash of
+every module of the package that compiles code, so any such edit recompiles everything that could
 depend on it. It changes nothing else (where the cache lives, other packages' functions), and
 if Numba's caching internals ever differ from what this expects, it steps aside.
 """
@@ -17,11 +17,11 @@ from typing import Any
 
 __all__ = ["install", "package_digest"]
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parent.parent  # the apfnav package folder
 
 
 def package_digest(folder: Path = _PACKAGE) -> str:
-    """SHA-256 of the package's modules that use Numba, in name order.
+    """SHA-256 of the package's modules that use Numba, in every subpackage, in path order.
 
     Parameters
     ----------
@@ -34,10 +34,11 @@ def package_digest(folder: Path = _PACKAGE) -> str:
         The hex digest.
     """
     h = hashlib.sha256()
-    for path in sorted(folder.glob("*.py")):
+    for path in sorted(folder.rglob("*.py")):
         data = path.read_bytes()
         if b"numba" in data:
-            h.update(path.name.encode() + b"\0" + data + b"\0")
+            name = path.relative_to(folder).as_posix()
+            h.update(name.encode() + b"\0" + data + b"\0")
     return h.hexdigest()
 
 

@@ -8,10 +8,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav import kernel, metrics
-from apfnav.laws import side_code
-from apfnav.result import Result
-from apfnav.scenario import Detection, Scenario
+from apfnav.analysis.result import Result
+from apfnav.physics import kernel, metrics
+from apfnav.physics.laws import side_code
+from apfnav.world.scenario import Detection, Scenario
 
 __all__ = [
     "DETECTION_NAMES",
@@ -35,7 +35,7 @@ DETECTION_NAMES = (
 
 @dataclass(frozen=True)
 class ScenarioArrays:
-    """A scenario as the arrays the compiled kernels take (see :mod:`apfnav.kernel`)."""
+    """A scenario as the arrays the compiled kernels take (see :mod:`apfnav.physics.kernel`)."""
 
     start: NDArray[np.float64]
     target: NDArray[np.int64]
@@ -106,7 +106,7 @@ def detection_row(detection: Detection) -> NDArray[np.float64]:
 
     Examples
     --------
-    >>> from apfnav.scenario import Detection
+    >>> from apfnav.world.scenario import Detection
     >>> detection_row(Detection()).tolist()
     [10.0, 0.01, 4.0, 0.001, 0.0]
     """
@@ -296,7 +296,7 @@ def violation_events(
     Returns
     -------
     ndarray of int64, shape (n, 3)
-        See :func:`apfnav.metrics.violations`.
+        See :func:`apfnav.physics.metrics.violations`.
     """
     if not table[:, metrics.column("n_violations")].any():
         return np.empty((0, 3), dtype=np.int64)

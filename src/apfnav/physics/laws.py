@@ -1,7 +1,7 @@
 """The force laws of the paper, eqs (1)–(13), written once.
 
 Every law exists exactly once, as a scalar function compiled with Numba (the ``_*_xy``
-functions below). The compiled simulation loops in :mod:`apfnav.kernel` call those scalar
+functions below). The compiled simulation loops in :mod:`apfnav.physics.kernel` call those scalar
 functions directly, and the public functions of this module expose the very same scalar code
 as NumPy generalized ufuncs over arrays shaped ``(..., 2)``: one robot, a team, a batch of
 scenarios or a grid for a field plot. There is no second copy of the physics.

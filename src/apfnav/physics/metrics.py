@@ -365,7 +365,7 @@ def team_settled(
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
-    This is the early-stop test of :func:`apfnav.kernel.run` (with ``stop_window > 0``, as
+    This is the early-stop test of :func:`apfnav.physics.kernel.run` (with ``stop_window > 0``, as
     :func:`apfnav.simulate` runs a scenario whose ``detection.stop_at_stall`` is set): from
     then on nothing changes but by less than the stall threshold. Compiled.
 
@@ -509,7 +509,7 @@ def compute(
     trajectory : ndarray of float64, shape (N + 1, R, 2)
         Positions, the start first, ``N >= 1``.
     target, min_distance, obstacles, radius, params
-        As in :func:`apfnav.kernel.run` (float64; ``params[4]`` is ``d_s``).
+        As in :func:`apfnav.physics.kernel.run` (float64; ``params[4]`` is ``d_s``).
     stall_window, stall_threshold : int, float
         Window and threshold of the stall detector (see the module docstring).
     out : ndarray of float64, shape (R, len(METRIC_NAMES))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from importlib import resources
 
-from apfnav.scenario import Scenario, parse_scenario, parse_text
+from apfnav.world.scenario import Scenario, parse_scenario, parse_text
 
 __all__ = ["BUILTIN", "builtin"]
 
@@ -37,6 +37,6 @@ def builtin(name: str) -> Scenario:
     """
     if name not in BUILTIN:
         raise KeyError(f"no built-in scenario {name!r}; built-in: {', '.join(BUILTIN)}")
-    text = resources.files("apfnav.scenarios").joinpath(BUILTIN[name]).read_text("utf-8")
+    text = resources.files("apfnav.world.scenarios").joinpath(BUILTIN[name]).read_text("utf-8")
     source = f"built-in {name}"
     return parse_scenario(parse_text(text, "toml", source=source), source=source)

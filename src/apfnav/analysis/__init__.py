@@ -1,0 +1,1 @@
+"""Analysis: the result objects of a run and the follower's settling."""

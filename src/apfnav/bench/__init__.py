@@ -1,0 +1,1 @@
+"""Benchmark suites and literature baselines (success, safety and speed of the methods)."""

@@ -1,0 +1,1 @@
+"""The engine: :func:`simulate` for one scenario, packing and :func:`simulate_batch` for many."""

@@ -1,0 +1,1 @@
+"""File plumbing: atomic writes and output-path checks. Imports the standard library only."""

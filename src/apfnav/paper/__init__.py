@@ -1,0 +1,1 @@
+"""The paper: its claims, checked on the runs of its two scenarios, and ``reproduce``."""

@@ -1,0 +1,1 @@
+"""Pictures: figures of runs. matplotlib is imported inside the functions that draw."""
