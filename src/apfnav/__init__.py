@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import importlib
 import sys
-from importlib.metadata import PackageNotFoundError, version
 from types import ModuleType
 
 from apfnav import _compat
+from apfnav._version import __version__
 
 _compat.install()
 
@@ -32,11 +32,6 @@ from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_
 
 # ``apfnav.simulate`` is the function; the module of the same old path stays importable
 sys.modules.setdefault("apfnav.simulate", _simulate_module)
-
-try:
-    __version__ = version("apfnav")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
 
 __all__ = [
     "BUILTIN",

@@ -22,7 +22,7 @@ from typing import Any
 
 import click
 
-from apfnav import __version__
+from apfnav._version import __version__
 from apfnav.analysis.result import Result, RobotResult
 from apfnav.world.registry import BUILTIN, builtin
 from apfnav.world.scenario import Scenario, ScenarioError, load_scenario

@@ -288,7 +288,7 @@ class Result:
             ``scenario``, ``method``, ``side``, ``iterations``, ``dt``, ``status``,
             ``robots`` (:meth:`RobotResult.to_dict` each) and ``leader_follower_distance``.
         """
-        from apfnav import __version__
+        from apfnav._version import __version__
 
         return {
             "apfnav_version": __version__,

@@ -1,0 +1,483 @@
+"""Scenarios: frozen, validated configuration objects.
+
+Their files are read by :mod:`apfnav.world.files`.
+
+The schema is the public contract of apfnav (see the README). Every field is validated on
+load; unknown keys, wrong types, non-finite numbers and inconsistent teams raise
+:class:`ScenarioError`, which names the file, the field path (``robots[1].min_distance``)
+and the reason.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import reprlib
+from collections.abc import Mapping, Sequence
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+    field_validator,
+)
+
+from apfnav.physics.metrics import (
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+)
+
+__all__ = [
+    "LIMIT",
+    "MAX_DOCUMENT_BYTES",
+    "MAX_INTERACTIONS",
+    "MAX_YAML_NODES",
+    "Detection",
+    "Forces",
+    "Goal",
+    "Obstacle",
+    "Robot",
+    "Scenario",
+    "ScenarioError",
+    "parse_scenario",
+]
+
+#: Largest magnitude of any number in a scenario; a positive gain, step, tolerance or
+#: speed limit is also at least ``1 / LIMIT``, and a coordinate is 0 or at least that in
+#: magnitude. Within these bounds no force, position or metric of a run can overflow (the
+#: largest push is ``k_r / epsilon**2 <= 1e36``), so a valid scenario gives finite results.
+LIMIT = 1e12
+#: Largest scenario (or result) file read, in bytes.
+MAX_DOCUMENT_BYTES = 16 * 2**20
+#: Largest YAML document, in nodes once every alias is expanded (defeats "billion laughs").
+MAX_YAML_NODES = 1_000_000
+
+
+def _not_tiny(v: float) -> float:
+    if v < 1 / LIMIT:
+        raise ValueError(f"must be at least {1 / LIMIT:g}")
+    return v
+
+
+def _resolved(v: float) -> float:
+    # a coordinate of magnitude below 1e-154 squares to zero; 1 / LIMIT is the resolution
+    if v != 0.0 and abs(v) < 1 / LIMIT:
+        raise ValueError(f"must be 0 or at least {1 / LIMIT:g} in magnitude")
+    return v
+
+
+Finite = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, ge=-LIMIT, le=LIMIT), AfterValidator(_resolved)
+]
+
+
+Positive = Annotated[
+    float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT), AfterValidator(_not_tiny)
+]
+NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0, le=LIMIT)]
+Position = tuple[Finite, Finite]
+Name = Annotated[str, Strict(), Field(min_length=1, max_length=200)]
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used, with where and why.
+
+    Parameters
+    ----------
+    reason : str
+        What is wrong.
+    field : str, optional
+        Field path, for example ``robots[1].min_distance``; empty for the whole document.
+    source : str, optional
+        The file (or built-in name) the scenario came from.
+    """
+
+    def __init__(self, reason: str, *, field: str = "", source: str = "") -> None:
+        self.reason = _printable(reason)
+        self.field = _printable(field)
+        self.source = _printable(source)
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = self.source or "<scenario>"
+        if self.field:
+            where = f"{where}: {self.field}"
+        return f"{where}: {self.reason}"
+
+
+def _printable(text: str) -> str:
+    # one line of printable text: control characters, line breaks and lone surrogates escaped
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+def _none_is_infinite(v: Any) -> Any:
+    # ``null`` (or a missing key) means infinite; NaN is refused before the number checks
+    if v is None:
+        return math.inf
+    if isinstance(v, float) and math.isnan(v):
+        raise ValueError("must be a number or infinite, not NaN")
+    return v
+
+
+class Forces(_Frozen):
+    """Repulsion parameters shared by every robot (eqs 7 and 11)."""
+
+    k_r: Positive = 100.0
+    safety_distance: NonNegative = 0.0
+    epsilon: Positive = 1e-3
+    influence_radius: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
+
+    _influence_radius = field_validator("influence_radius", mode="before")(_none_is_infinite)
+
+
+class Goal(_Frozen):
+    """The leader's goal and its tolerance."""
+
+    position: Position
+    tolerance: Positive = 2.0
+
+
+class Robot(_Frozen):
+    """One robot of the team: the leader, or a follower of another robot."""
+
+    name: Name
+    role: Literal["leader", "follower"]
+    start: Position
+    k_a: Positive = 1.0
+    follows: Name | None = None
+    min_distance: NonNegative = 0.0
+    max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+
+    _max_step = field_validator("max_step", mode="before")(_none_is_infinite)
+
+
+class Obstacle(_Frozen):
+    """A disc obstacle (the paper's are points: radius 0)."""
+
+    position: Position
+    radius: NonNegative = 0.0
+
+
+class Detection(_Frozen):
+    """Stall and oscillation detection (see :mod:`apfnav.physics.metrics`) and the early stop.
+
+    ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
+    over the window, default 0.01) define a standstill; ``oscillation_period`` (longest
+    cycle, default 4; below 2 disables it) and ``oscillation_tolerance`` (default 1e-3) an
+    oscillation. With ``stop_at_stall`` the run ends at the first iteration where some robot
+    is stalled and every robot is stalled or at rest.
+    """
+
+    stall_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = STALL_WINDOW
+    stall_threshold: NonNegative = STALL_THRESHOLD
+    oscillation_period: Annotated[int, Strict(), Field(ge=0, le=1_000)] = OSCILLATION_PERIOD
+    oscillation_tolerance: NonNegative = OSCILLATION_TOLERANCE
+    stop_at_stall: Annotated[bool, Strict()] = False
+
+
+class Scenario(_Frozen):
+    """A complete, validated scenario (see the schema in the README).
+
+    Examples
+    --------
+    >>> s = Scenario.model_validate({
+    ...     "name": "one", "goal": {"position": [10.0, 0.0]},
+    ...     "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}]})
+    >>> s.leader.name, s.iterations, s.method, s.side
+    ('r', 100, 'perpendicular', 'right')
+    """
+
+    name: Name
+    description: Annotated[str, Strict()] = ""
+    version: Annotated[int, Strict(), Field(ge=1)] = 1
+    iterations: Annotated[int, Strict(), Field(gt=0, le=10_000_000)] = 100
+    method: Literal["classic", "perpendicular"] = "perpendicular"
+    side: Literal["right", "left"] = "right"
+    dt: Positive = 1.0
+    forces: Forces = Forces()
+    goal: Goal
+    robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
+    obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
+    detection: Detection = Detection()
+
+    @property
+    def leader(self) -> Robot:
+        """The one robot whose role is ``leader``."""
+        return self.robots[self.leader_index]
+
+    @property
+    def leader_index(self) -> int:
+        """Index of the leader in :attr:`robots`."""
+        return next(i for i, r in enumerate(self.robots) if r.role == "leader")
+
+    @property
+    def robot_names(self) -> list[str]:
+        """Names of the robots, in order."""
+        return [r.name for r in self.robots]
+
+    def with_overrides(self, **changes: Any) -> Scenario:
+        """Return a copy with top-level fields replaced (``None`` values are ignored).
+
+        Parameters
+        ----------
+        **changes
+            Top-level fields, for example ``method="classic"`` or ``iterations=50``.
+
+        Returns
+        -------
+        Scenario
+            A new, re-validated scenario.
+        """
+        data = self.model_dump()
+        data.update({k: v for k, v in changes.items() if v is not None})
+        return parse_scenario(data, source=f"{self.name} (overridden)")
+
+    def parameters(self) -> dict[str, Any]:
+        """Every field, defaults filled in, as JSON-ready data (infinities as ``None``).
+
+        :func:`parse_scenario` of this dictionary gives back an equal scenario; a result
+        JSON records it under ``parameters`` so that the run can be repeated exactly.
+
+        Returns
+        -------
+        dict
+            The resolved parameters.
+
+        Examples
+        --------
+        >>> s = Scenario.model_validate({
+        ...     "name": "one", "goal": {"position": [10.0, 0.0]},
+        ...     "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}]})
+        >>> p = s.parameters()
+        >>> p["forces"]["influence_radius"], p["robots"][0]["max_step"], p["dt"]
+        (None, None, 1.0)
+        >>> parse_scenario(p) == s
+        True
+        """
+        return dict(_json_ready(self.model_dump()))
+
+
+# --------------------------------------------------------------------------------------------
+# Validation: pydantic for the shape, then the team and geometry checks
+# --------------------------------------------------------------------------------------------
+_MODELS: dict[str, type[BaseModel]] = {
+    "": Scenario,
+    "detection": Detection,
+    "forces": Forces,
+    "goal": Goal,
+    "robots": Robot,
+    "obstacles": Obstacle,
+}
+
+
+def _field_path(loc: Sequence[int | str]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _suggest(loc: Sequence[int | str]) -> str:
+    parent = next((str(p) for p in reversed(loc[:-1]) if isinstance(p, str)), "")
+    model = _MODELS.get(parent, Scenario)
+    match = difflib.get_close_matches(str(loc[-1]), list(model.model_fields), n=1, cutoff=0.5)
+    valid = ", ".join(model.model_fields)
+    hint = f"did you mean '{match[0]}'? " if match else ""
+    return f"unknown key; {hint}valid keys: {valid}"
+
+
+def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
+    first = err.errors(include_url=False)[0]
+    loc = tuple(first["loc"])
+    if first["type"] == "extra_forbidden":
+        reason = _suggest(loc)
+    else:
+        reason = first["msg"]
+        if "input" in first and first["type"] not in ("missing",):
+            reason += f" (got {_short(first['input'])})"
+    return ScenarioError(reason, field=_field_path(loc), source=source)
+
+
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 2
+_REPR.maxtuple = _REPR.maxlist = _REPR.maxdict = _REPR.maxset = _REPR.maxfrozenset = 4
+_REPR.maxstring = _REPR.maxother = _REPR.maxlong = 40
+
+
+def _short(value: Any) -> str:
+    # bounded: never walks a huge or self-referencing input, never prints a 10**5000 int
+    try:
+        text = _REPR.repr(value)
+    except ValueError:
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _check_team(s: Scenario, source: str) -> None:
+    def fail(reason: str, field: str) -> None:
+        raise ScenarioError(reason, field=field, source=source)
+
+    leaders = [i for i, r in enumerate(s.robots) if r.role == "leader"]
+    if not leaders:
+        fail("no robot has role 'leader' (exactly one is needed)", "robots")
+    if len(leaders) > 1:
+        fail(f"more than one leader (robots {leaders}); exactly one is needed", "robots")
+    seen: dict[str, int] = {}
+    for i, r in enumerate(s.robots):
+        if r.name in seen:
+            fail(
+                f"duplicate robot name {r.name!r} (also robots[{seen[r.name]}])",
+                f"robots[{i}].name",
+            )
+        seen[r.name] = i
+    for i, r in enumerate(s.robots):
+        if r.role == "leader":
+            if r.follows is not None:
+                fail("the leader follows nobody; remove 'follows'", f"robots[{i}].follows")
+            continue
+        if r.follows is None:
+            fail("a follower must name the robot it follows", f"robots[{i}].follows")
+        if r.follows == r.name:
+            fail("a follower cannot follow itself", f"robots[{i}].follows")
+        if r.follows not in seen:
+            fail(
+                f"follows unknown robot {r.follows!r}; robots are {list(seen)}",
+                f"robots[{i}].follows",
+            )
+    _check_chains(s, fail)
+
+
+def _check_chains(s: Scenario, fail: Any) -> None:
+    index = {r.name: i for i, r in enumerate(s.robots)}
+    for i, r in enumerate(s.robots):
+        seen = {i}
+        cur = r
+        while cur.follows is not None:
+            j = index[cur.follows]
+            if j in seen:
+                fail("followers form a cycle that reaches no leader", f"robots[{i}].follows")
+            seen.add(j)
+            cur = s.robots[j]
+
+
+#: Most robot–robot and robot–obstacle pairs a scenario may have (each is one force per step).
+MAX_INTERACTIONS = 10**8
+
+
+def _check_geometry(s: Scenario, source: str) -> None:
+    def fail(reason: str, field: str) -> None:
+        raise ScenarioError(reason, field=field, source=source)
+
+    n_robots, n_obstacles = len(s.robots), len(s.obstacles)
+    if n_robots * (n_robots + n_obstacles) > MAX_INTERACTIONS:
+        fail(
+            f"too large: {n_robots} robots and {n_obstacles} obstacles make more than"
+            f" {MAX_INTERACTIONS} interactions per iteration",
+            "robots",
+        )
+    d_s = s.forces.safety_distance
+    starts = np.array([r.start for r in s.robots], dtype=np.float64)
+    if n_obstacles:
+        centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
+        radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
+        g = np.asarray(s.goal.position)
+        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius <= d_s)
+        if inside.size:
+            j = int(inside[0])
+            fail(
+                f"the goal lies inside obstacles[{j}] (radius {radius[j]} + safety distance {d_s})",
+                "goal.position",
+            )
+        chunk = max(1, 10**6 // n_obstacles)
+        for lo in range(0, n_robots, chunk):
+            rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
+            hit = np.argwhere(np.hypot(rel[..., 0], rel[..., 1]) - radius <= d_s)
+            if hit.size:
+                i, j = lo + int(hit[0, 0]), int(hit[0, 1])
+                fail(
+                    f"robot {s.robots[i].name!r} starts inside the safety distance of"
+                    f" obstacles[{j}]",
+                    f"robots[{i}].start",
+                )
+    index = {r.name: i for i, r in enumerate(s.robots)}
+    leader = s.leader_index
+    for i, r in enumerate(s.robots):
+        others = [index[r.follows]] if r.follows is not None else []
+        if i != leader:
+            others.append(leader)
+        for j in sorted(set(others)):
+            if math.dist(starts[i], starts[j]) <= d_s:
+                fail(
+                    f"robot {r.name!r} starts within the safety distance ({d_s}) of robot"
+                    f" {s.robots[j].name!r}",
+                    f"robots[{i}].start",
+                )
+
+
+def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
+    """Validate a document (already parsed from TOML, YAML or JSON) as a scenario.
+
+    A result document written by apfnav (it has ``apfnav_version`` and ``parameters``) is
+    accepted too: its ``parameters`` are the scenario, so a run can be repeated from its
+    own JSON.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed document, normally a mapping.
+    source : str, optional
+        Where it came from, for error messages.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        If the document is not a valid scenario.
+    """
+    if not isinstance(data, Mapping):
+        raise ScenarioError(
+            f"the document must be a table/mapping, not {type(data).__name__}", source=source
+        )
+    if "apfnav_version" in data and "parameters" in data:
+        try:
+            return parse_scenario(data["parameters"], source=source)
+        except ScenarioError as err:
+            field = f"parameters.{err.field}" if err.field else "parameters"
+            raise ScenarioError(err.reason, field=field, source=source) from None
+    try:
+        scenario = Scenario.model_validate(dict(data))
+    except ValidationError as err:
+        raise _from_validation_error(err, source) from None
+    except RecursionError:
+        raise ScenarioError("document nested too deeply", source=source) from None
+    _check_team(scenario, source)
+    _check_geometry(scenario, source)
+    return scenario

@@ -1,0 +1,177 @@
+"""The layers of the package: imports point inward only (README, "Architecture").
+
+Every module of ``src/apfnav`` is parsed (nothing is imported) and each ``import`` of an
+apfnav module, at the top or inside a function, is checked against the order of the layers
+below. The physics imports NumPy and Numba only; nothing below ``viz`` imports matplotlib;
+nothing below ``cli`` imports click.
+"""
+
+from __future__ import annotations
+
+import ast
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "apfnav"
+
+#: The layers, innermost first. A module may import its own layer and the ones before it.
+LAYERS = ("io", "physics", "world", "analysis", "engine", "viz", "paper", "bench", "cli")
+
+#: Upward imports that are allowed, each with its reason: (importing module, imported layer).
+ALLOWED_UP = {
+    # Result.plot only hands over to the plotting module (python-control's pattern), lazily
+    ("apfnav.analysis.result", "viz"),
+}
+
+#: Third-party packages each layer may import (besides the standard library and NumPy).
+THIRD_PARTY_ONLY = {"physics": {"numpy", "numba"}, "io": set()}
+#: Packages that only the layers from the named one up may import.
+FROM_LAYER = {"matplotlib": "viz", "click": "cli"}
+
+
+def _module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def layer_of(module: str) -> str | None:
+    """The layer of an apfnav module, ``None`` for the package's own top files."""
+    parts = module.split(".")
+    if len(parts) < 2:
+        return None
+    name = parts[1]
+    if name in LAYERS:
+        return name
+    return None  # apfnav/__init__, __main__, _compat: the facade around the layers
+
+
+def imports_of(path: Path) -> list[tuple[str, int]]:
+    """Every module imported by the file at ``path`` (absolute names), with its line.
+
+    Imports under ``if TYPE_CHECKING:`` are left out: they never run.
+    """
+    tree = ast.parse(path.read_text("utf-8"), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            node.body = []
+    found: list[tuple[str, int]] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [(alias.name, node.lineno) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module in ("apfnav", *(f"apfnav.{x}" for x in LAYERS)):
+                # from apfnav.physics import laws: the modules named
+                found += [(f"{node.module}.{alias.name}", node.lineno) for alias in node.names]
+            else:
+                found.append((node.module, node.lineno))
+    return found
+
+
+#: Top-level modules of the package that any layer may import (they import no layer).
+BASE = {"apfnav._version"}
+
+
+def violations(root: Path) -> list[str]:
+    """Every import of the package at ``root`` that breaks the layering, as messages."""
+    problems: list[str] = []
+    for path in sorted(root.rglob("*.py")):
+        module = _module_name(path, root)
+        mine = layer_of(module)
+        if mine is None:
+            continue
+        rank = LAYERS.index(mine)
+        for name, line in imports_of(path):
+            where = f"{path.relative_to(root.parent)}:{line}"
+            top = name.split(".")[0]
+            if top == "apfnav":
+                theirs = layer_of(name)
+                if name in BASE:
+                    continue
+                if theirs is None:
+                    if mine != "cli":  # the facade imports every layer: only cli sits above it
+                        problems.append(f"{where}: {module} imports the facade {name}")
+                elif LAYERS.index(theirs) > rank and (module, theirs) not in ALLOWED_UP:
+                    problems.append(f"{where}: {module} ({mine}) imports {name} ({theirs})")
+                continue
+            if top in sys.stdlib_module_names or top == "__future__":
+                continue
+            only = THIRD_PARTY_ONLY.get(mine)
+            if only is not None and top not in only:
+                problems.append(f"{where}: {module} ({mine}) imports {top}")
+            floor = FROM_LAYER.get(top)
+            if floor is not None and rank < LAYERS.index(floor):
+                problems.append(f"{where}: {module} ({mine}) imports {top}")
+    return problems
+
+
+def test_every_import_points_inward() -> None:
+    assert violations(PACKAGE) == []
+
+
+def test_every_subpackage_is_a_layer() -> None:
+    folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert folders <= set(LAYERS)
+    # the top of the package holds only the facade, the old-path finder, the version, the CLI
+    tops = {p.name for p in PACKAGE.glob("*.py")}
+    assert tops == {"__init__.py", "__main__.py", "_compat.py", "_version.py", "cli.py"}
+
+
+@pytest.mark.parametrize(
+    ("target", "line", "expected"),
+    [
+        ("physics/laws.py", "from apfnav.world import scenario", "imports apfnav.world"),
+        ("world/model.py", "from apfnav.engine.simulate import simulate", "imports apfnav.engine"),
+        ("engine/batch.py", "import matplotlib.pyplot", "imports matplotlib"),
+        ("analysis/result.py", "import click", "imports click"),
+        ("physics/grid.py", "import pydantic", "imports pydantic"),
+        ("io/atomic.py", "import numpy", "imports numpy"),
+        ("world/registry.py", "from apfnav import simulate", "imports the facade"),
+    ],
+)
+def test_an_upward_import_is_caught(tmp_path: Path, target: str, line: str, expected: str) -> None:
+    copy = tmp_path / "apfnav"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert violations(copy) == []
+    path = copy / target
+    path.write_text(path.read_text("utf-8") + f"\n\ndef _late() -> None:\n    {line}\n", "utf-8")
+    found = violations(copy)
+    assert len(found) == 1
+    assert expected in found[0]
+    assert target in found[0]
+
+
+def test_the_readme_architecture_matches_the_folders() -> None:
+    readme = (PACKAGE.parents[1] / "README.md").read_text("utf-8")
+    section = readme.split("## Architecture", 1)[1].split("\n## ", 1)[0]
+    listed = [
+        line.split("`")[1].removeprefix("apfnav.").removesuffix("/").removesuffix(".py")
+        for line in section.splitlines()
+        if line.startswith(("- `", "1. `")) or (line[:1].isdigit() and "`" in line)
+    ]
+    assert listed == list(LAYERS)
+
+
+def test_the_cache_stamp_covers_every_compiled_module_in_every_subpackage(tmp_path: Path) -> None:
+    from apfnav.physics import _cache
+
+    copy = tmp_path / "apfnav"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = _cache.package_digest(copy)
+    assert before == _cache.package_digest(PACKAGE)
+    compiled = sorted(
+        p.relative_to(copy).as_posix() for p in copy.rglob("*.py") if b"numba" in p.read_bytes()
+    )
+    assert {"physics/laws.py", "physics/kernel.py", "physics/metrics.py"} <= set(compiled)
+    for name in compiled:  # an edit of any compiled module, wherever it lives, changes it
+        path = copy / name
+        original = path.read_bytes()
+        path.write_bytes(original + b"\n# edited\n")
+        assert _cache.package_digest(copy) != before, name
+        path.write_bytes(original)
+    (copy / "cli.py").write_text("# not compiled: no effect\n", "utf-8")
+    assert _cache.package_digest(copy) == before
