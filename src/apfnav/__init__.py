@@ -10,6 +10,9 @@ registry), ``analysis`` (result objects), ``engine`` (``simulate``, ``simulate_b
 ``viz`` (figures), ``paper`` (the reproduction of the paper), ``bench`` (benchmark suites)
 and ``cli`` on top. The old flat module paths (``apfnav.laws``, ``apfnav.metrics``, ...)
 still import, as the same module objects.
+
+``import apfnav`` loads nothing else: each name below is imported on its first use (so
+``apfnav --help`` never starts the compiler, and ``import apfnav`` takes milliseconds).
 """
 
 from __future__ import annotations
@@ -17,21 +20,36 @@ from __future__ import annotations
 import importlib
 import sys
 from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 from apfnav import _compat
-from apfnav._version import __version__
 
 _compat.install()
 
-from apfnav.analysis.result import Result, RobotResult  # noqa: E402
-from apfnav.engine import simulate as _simulate_module  # noqa: E402
-from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch  # noqa: E402
-from apfnav.engine.simulate import simulate  # noqa: E402
-from apfnav.world.registry import BUILTIN, builtin  # noqa: E402
-from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario  # noqa: E402
+if TYPE_CHECKING:
+    from apfnav._version import __version__
+    from apfnav.analysis.result import Result, RobotResult
+    from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch
+    from apfnav.engine.simulate import simulate
+    from apfnav.world.registry import BUILTIN, builtin
+    from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
-# ``apfnav.simulate`` is the function; the module of the same old path stays importable
-sys.modules.setdefault("apfnav.simulate", _simulate_module)
+#: Public name -> the module that defines it, imported on first use.
+_HOME = {
+    "BUILTIN": "apfnav.world.registry",
+    "BatchResult": "apfnav.engine.batch",
+    "Result": "apfnav.analysis.result",
+    "RobotResult": "apfnav.analysis.result",
+    "Scenario": "apfnav.world.scenario",
+    "ScenarioBatch": "apfnav.engine.batch",
+    "ScenarioError": "apfnav.world.scenario",
+    "__version__": "apfnav._version",
+    "builtin": "apfnav.world.registry",
+    "load_scenario": "apfnav.world.scenario",
+    "parse_scenario": "apfnav.world.scenario",
+    "simulate": "apfnav.engine.simulate",
+    "simulate_batch": "apfnav.engine.batch",
+}
 
 __all__ = [
     "BUILTIN",
@@ -50,8 +68,36 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> ModuleType:
-    """The old flat module paths as attributes (``apfnav.laws``), loaded on first use."""
+class _Facade(ModuleType):
+    """The package module: ``apfnav.simulate`` stays the function.
+
+    ``import apfnav.simulate`` (the old module path) makes the import system set the
+    attribute ``simulate`` of the package to that module; the function keeps the name.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _HOME and isinstance(value, ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Facade
+
+
+def __getattr__(name: str) -> Any:
+    """The public names and the old flat module paths (``apfnav.laws``), on first use."""
+    home = _HOME.get(name)
+    if home is not None:
+        value = getattr(importlib.import_module(home), name)
+        globals()[name] = value
+        if name == "simulate":  # the old module path ``apfnav.simulate`` is that module
+            sys.modules.setdefault("apfnav.simulate", importlib.import_module(home))
+        return value
     if name in _compat.MOVED:
-        return importlib.import_module(f"apfnav.{name}")
+        module: ModuleType = importlib.import_module(f"apfnav.{name}")
+        return module
     raise AttributeError(f"module 'apfnav' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

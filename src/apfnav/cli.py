@@ -18,14 +18,13 @@ import threading
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
-from apfnav._version import __version__
-from apfnav.analysis.result import Result, RobotResult
-from apfnav.world.registry import BUILTIN, builtin
-from apfnav.world.scenario import Scenario, ScenarioError, load_scenario
+if TYPE_CHECKING:
+    from apfnav.analysis.result import Result, RobotResult
+    from apfnav.world.scenario import Scenario
 
 __all__ = ["cli", "main", "resolve_scenario"]
 
@@ -63,6 +62,9 @@ def resolve_scenario(arg: str) -> Scenario:
     >>> resolve_scenario("paper-2").robot_names
     ['leader', 'follower']
     """
+    from apfnav.world.registry import BUILTIN, builtin
+    from apfnav.world.scenario import ScenarioError, load_scenario
+
     path = Path(arg)
     if path.exists():
         return load_scenario(path)
@@ -129,8 +131,25 @@ _stop_option = click.option(
 )
 
 
+def _print_version(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    # the version is read only when asked for (reading the package metadata takes time)
+    if not value or ctx.resilient_parsing:
+        return
+    from apfnav._version import __version__
+
+    click.echo(f"apfnav, version {__version__}")
+    ctx.exit()
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="apfnav")
+@click.option(
+    "--version",
+    is_flag=True,
+    expose_value=False,
+    is_eager=True,
+    callback=_print_version,
+    help="Show the version and exit.",
+)
 def cli() -> None:
     """Artificial-potential-field navigation with the perpendicular-force escape.
 
@@ -192,6 +211,7 @@ def run_cmd(
     obstacle (minus the safety distance) and its final distance to its target.
     """
     from apfnav.engine.simulate import simulate
+    from apfnav.world.scenario import ScenarioError
 
     if plot_out and Path(plot_out).suffix.lower() != ".png":
         raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
@@ -224,9 +244,10 @@ def run_cmd(
 @cli.command("list")
 def list_cmd() -> None:
     """List the built-in scenarios: name, version and description."""
-    for name in BUILTIN:
-        s = builtin(name)
-        click.echo(f"{name:<10} v{s.version}  {s.description}")
+    from apfnav.world.registry import catalogue
+
+    for entry in catalogue():
+        click.echo(f"{entry.name:<10} v{entry.version}  {entry.description}")
 
 
 @cli.command("reproduce")
@@ -328,6 +349,7 @@ def batch_cmd(
     from tqdm import tqdm
 
     from apfnav.engine.batch import parse_record, simulate_batch
+    from apfnav.world.scenario import ScenarioError
 
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
     _check_writable(out_path)

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.follow import settling_iteration
 from apfnav.io.atomic import atomic_write_text
-from apfnav.physics.metrics import STALL_KINDS, column
+from apfnav.physics.schema import STALL_KINDS, column
 from apfnav.world.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -2,11 +2,12 @@
 measures (clearance, violations, stalls), with Numba's cache handling. Imports NumPy and
 Numba only.
 
-Importing any module of this subpackage first runs this file, which puts apfnav's cache
-stamp in place (:mod:`apfnav.physics._cache`) and the compile notice
-(:mod:`apfnav.physics._notice`) before anything is compiled or loaded from the cache.
+Importing this package loads nothing: :mod:`apfnav.physics.schema` (the metric columns and
+the stall defaults) is plain Python and is read by the scenario model without the compiler.
+Every module here that compiles code imports :mod:`apfnav.physics._cache` (apfnav's cache
+stamp) and :mod:`apfnav.physics._notice` (the compile notice) before its first compiled
+function, so neither is ever missing when something is compiled or loaded from the cache
+(``tests/test_startup.py`` checks each such module in a fresh interpreter).
 """
 
-from apfnav.physics import _cache, _notice
-
-__all__ = ["_cache", "_notice"]
+__all__: list[str] = []

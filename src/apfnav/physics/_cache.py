@@ -23,6 +23,10 @@ _PACKAGE = Path(__file__).resolve().parent.parent  # the apfnav package folder
 def package_digest(folder: Path = _PACKAGE) -> str:
     """SHA-256 of the package's modules that use Numba, in every subpackage, in path order.
 
+    Every module of the physics subpackage counts too, compiled or not: the compiled code
+    reads plain-Python constants from there (:mod:`apfnav.physics.schema`) and has their values
+    compiled in.
+
     Parameters
     ----------
     folder : Path, optional
@@ -36,8 +40,8 @@ def package_digest(folder: Path = _PACKAGE) -> str:
     h = hashlib.sha256()
     for path in sorted(folder.rglob("*.py")):
         data = path.read_bytes()
-        if b"numba" in data:
-            name = path.relative_to(folder).as_posix()
+        name = path.relative_to(folder).as_posix()
+        if b"numba" in data or name.startswith("physics/"):
             h.update(name.encode() + b"\0" + data + b"\0")
     return h.hexdigest()
 

@@ -2,9 +2,15 @@
 
 The compiled laws and loops are cached on disk (``cache=True``), so only the first run after
 installation (or after a change of the source or of Numba) compiles them; that takes tens of
-seconds and would otherwise look like a hang. A watcher thread runs only while apfnav is being
-imported or one of its functions is being compiled, and prints one line once per process if
-the compiler is still busy after :data:`DELAY` seconds. With a warm cache nothing happens.
+seconds and would otherwise look like a hang (``apfnav warmup`` does it once, at install).
+
+The notice follows Numba's own compile events, which are sent only when Numba really
+compiles, never when it loads a function from the cache: a ``numba:compile`` event for each
+function compiled and a ``numba:run_pass`` event for each compiler pass (the only events
+a ufunc's compile sends). A watcher thread starts with the first such event of an apfnav
+function and prints one line, once per process, if apfnav code is still being compiled
+:data:`DELAY` seconds later. Loading the cache, however long it takes (two processes
+loading it at once), prints nothing.
 """
 
 from __future__ import annotations
@@ -12,51 +18,51 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from collections.abc import Callable
 from typing import Any
 
 from numba.core import event
-from numba.core.compiler_lock import global_compiler_lock
 
 __all__ = ["DELAY", "MESSAGE", "start"]
 
 DELAY = 1.0
 MESSAGE = "apfnav: compiling kernels (first run after installation or an update)…"
+#: A compile counts as still going on if one of its events is this recent (seconds).
+_GAP = 0.25
 
-_state = {"announced": False, "compiling": 0}
+_state: dict[str, Any] = {"announced": False, "depth": 0, "last": 0.0, "watching": False}
 _guard = threading.Lock()
 
 
-def _compiler_busy() -> bool:
-    # held by another thread: Numba is compiling (or loading a cache entry) right now
-    lock: Any = global_compiler_lock._lock
-    if lock.acquire(blocking=False):
-        lock.release()
-        return False
-    return True
+def _busy() -> bool:
+    # an apfnav compile is under way (an event started and not ended, or one just now)
+    return bool(_state["depth"] > 0 or time.perf_counter() - _state["last"] < _GAP)
 
 
-def _watch(until: Callable[[], bool]) -> None:
-    def loop() -> None:
-        t0 = time.perf_counter()
-        while not until():
-            time.sleep(0.05)
-            if time.perf_counter() - t0 >= DELAY and _compiler_busy():
-                with _guard:
-                    if not _state["announced"]:
-                        _state["announced"] = True
-                        print(MESSAGE, file=sys.stderr, flush=True)
+def _watch() -> None:
+    t0 = time.perf_counter()
+    while True:
+        time.sleep(0.05)
+        with _guard:
+            if not _busy():
+                _state["watching"] = False
                 return
-
-    if not _state["announced"]:
-        threading.Thread(target=loop, name="apfnav-compile-notice", daemon=True).start()
+            if time.perf_counter() - t0 >= DELAY:
+                if not _state["announced"]:
+                    _state["announced"] = True
+                    print(MESSAGE, file=sys.stderr, flush=True)
+                _state["watching"] = False
+                return
 
 
 def _ours(ev: event.Event) -> bool:
-    # whether the compile event is about one of apfnav's functions
-    dispatcher = (ev.data or {}).get("dispatcher")
-    module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
-    return bool(module.startswith("apfnav"))
+    # whether the event is about one of apfnav's functions
+    data = ev.data or {}
+    if ev.kind == "numba:run_pass":
+        module = data.get("module") or ""
+    else:
+        dispatcher = data.get("dispatcher")
+        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+    return bool(str(module).startswith("apfnav"))
 
 
 class _Listener(event.Listener):  # type: ignore[misc]
@@ -64,26 +70,27 @@ class _Listener(event.Listener):  # type: ignore[misc]
         if not _ours(ev):
             return
         with _guard:
-            _state["compiling"] += 1
-            first = _state["compiling"] == 1
-        if first:
-            _watch(lambda: _state["compiling"] == 0)
+            _state["depth"] += 1
+            _state["last"] = time.perf_counter()
+            if _state["announced"] or _state["watching"]:
+                return
+            _state["watching"] = True
+        threading.Thread(target=_watch, name="apfnav-compile-notice", daemon=True).start()
 
     def on_end(self, ev: event.Event) -> None:
         if _ours(ev):
             with _guard:
-                _state["compiling"] = max(0, _state["compiling"] - 1)
-
-
-def _imported() -> bool:
-    # the package's __init__ defines __all__ last
-    return getattr(sys.modules.get("apfnav"), "__all__", None) is not None
+                _state["depth"] = max(0, _state["depth"] - 1)
+                _state["last"] = time.perf_counter()
 
 
 def start() -> None:
-    """Watch the package import (the laws' ufuncs compile then) and every later compile."""
-    event.register("numba:compile", _Listener())
-    _watch(_imported)
+    """Listen to Numba's compile events (once per process)."""
+    if not _state.get("started"):
+        _state["started"] = True
+        listener = _Listener()
+        event.register("numba:compile", listener)
+        event.register("numba:run_pass", listener)
 
 
 start()

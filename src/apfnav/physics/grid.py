@@ -16,6 +16,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
+
 __all__ = ["GRID_MIN_OBSTACLES", "LANES", "cell_range", "obstacle_layout"]
 
 #: Number of partial sums of the obstacle loop (the vector width it is written for); the

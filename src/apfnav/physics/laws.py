@@ -29,6 +29,9 @@ import numba.extending
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
+
 __all__ = [
     "SIDE_CODES",
     "attraction",
@@ -42,6 +45,7 @@ __all__ = [
     "repulsion_potential",
     "side_code",
     "unit",
+    "warm",
 ]
 
 #: Integer codes of the perpendicular side used by the compiled kernels.
@@ -197,28 +201,83 @@ def _obstacle_force_xy(
 # --------------------------------------------------------------------------------------------
 # Generalized ufuncs over (..., 2): the scalar laws above, broadcast by NumPy
 # --------------------------------------------------------------------------------------------
-_gu = numba.guvectorize(
-    ["void(float64[:], float64, float64[:])"], "(n),()->(n)", cache=True, nopython=True
-)
+class _Deferred:
+    """A NumPy ufunc built on its first call: compiled, or loaded from Numba's cache.
+
+    Building the seven ufuncs below costs a third of a second even from a warm cache, and a
+    simulation never calls them: they are built when a function of this module first needs
+    them (``warm()`` builds them all, for ``apfnav warmup``).
+    """
+
+    def __init__(self, build: Any) -> None:
+        self._build = build
+        self._ufunc: Any = None
+
+    def __call__(self, *args: Any) -> Any:
+        ufunc = self._ufunc
+        if ufunc is None:
+            ufunc = self._ufunc = self._build()
+        return ufunc(*args)
+
+    def build(self) -> None:
+        """Build the ufunc now, if it is not built yet."""
+        if self._ufunc is None:
+            self._ufunc = self._build()
 
 
-@_gu
+_DEFERRED: list[_Deferred] = []
+
+
+def _gufunc(signatures: list[str], layout: str) -> Any:
+    """``numba.guvectorize(signatures, layout)``, built on first use."""
+
+    def wrap(func: Any) -> _Deferred:
+        deferred = _Deferred(
+            lambda: numba.guvectorize(signatures, layout, cache=True, nopython=True)(func)
+        )
+        _DEFERRED.append(deferred)
+        return deferred
+
+    return wrap
+
+
+def _ufunc(signatures: list[str]) -> Any:
+    """``numba.vectorize(signatures)``, built on first use."""
+
+    def wrap(func: Any) -> _Deferred:
+        deferred = _Deferred(lambda: numba.vectorize(signatures, cache=True)(func))
+        _DEFERRED.append(deferred)
+        return deferred
+
+    return wrap
+
+
+def warm() -> int:
+    """Build every ufunc of this module now (compiled, or loaded from the cache).
+
+    Returns
+    -------
+    int
+        How many ufuncs there are.
+    """
+    for deferred in _DEFERRED:
+        deferred.build()
+    return len(_DEFERRED)
+
+
+@_gufunc(["void(float64[:], float64, float64[:])"], "(n),()->(n)")
 def _unit_gu(v: NDArray[np.float64], _dummy: float, out: NDArray[np.float64]) -> None:
     out[0], out[1] = _unit_xy(v[0], v[1])
 
 
-@numba.guvectorize(
-    ["void(float64[:], int64, float64[:])"], "(n),()->(n)", cache=True, nopython=True
-)
+@_gufunc(["void(float64[:], int64, float64[:])"], "(n),()->(n)")
 def _perpendicular_gu(d_o: NDArray[np.float64], side: int, out: NDArray[np.float64]) -> None:
     out[0], out[1] = _perpendicular_xy(d_o[0], d_o[1], side)
 
 
-@numba.guvectorize(
+@_gufunc(
     ["void(float64[:], float64[:], float64, float64[:])"],
     "(n),(n),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _attraction_gu(
     q: NDArray[np.float64], target: NDArray[np.float64], k_a: float, out: NDArray[np.float64]
@@ -226,11 +285,9 @@ def _attraction_gu(
     out[0], out[1] = _attraction_xy(target[0] - q[0], target[1] - q[1], k_a)
 
 
-@numba.guvectorize(
+@_gufunc(
     ["void(float64[:], float64[:], float64, float64, float64[:])"],
     "(n),(n),(),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _follower_attraction_gu(
     q: NDArray[np.float64],
@@ -242,14 +299,12 @@ def _follower_attraction_gu(
     out[0], out[1] = _follower_attraction_xy(leader[0] - q[0], leader[1] - q[1], k_a, min_distance)
 
 
-@numba.guvectorize(
+@_gufunc(
     [
         "void(float64[:], float64[:], float64, float64, float64, float64, float64, int64,"
         " float64[:])"
     ],
     "(n),(n),(),(),(),(),(),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _obstacle_force_gu(
     q: NDArray[np.float64],
@@ -274,7 +329,7 @@ def _obstacle_force_gu(
     )
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+@_ufunc(["float64(float64, float64, float64, float64, float64)"])
 def _repulsion_magnitude_uf(
     d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
 ) -> float:

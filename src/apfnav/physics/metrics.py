@@ -38,6 +38,18 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
+from apfnav.physics.schema import (
+    METRIC_NAMES,
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    STALL_KINDS,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+    column,
+)
+
 __all__ = [
     "METRIC_NAMES",
     "OSCILLATION_PERIOD",
@@ -54,34 +66,6 @@ __all__ = [
     "violations",
 ]
 
-#: Default stall window, in iterations.
-STALL_WINDOW = 10
-#: Default stall threshold: least total displacement over the window of a moving robot.
-STALL_THRESHOLD = 1e-2
-#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
-OSCILLATION_PERIOD = 4
-#: Default distance within which a position counts as a repeat of one ``p`` steps before.
-OSCILLATION_TOLERANCE = 1e-3
-
-#: Kinds of stall, by the code in the ``stall_kind`` column.
-STALL_KINDS = (None, "standstill", "oscillation")
-
-#: Columns of the per-robot metrics table returned by :func:`compute`.
-METRIC_NAMES = (
-    "reached_at",  # first iteration within tolerance of the target (-1: never)
-    "at_target",  # 1 if within tolerance at the last iteration
-    "min_clearance",  # least (distance to an obstacle's boundary - d_s) over all segments
-    "first_violation",  # first iteration whose segment has clearance <= 0 (-1: none)
-    "violated_obstacle",  # index of that obstacle (-1: none; -2 - r: robot r)
-    "path_length",  # sum of segment lengths
-    "final_distance",  # distance to the target at the last position
-    "stalled_at",  # start of the final stall or oscillation (-1: not stalled at the end)
-    "min_robot_distance",  # least distance to the robot followed / followers (inf: none)
-    "n_violations",  # number of violation episodes (obstacles and robots)
-    "stall_kind",  # 0 none, 1 standstill, 2 oscillation (see STALL_KINDS)
-    "oscillation_period",  # period of the final oscillation (0: none)
-)
-_COL = {name: i for i, name in enumerate(METRIC_NAMES)}
 
 _jit = numba.njit(cache=True, nogil=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
@@ -582,24 +566,3 @@ def compute(
         out[i, 9] = n_episodes
         out[i, 10] = kind
         out[i, 11] = p
-
-
-def column(name: str) -> int:
-    """Index of a metric in :data:`METRIC_NAMES`.
-
-    Parameters
-    ----------
-    name : str
-        Metric name.
-
-    Returns
-    -------
-    int
-        Its column.
-
-    Examples
-    --------
-    >>> column("min_clearance")
-    2
-    """
-    return _COL[name]

@@ -27,7 +27,7 @@ from pydantic import (
     field_validator,
 )
 
-from apfnav.physics.metrics import (
+from apfnav.physics.schema import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
     STALL_THRESHOLD,

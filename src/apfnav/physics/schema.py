@@ -1,0 +1,69 @@
+"""What the compiled measures report, and their defaults, in plain Python.
+
+The columns of the per-robot metrics table, the kinds of stall and the default stall
+detection settings (see :mod:`apfnav.physics.metrics` for what they mean). Nothing here is
+compiled, so the scenario model and the result objects read them without loading the
+compiler; the compiled measures read them from here too (one source).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "METRIC_NAMES",
+    "OSCILLATION_PERIOD",
+    "OSCILLATION_TOLERANCE",
+    "STALL_KINDS",
+    "STALL_THRESHOLD",
+    "STALL_WINDOW",
+    "column",
+]
+
+#: Default stall window, in iterations.
+STALL_WINDOW = 10
+#: Default stall threshold: least total displacement over the window of a moving robot.
+STALL_THRESHOLD = 1e-2
+#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
+OSCILLATION_PERIOD = 4
+#: Default distance within which a position counts as a repeat of one ``p`` steps before.
+OSCILLATION_TOLERANCE = 1e-3
+
+#: Kinds of stall, by the code in the ``stall_kind`` column.
+STALL_KINDS = (None, "standstill", "oscillation")
+
+#: Columns of the per-robot metrics table returned by :func:`apfnav.physics.metrics.compute`.
+METRIC_NAMES = (
+    "reached_at",  # first iteration within tolerance of the target (-1: never)
+    "at_target",  # 1 if within tolerance at the last iteration
+    "min_clearance",  # least (distance to an obstacle's boundary - d_s) over all segments
+    "first_violation",  # first iteration whose segment has clearance <= 0 (-1: none)
+    "violated_obstacle",  # index of that obstacle (-1: none; -2 - r: robot r)
+    "path_length",  # sum of segment lengths
+    "final_distance",  # distance to the target at the last position
+    "stalled_at",  # start of the final stall or oscillation (-1: not stalled at the end)
+    "min_robot_distance",  # least distance to the robot followed / followers (inf: none)
+    "n_violations",  # number of violation episodes (obstacles and robots)
+    "stall_kind",  # 0 none, 1 standstill, 2 oscillation (see STALL_KINDS)
+    "oscillation_period",  # period of the final oscillation (0: none)
+)
+_COL = {name: i for i, name in enumerate(METRIC_NAMES)}
+
+
+def column(name: str) -> int:
+    """Index of a metric in :data:`METRIC_NAMES`.
+
+    Parameters
+    ----------
+    name : str
+        Metric name.
+
+    Returns
+    -------
+    int
+        Its column.
+
+    Examples
+    --------
+    >>> column("min_clearance")
+    2
+    """
+    return _COL[name]
