@@ -12,11 +12,11 @@ $(BIN)/activate:
 
 # The runtime install (for `make demo`) and the dev install (for `make test`) are stamped
 # separately, so `make test` after `make demo` still adds the dev extras.
-# Installing ends by compiling the kernels once (Numba caches them on disk), so that the
-# first real run does not pay for it.
+# `apfnav warmup` compiles every kernel that run, batch (float64 and float32), reproduce and
+# the benchmarks use, once (Numba caches them on disk): no later command compiles. With a warm
+# cache it only loads them (about a second), so `make demo` runs it every time.
 $(VENV)/.stamp-run: pyproject.toml | $(BIN)/activate
 	$(PY) -m pip install --quiet -e .
-	$(BIN)/apfnav run paper-2 > /dev/null
 	touch $@
 
 $(VENV)/.stamp-dev: pyproject.toml | $(BIN)/activate
@@ -24,6 +24,7 @@ $(VENV)/.stamp-dev: pyproject.toml | $(BIN)/activate
 	touch $@ $(VENV)/.stamp-run
 
 demo: $(VENV)/.stamp-run
+	$(BIN)/apfnav warmup
 	$(BIN)/apfnav reproduce --out out
 
 lint: $(VENV)/.stamp-dev

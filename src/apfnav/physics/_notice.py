@@ -22,7 +22,7 @@ from typing import Any
 
 from numba.core import event
 
-__all__ = ["DELAY", "MESSAGE", "start"]
+__all__ = ["DELAY", "MESSAGE", "compiled", "start"]
 
 DELAY = 1.0
 MESSAGE = "apfnav: compiling kernels (first run after installation or an update)…"
@@ -31,6 +31,21 @@ _GAP = 0.25
 
 _state: dict[str, Any] = {"announced": False, "depth": 0, "last": 0.0, "watching": False}
 _guard = threading.Lock()
+#: What was compiled in this process: (module, function, argument types), one per specialisation.
+_compiled: set[tuple[str, str, str]] = set()
+
+
+def compiled() -> int:
+    """How many specialisations of apfnav functions Numba compiled in this process.
+
+    Loads from the cache are not counted; a ufunc's core counts once per signature.
+
+    Returns
+    -------
+    int
+        The number of (function, argument types) pairs compiled.
+    """
+    return len(_compiled)
 
 
 def _busy() -> bool:
@@ -72,6 +87,11 @@ class _Listener(event.Listener):  # type: ignore[misc]
         with _guard:
             _state["depth"] += 1
             _state["last"] = time.perf_counter()
+            if ev.kind == "numba:run_pass":
+                data = ev.data or {}
+                _compiled.add(
+                    (str(data.get("module")), str(data.get("qualname")), str(data.get("args")))
+                )
             if _state["announced"] or _state["watching"]:
                 return
             _state["watching"] = True

@@ -209,7 +209,8 @@ class _Deferred:
     them (``warm()`` builds them all, for ``apfnav warmup``).
     """
 
-    def __init__(self, build: Any) -> None:
+    def __init__(self, func: Any, build: Any) -> None:
+        self._func = func
         self._build = build
         self._ufunc: Any = None
 
@@ -233,7 +234,7 @@ def _gufunc(signatures: list[str], layout: str) -> Any:
 
     def wrap(func: Any) -> _Deferred:
         deferred = _Deferred(
-            lambda: numba.guvectorize(signatures, layout, cache=True, nopython=True)(func)
+            func, lambda: numba.guvectorize(signatures, layout, cache=True, nopython=True)(func)
         )
         _DEFERRED.append(deferred)
         return deferred
@@ -245,7 +246,7 @@ def _ufunc(signatures: list[str]) -> Any:
     """``numba.vectorize(signatures)``, built on first use."""
 
     def wrap(func: Any) -> _Deferred:
-        deferred = _Deferred(lambda: numba.vectorize(signatures, cache=True)(func))
+        deferred = _Deferred(func, lambda: numba.vectorize(signatures, cache=True)(func))
         _DEFERRED.append(deferred)
         return deferred
 

@@ -1,0 +1,80 @@
+"""One compile, at installation: after ``apfnav warmup`` no command compiles anything."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from apfnav.cli import main
+from apfnav.engine.warmup import warm_scenarios, warmup
+
+#: Counts Numba's compiler passes over apfnav code (sent only when it compiles, not loads).
+_COUNTER = """
+import json
+from numba.core import event
+seen = []
+class Count(event.Listener):
+    def on_start(self, ev):
+        if str((ev.data or {}).get("module") or "").startswith("apfnav"):
+            seen.append((ev.data["qualname"], ev.data["args"]))
+    def on_end(self, ev):
+        pass
+event.register("numba:run_pass", Count())
+from apfnav.cli import main
+codes = [main(argv) for argv in ARGVS]
+print(json.dumps([codes, sorted(set(seen))]))
+"""
+
+
+def test_after_warmup_run_batch_and_float32_compile_nothing(tmp_path: Path) -> None:
+    done = warmup()
+    names = {name for name, _ in done.specialisations}
+    assert {"apfnav.physics.kernel.run", "apfnav.physics.metrics.compute"} <= names
+    out = str(tmp_path / "out.jsonl")
+    argvs = [
+        ["run", "paper-1"],
+        ["run", "paper-2", "--method", "classic", "--stop-at-stall"],
+        ["run", "paper-1", "--json", str(tmp_path / "one.json")],
+        ["batch", "paper-1", "paper-2", "--out", out],
+        ["batch", "paper-1", "paper-2", "--out", out, "--record", "full"],
+        ["batch", "paper-1", "paper-2", "--out", out, "--dtype", "float32"],
+        ["batch", "paper-2", "--out", out, "--dtype", "float32", "--record", "every:7"],
+    ]
+    code = _COUNTER.replace("ARGVS", repr(argvs))
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    codes, compiled = json.loads(proc.stdout.splitlines()[-1])
+    assert codes == [0] * len(argvs)
+    assert compiled == []
+    assert "compiling kernels" not in proc.stderr
+
+
+def test_a_second_warmup_compiles_nothing_and_lists_the_same_kernels() -> None:
+    first = warmup()
+    second = warmup()
+    assert second.compiled == 0
+    assert second.specialisations == first.specialisations or set(second.specialisations) <= set(
+        first.specialisations
+    )
+
+
+def test_the_warmup_scenarios_collide_and_use_the_spatial_index() -> None:
+    from apfnav import simulate
+    from apfnav.physics.grid import GRID_MIN_OBSTACLES
+
+    by_name = {s.name: s for s in warm_scenarios()}
+    assert simulate(by_name["warmup-collision"]).status == "collided"
+    crowded = by_name["warmup-grid"]
+    assert len(crowded.obstacles) >= GRID_MIN_OBSTACLES
+    assert crowded.forces.influence_radius < float("inf")
+
+
+def test_the_warmup_command_reports_what_is_ready(capsys: object) -> None:
+    assert main(["warmup", "--list"]) == 0
+    text = capsys.readouterr().out  # type: ignore[attr-defined]
+    assert text.startswith("apfnav warmup: ")
+    assert "apfnav.physics.kernel.run (" in text
