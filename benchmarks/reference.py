@@ -1,0 +1,324 @@
+"""The in-process references of the benchmark: an independent fused kernel and a peak probe.
+
+* :func:`fused_run` is the same synchronous Euler step as apfnav's loop, written again
+  independently as one fused Numba kernel (strict IEEE, no ``fastmath``), in the two
+  layouts a hand-written kernel would pick: ``"scenarios"`` keeps the scenarios innermost
+  (structure of arrays ``(R or M, B)``: the vector lanes are scenarios of the same shape)
+  and ``"obstacles"`` keeps one scenario's obstacles innermost (lanes are obstacles). It is
+  a re-statement of the law for comparison only, kept in the benchmarks (never in ``src/``);
+  a test checks that it gives apfnav's trajectories to 1e-12, so it cannot drift from the
+  physics it is compared with.
+* :func:`peak` measures how many ``sqrt`` + division pairs per second the machine does on
+  all its threads, the two operations every interaction needs once (the bound of the loop).
+
+The kernels here are not apfnav's: they are cached by Numba beside this file.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["fused_run", "peak"]
+
+_TINY = 2.2250738585072014e-308
+_TINY32 = 1.1754943508222875e-38
+_opts: dict[str, Any] = {"cache": True, "nogil": True, "parallel": True, "error_model": "numpy"}
+#: Scenarios per parallel task in the scenario layout.
+_BLOCK = 64
+
+
+@numba.njit(**_opts)
+def _scenario_lanes(
+    qx0: Any, qy0: Any, target: Any, k_a: Any, min_d: Any, max_step: Any,
+    ox: Any, oy: Any, rad: Any, par: Any, iterations: int, out: Any, tiny: Any,
+) -> None:  # fmt: skip
+    # q*: (R, B); o*, rad: (M, B); par: (9, B) gx gy tol k_r d_s eps infl side dt
+    n_r, n_b = qx0.shape
+    n_m = ox.shape[0]
+    n_blocks = (n_b + _BLOCK - 1) // _BLOCK
+    zero = tiny - tiny
+    one = tiny / tiny
+    for blk in numba.prange(n_blocks):
+        b0 = blk * _BLOCK
+        b1 = min(n_b, b0 + _BLOCK)
+        w = b1 - b0
+        qx = qx0[:, b0:b1].copy()
+        qy = qy0[:, b0:b1].copy()
+        nx = np.empty_like(qx)
+        ny = np.empty_like(qy)
+        held = np.zeros((n_r, w), dtype=np.bool_)
+        fx = np.empty(w, dtype=qx.dtype)
+        fy = np.empty(w, dtype=qx.dtype)
+        keep = out.shape[0] > 1
+        if keep:
+            out[0, :, 0, b0:b1] = qx
+            out[0, :, 1, b0:b1] = qy
+        for k in range(iterations):
+            for i in range(n_r):
+                j = target[i]
+                for ln in range(w):
+                    b = b0 + ln
+                    if j < 0:
+                        dx = par[0, b] - qx[i, ln]
+                        dy = par[1, b] - qy[i, ln]
+                        dist = math.sqrt(dx * dx + dy * dy)
+                        if dist <= par[2, b]:
+                            held[i, ln] = True
+                        gain = k_a[i, b]
+                    else:
+                        dx = qx[j, ln] - qx[i, ln]
+                        dy = qy[j, ln] - qy[i, ln]
+                        dist = math.sqrt(dx * dx + dy * dy)
+                        gain = k_a[i, b] if dist >= min_d[i, b] else zero
+                    n = max(dist, tiny)
+                    fx[ln] = gain * (dx / n)
+                    fy[ln] = gain * (dy / n)
+                for m in range(n_m):
+                    for ln in range(w):  # the lanes: scenarios
+                        b = b0 + ln
+                        rx = qx[i, ln] - ox[m, b]
+                        ry = qy[i, ln] - oy[m, b]
+                        c = math.sqrt(rx * rx + ry * ry)
+                        dd = c - rad[m, b]
+                        s = max(dd - par[4, b], zero) + par[5, b]
+                        g = par[3, b] / (s * s * (c if c > zero else one))
+                        g = zero if (dd > par[6, b] or c <= zero) else g
+                        fx[ln] += g * (rx - par[7, b] * ry)
+                        fy[ln] += g * (ry + par[7, b] * rx)
+                if j < 0:
+                    for r in range(n_r):
+                        if r == i:
+                            continue
+                        for ln in range(w):
+                            b = b0 + ln
+                            rx = qx[i, ln] - qx[r, ln]
+                            ry = qy[i, ln] - qy[r, ln]
+                            c = math.sqrt(rx * rx + ry * ry)
+                            s = max(c - par[4, b], zero) + par[5, b]
+                            g = par[3, b] / (s * s * (c if c > zero else one))
+                            g = zero if (c > par[6, b] or c <= zero) else g
+                            fx[ln] += g * (rx - par[7, b] * ry)
+                            fy[ln] += g * (ry + par[7, b] * rx)
+                for ln in range(w):
+                    b = b0 + ln
+                    sx = par[8, b] * fx[ln]
+                    sy = par[8, b] * fy[ln]
+                    n = math.sqrt(sx * sx + sy * sy)
+                    if n > max_step[i, b]:
+                        sx = sx * (max_step[i, b] / n)
+                        sy = sy * (max_step[i, b] / n)
+                    if held[i, ln]:
+                        sx = zero
+                        sy = zero
+                    nx[i, ln] = qx[i, ln] + sx
+                    ny[i, ln] = qy[i, ln] + sy
+            qx, nx = nx, qx
+            qy, ny = ny, qy
+            if keep:
+                out[k + 1, :, 0, b0:b1] = qx
+                out[k + 1, :, 1, b0:b1] = qy
+        if not keep:
+            out[0, :, 0, b0:b1] = qx
+            out[0, :, 1, b0:b1] = qy
+
+
+@numba.njit(**_opts)
+def _obstacle_lanes(
+    qx0: Any, qy0: Any, target: Any, k_a: Any, min_d: Any, max_step: Any,
+    ox: Any, oy: Any, rad: Any, par: Any, iterations: int, out: Any, tiny: Any,
+) -> None:  # fmt: skip
+    # q*: (B, R); o*, rad: (B, M); par: (B, 9); one scenario per task, obstacles innermost
+    n_b, n_r = qx0.shape
+    n_m = ox.shape[1]
+    zero = tiny - tiny
+    one = tiny / tiny
+    for b in numba.prange(n_b):
+        qx = qx0[b].copy()
+        qy = qy0[b].copy()
+        nx = np.empty_like(qx)
+        ny = np.empty_like(qy)
+        held = np.zeros(n_r, dtype=np.bool_)
+        keep = out.shape[0] > 1
+        k_r, d_s, eps, infl, side, dt = (
+            par[b, 3],
+            par[b, 4],
+            par[b, 5],
+            par[b, 6],
+            par[b, 7],
+            par[b, 8],
+        )
+        if keep:
+            out[0, :, 0, b] = qx
+            out[0, :, 1, b] = qy
+        for k in range(iterations):
+            for i in range(n_r):
+                j = target[i]
+                if j < 0:
+                    dx = par[b, 0] - qx[i]
+                    dy = par[b, 1] - qy[i]
+                    dist = math.sqrt(dx * dx + dy * dy)
+                    if dist <= par[b, 2]:
+                        held[i] = True
+                    gain = k_a[b, i]
+                else:
+                    dx = qx[j] - qx[i]
+                    dy = qy[j] - qy[i]
+                    dist = math.sqrt(dx * dx + dy * dy)
+                    gain = k_a[b, i] if dist >= min_d[b, i] else zero
+                n = max(dist, tiny)
+                fx = gain * (dx / n)
+                fy = gain * (dy / n)
+                px = qx[i]
+                py = qy[i]
+                sx = zero
+                sy = zero
+                for m in range(n_m):  # the lanes: obstacles
+                    rx = px - ox[b, m]
+                    ry = py - oy[b, m]
+                    c = math.sqrt(rx * rx + ry * ry)
+                    dd = c - rad[b, m]
+                    s = max(dd - d_s, zero) + eps
+                    g = k_r / (s * s * (c if c > zero else one))
+                    g = zero if (dd > infl or c <= zero) else g
+                    sx += g * (rx - side * ry)
+                    sy += g * (ry + side * rx)
+                fx += sx
+                fy += sy
+                if j < 0:
+                    for r in range(n_r):
+                        if r == i:
+                            continue
+                        rx = px - qx[r]
+                        ry = py - qy[r]
+                        c = math.sqrt(rx * rx + ry * ry)
+                        s = max(c - d_s, zero) + eps
+                        g = k_r / (s * s * (c if c > zero else one))
+                        g = zero if (c > infl or c <= zero) else g
+                        fx += g * (rx - side * ry)
+                        fy += g * (ry + side * rx)
+                sx = dt * fx
+                sy = dt * fy
+                n = math.sqrt(sx * sx + sy * sy)
+                if n > max_step[b, i]:
+                    sx = sx * (max_step[b, i] / n)
+                    sy = sy * (max_step[b, i] / n)
+                if held[i]:
+                    sx = zero
+                    sy = zero
+                nx[i] = px + sx
+                ny[i] = py + sy
+            qx, nx = nx, qx
+            qy, ny = ny, qy
+            if keep:
+                out[k + 1, :, 0, b] = qx
+                out[k + 1, :, 1, b] = qy
+        if not keep:
+            out[0, :, 0, b] = qx
+            out[0, :, 1, b] = qy
+
+
+class Prepared:
+    """The arrays of one benchmark case in a layout and a precision, ready to run."""
+
+    def __init__(self, arrays: dict[str, Any], layout: str, dtype: type[np.floating[Any]]):
+        self.layout = layout
+        self.dtype = dtype
+        self.iterations = int(arrays["iterations"])
+        start = np.asarray(arrays["start"])
+        n_b, n_r, _ = start.shape
+        self.shape = (n_b, n_r)
+        par = np.asarray(arrays["params"])[:, :9]
+        self.target = np.ascontiguousarray(arrays["target"], dtype=np.int64)
+        self.tiny = dtype(_TINY32 if dtype == np.float32 else _TINY)
+
+        def lay(a: NDArray[Any], scenarios_inner: bool) -> NDArray[Any]:
+            a = np.asarray(a)
+            return np.ascontiguousarray(a.T if scenarios_inner else a, dtype=dtype)
+
+        inner = layout == "scenarios"
+        self.args = (
+            lay(start[..., 0], inner),
+            lay(start[..., 1], inner),
+            self.target,
+            lay(arrays["k_a"], inner),
+            lay(arrays["min_distance"], inner),
+            lay(arrays["max_step"], inner),
+            lay(np.asarray(arrays["obstacles"])[..., 0], inner),
+            lay(np.asarray(arrays["obstacles"])[..., 1], inner),
+            lay(arrays["radius"], inner),
+            lay(par, inner),
+            self.iterations,
+        )
+        self.kernel = _scenario_lanes if inner else _obstacle_lanes
+
+    def run(self, keep: bool = False) -> NDArray[Any]:
+        """Run the case; ``(N + 1, B, R, 2)`` positions if ``keep``, else the last ones."""
+        n_b, n_r = self.shape
+        out = np.empty((self.iterations + 1 if keep else 1, n_r, 2, n_b), dtype=self.dtype)
+        self.kernel(*self.args, out, self.tiny)
+        return np.transpose(out, (0, 3, 1, 2))
+
+
+def fused_run(
+    start: Any,
+    target: Any,
+    k_a: Any,
+    min_distance: Any,
+    max_step: Any,
+    obstacles: Any,
+    radius: Any,
+    params: Any,
+    iterations: int,
+    *,
+    layout: str = "scenarios",
+    dtype: type[np.floating[Any]] = np.float64,
+) -> NDArray[Any]:
+    """The independent fused kernel on padded arrays; ``(N + 1, B, R, 2)`` positions.
+
+    Takes the arrays of :func:`benchmarks.baselines.padded`.
+    """
+    arrays = {
+        "start": start, "target": target, "k_a": k_a, "min_distance": min_distance,
+        "max_step": max_step, "obstacles": obstacles, "radius": radius, "params": params,
+        "iterations": iterations,
+    }  # fmt: skip
+    return Prepared(arrays, layout, dtype).run(keep=True)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _probe(x: Any, reps: int, n_t: int) -> Any:
+    acc = np.zeros((n_t, x.shape[0]), dtype=x.dtype)
+    for t in numba.prange(n_t):
+        a = acc[t]
+        for r in range(reps):
+            c = x[0] * (r * 1e-9)
+            for i in range(x.shape[0]):  # independent lanes: one sqrt, one division each
+                a[i] += x[i] / (x[i] * math.sqrt(x[i] + c))
+    return acc.sum()
+
+
+def peak(dtype: type[np.floating[Any]] = np.float64, seconds: float = 0.5) -> float:
+    """Pairs of ``sqrt`` and division per second on every thread, in G/s (best of three)."""
+    threads = numba.get_num_threads()
+    x = np.linspace(1.0, 2.0, 1024).astype(dtype)
+    _probe(x, 1, threads)
+    reps = 256
+    while True:
+        t = time.perf_counter()
+        _probe(x, reps, threads)
+        took = time.perf_counter() - t
+        if took > seconds / 3:
+            break
+        reps *= 2
+    best = took
+    for _ in range(2):
+        t = time.perf_counter()
+        _probe(x, reps, threads)
+        best = min(best, time.perf_counter() - t)
+    return float(threads * reps * x.shape[0] / best / 1e9)
