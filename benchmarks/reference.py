@@ -297,7 +297,7 @@ def _probe(x: Any, reps: int, n_t: int) -> Any:
     for t in numba.prange(n_t):
         a = acc[t]
         for r in range(reps):
-            c = x[0] * (r * 1e-9)
+            c = x[r % x.shape[0]]  # a value of the array's own type
             for i in range(x.shape[0]):  # independent lanes: one sqrt, one division each
                 a[i] += x[i] / (x[i] * math.sqrt(x[i] + c))
     return acc.sum()

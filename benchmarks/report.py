@@ -7,7 +7,7 @@ from typing import Any
 
 Row = dict[str, Any]
 
-__all__ = ["plots", "report"]
+__all__ = ["plots", "report", "targets"]
 
 
 def _table(rows: list[Row], columns: list[tuple[str, str, str]]) -> str:
@@ -21,6 +21,160 @@ def _table(rows: list[Row], columns: list[tuple[str, str, str]]) -> str:
             cells.append(format(v, fmt) if isinstance(v, int | float) and fmt else str(v))
         body.append("| " + " | ".join(cells) + " |")
     return "\n".join([head, rule, *body])
+
+
+def _met(ok: bool) -> str:
+    return "yes" if ok else "**no**"
+
+
+def targets(data: dict[str, Any]) -> list[str]:
+    """The figures of the second performance pass, each as a ratio measured in this run."""
+    t = data["targets"]
+    rows: list[tuple[str, str, str, str]] = []
+    peak64 = t["probe"]["float64_Gps"]
+    for r in t["throughput"]:
+        size = f"({r['B']:,}, {r['R']}, {r['M']:,})"
+        goal = {(10_000, 2, 16): 0.8, (100, 10, 1_000): 0.9}.get((r["B"], r["R"], r["M"]))
+        rows.append(
+            (
+                f"2. simulation only {size}: apfnav / reference ({r['reference_layout']} lanes)",
+                f"≥ {goal}" if goal else "—",
+                f"{r['apfnav_Gps']:.3f} / {r['reference_Gps']:.3f} G/s = {r['ratio_reference']:.2f}"
+                f" (apfnav at {r['apfnav_Gps'] / peak64:.2f} of the sqrt+div peak)",
+                _met(r["ratio_reference"] >= goal) if goal else "—",
+            )
+        )
+    for r in t["throughput"]:
+        size = f"({r['B']:,}, {r['R']}, {r['M']:,})"
+        rows.append(
+            (
+                f"1. defaults (metrics on) / simulation only {size}",
+                "≥ 0.8",
+                f"{r['with_metrics_Gps']:.3f} / {r['apfnav_Gps']:.3f} G/s"
+                f" = {r['ratio_metrics']:.2f}",
+                _met(r["ratio_metrics"] >= 0.8),
+            )
+        )
+    g = t["grid_metrics"]
+    rows.append(
+        (
+            "1. metrics cost over the simulation, grid, 10,000 obstacles",
+            "≪ 100×",
+            f"{g['metrics_over_simulation']:.0f}×",
+            _met(g["metrics_over_simulation"] < 10),
+        )
+    )
+    small = next(r for r in t["throughput"] if r["B"] == 10)
+    rows.append(
+        (
+            "3. two threads / one, (10, 2, 10,000)",
+            "≥ 1.8",
+            f"{small['two_threads_speedup']:.2f}",
+            _met(small["two_threads_speedup"] >= 1.8),
+        )
+    )
+    for r in t["throughput"]:
+        goal = {(100, 10, 1_000): 2.0, (10_000, 2, 16): 1.5}.get((r["B"], r["R"], r["M"]))
+        if goal is None:
+            continue
+        rows.append(
+            (
+                f"4. float32 / float64 ({r['B']:,}, {r['R']}, {r['M']:,})",
+                f"≥ {goal}",
+                f"{r['float32_speedup']:.2f} (reference: {r['reference_float32_speedup']:.2f})",
+                _met(r["float32_speedup"] >= goal),
+            )
+        )
+    o = t["overhead"]
+    rows += [
+        (
+            "5. packing 10,000 `Scenario`s / the `simulate_batch` call",
+            "≤ 15%",
+            f"{o['pack_share']:.0%} ({o['pack_s']:.3f} of {o['call_s']:.3f} s)",
+            _met(o["pack_share"] <= 0.15),
+        ),
+        (
+            "5. `BatchResult.summaries()` per scenario",
+            "≤ 10 µs",
+            f"{o['summaries_us']:.1f} µs",
+            _met(o["summaries_us"] <= 10),
+        ),
+        (
+            "5. `simulate(paper-1)` per call",
+            "≤ 8 µs",
+            f"{o['simulate_paper1_us']:.1f} µs",
+            _met(o["simulate_paper1_us"] <= 8),
+        ),
+        (
+            "5. `simulate_batch` of one packed scenario (1 iteration)",
+            "≤ 10 µs",
+            f"{o['batch_fixed_us']:.1f} µs",
+            _met(o["batch_fixed_us"] <= 10),
+        ),
+    ]
+    st = t["startup"]
+    for key, what in (
+        ("help_s", "`apfnav --help`"),
+        ("version_s", "`apfnav --version`"),
+        ("list_s", "`apfnav list`"),
+        ("usage_error_s", "`apfnav run paper-1 --bogus` (argument error)"),
+    ):
+        rows.append(
+            (f"6. {what}, fresh process", "≤ 0.15 s", f"{st[key]:.3f} s", _met(st[key] <= 0.15))
+        )
+    rows.append(
+        ("6. `import apfnav`", "≤ 0.3 s", f"{st['import_s']:.3f} s", _met(st["import_s"] <= 0.3))
+    )
+    rows.append(
+        (
+            "6. `apfnav run paper-1`, warm cache",
+            "≤ 0.4 s",
+            f"{st['run_paper1_s']:.3f} s",
+            _met(st["run_paper1_s"] <= 0.4),
+        )
+    )
+    c = t["compile"]
+    if "cold_cpu_s" in c:
+        rows.append(
+            (
+                "7. `apfnav warmup`, empty cache: CPU (wall)",
+                "≤ 60 s CPU",
+                f"{c['cold_cpu_s']:.1f} s ({c['cold_wall_s']:.1f} s); {c['compiled']}"
+                f" specialisations compiled, {c['ready']} entry points ready",
+                _met(c["cold_cpu_s"] <= 60),
+            )
+        )
+        rows.append(
+            (
+                "7. `apfnav warmup` again (cache loads only), notice shown",
+                "no notice",
+                f"{c['warm_wall_s']:.2f} s, notice: {c['warm_notice']}",
+                _met(not c["warm_notice"]),
+            )
+        )
+    full = [r for r in data.get("memory", []) if r["record"] == "full"]
+    if full:
+        rows.append(
+            (
+                '8. `record="full"`, B = 100,000 paper-sized, peak RSS',
+                "≤ 700 MiB",
+                f"{full[0]['peak_mib']:.0f} MiB",
+                _met(full[0]["peak_mib"] <= 700),
+            )
+        )
+    head = [
+        "## Targets of the second performance pass",
+        "",
+        "Each throughput is a ratio against a reference measured in this run: the independent"
+        " fused kernel of the same law in `benchmarks/reference.py` (best of its two layouts;"
+        " tested to give apfnav's trajectories to 1e-12), or apfnav itself. The machine's"
+        f" sqrt+division peak (probe, every thread): {peak64:.3f} G/s float64,"
+        f" {t['probe']['float32_Gps']:.3f} G/s float32. Sizes are (B, R, M), 100 iterations.",
+        "",
+        "| what | target | measured | met |",
+        "|---|---|---|---|",
+    ]
+    return [*head, *("| " + " | ".join(r) + " |" for r in rows), ""]
 
 
 def report(data: dict[str, Any]) -> str:
@@ -37,6 +191,7 @@ def report(data: dict[str, Any]) -> str:
         " pessimistic. Each figure is the best of several repeats after a warm-up run"
         " (compilation excluded); one interaction is one robot–obstacle pair in one step.",
         "",
+        *targets(data),
         "## Large batches (float64)",
         "",
         "`simulation` times the engine alone (`with_metrics=False`); `with metrics` adds"
@@ -89,19 +244,6 @@ def report(data: dict[str, Any]) -> str:
                 ("python_us_per_step", "plain Python µs/step", ".2f"),
                 ("ratio_loop", "Python / kernel.run", ".0f"),
                 ("ratio_simulate", "Python / simulate", ".1f"),
-            ],
-        ),
-        "",
-        "## Start-up",
-        "",
-        _table(
-            [data["startup"]],
-            [
-                ("run_paper1_best_s", "`apfnav run paper-1`, fresh process, best s", ".2f"),
-                ("run_paper1_median_s", "median s", ".2f"),
-                ("import_best_s", "`import apfnav` s", ".2f"),
-                ("cold_run_s", "first run, empty cache s", ".1f"),
-                ("cold_notice", "said it was compiling", ""),
             ],
         ),
         "",

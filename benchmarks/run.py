@@ -15,7 +15,6 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +27,7 @@ from apfnav import __version__, builtin, simulate, simulate_batch
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import to_arrays
 from apfnav.physics import kernel
+from benchmarks import targets
 from benchmarks.baselines import numpy_run, padded, python_run
 from benchmarks.cases import grid_case, random_case
 from benchmarks.report import plots, report
@@ -212,37 +212,6 @@ def spatial_index(repeats: int, quick: bool) -> list[Row]:
     return rows
 
 
-def _cli(args: list[str], env: dict[str, str] | None = None) -> tuple[float, str]:
-    t = time.perf_counter()
-    done = subprocess.run(
-        [sys.executable, "-m", "apfnav", *args], capture_output=True, text=True, env=env
-    )
-    return time.perf_counter() - t, done.stderr
-
-
-def startup(repeats: int, cold: bool) -> Row:
-    """``apfnav run paper-1`` in fresh processes (warm cache), the import, and a cold start."""
-    _cli(["run", "paper-1"])  # make sure the cache is warm
-    walls = sorted(_cli(["run", "paper-1"])[0] for _ in range(max(3, repeats)))
-    imports = []
-    for _ in range(3):
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "import apfnav"], check=True)
-        imports.append(time.perf_counter() - t)
-    row: Row = {
-        "run_paper1_best_s": walls[0],
-        "run_paper1_median_s": walls[len(walls) // 2],
-        "import_best_s": min(imports),
-    }
-    if cold:
-        with tempfile.TemporaryDirectory() as cache:
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            seconds, err = _cli(["run", "paper-1"], env)
-        row["cold_run_s"] = seconds
-        row["cold_notice"] = "compiling kernels" in err
-    return row
-
-
 def memory(quick: bool) -> list[Row]:
     """Peak RSS of B = 100,000 paper-sized scenarios per record option, each in its own process."""
     rows = []
@@ -264,6 +233,18 @@ def memory(quick: bool) -> list[Row]:
     return rows
 
 
+def issue_targets(repeats: int, cold: bool) -> dict[str, Any]:
+    """The figures of the second performance pass (:mod:`benchmarks.targets`)."""
+    return {
+        "probe": targets.probe(),
+        "throughput": targets.throughput(max(2, repeats // 2)),
+        "grid_metrics": targets.grid_metrics(1),
+        "overhead": targets.overhead(repeats),
+        "startup": targets.startup(repeats),
+        "compile": targets.compile_once(cold),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run every benchmark and write the report."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -281,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
         ("grid", lambda: spatial_index(args.repeats, args.quick)),
         ("sweeps", lambda: sweeps(max(2, args.repeats // 2), args.quick)),
         ("memory", lambda: memory(args.quick)),
-        ("startup", lambda: startup(args.repeats, not (args.quick or args.no_cold))),
+        ("targets", lambda: issue_targets(args.repeats, not (args.quick or args.no_cold))),
     ]
     for name, step in steps:
         t = time.perf_counter()

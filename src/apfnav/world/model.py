@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
 
 import numpy as np
+import pydantic_core
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -265,7 +266,10 @@ class Scenario(_Frozen):
         >>> parse_scenario(p) == s
         True
         """
-        return dict(_json_ready(self.model_dump()))
+        # pydantic writes and reads the JSON (infinities as null, the shortest repr of every
+        # float, so each reads back exactly): several times faster than a walk in Python
+        data: dict[str, Any] = pydantic_core.from_json(self.model_dump_json())
+        return data
 
 
 # --------------------------------------------------------------------------------------------
@@ -310,16 +314,6 @@ def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
         if "input" in first and first["type"] not in ("missing",):
             reason += f" (got {_short(first['input'])})"
     return ScenarioError(reason, field=_field_path(loc), source=source)
-
-
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_ready(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 _REPR = reprlib.Repr()

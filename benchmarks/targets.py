@@ -1,0 +1,193 @@
+"""The figures of the second performance pass, each against a reference of the same run.
+
+Every throughput is a ratio against :mod:`benchmarks.reference` (an independent fused
+kernel of the same law, best of its two layouts) measured in the same process, or against
+apfnav itself (metrics on / off, one thread / two, float32 / float64); the sqrt+division
+peak of the machine is measured by a probe beside them. Benchmarks report numbers; the tests
+check only that the reference computes the same motion.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from apfnav import builtin, simulate, simulate_batch
+from apfnav.engine.packing import ScenarioBatch
+from benchmarks.baselines import padded
+from benchmarks.cases import grid_case, random_case
+from benchmarks.reference import Prepared, peak
+
+Row = dict[str, Any]
+
+#: The sizes of the issue: (B, R, M).
+SIZES = ((10_000, 2, 16), (100, 10, 1_000), (10, 2, 10_000))
+
+
+def best_of(fn: Callable[[], Any], repeats: int) -> float:
+    """Least wall time of ``repeats`` calls (after one warm-up call)."""
+    fn()
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
+    return best_of(lambda: simulate_batch(batch, record="metrics", **kw), repeats)
+
+
+def _reference(batch: ScenarioBatch, repeats: int, dtype: Any = np.float64) -> dict[str, float]:
+    arrays = padded(batch)
+    return {
+        layout: best_of(Prepared(arrays, layout, dtype).run, repeats)
+        for layout in ("scenarios", "obstacles")
+    }
+
+
+def throughput(repeats: int) -> list[Row]:
+    """Items 1-4: apfnav against the reference, metrics, threads, float32, at each size."""
+    rows = []
+    for i, (b, r, m) in enumerate(SIZES):
+        batch = random_case(b, r, m, seed=400 + i)
+        n = batch.interactions
+        sim = _engine(batch, repeats, with_metrics=False)
+        full = _engine(batch, repeats)
+        one = _engine(batch, repeats, with_metrics=False, threads=1)
+        f32 = _engine(batch, repeats, with_metrics=False, dtype="float32")
+        ref = _reference(batch, repeats)
+        ref32 = _reference(batch, repeats, np.float32)
+        best = min(ref.values())
+        best32 = min(ref32.values())
+        rows.append(
+            {
+                "B": b,
+                "R": r,
+                "M": m,
+                "seed": 400 + i,
+                "apfnav_Gps": n / sim / 1e9,
+                "reference_Gps": n / best / 1e9,
+                "reference_layout": min(ref, key=ref.__getitem__),
+                "reference_scenarios_Gps": n / ref["scenarios"] / 1e9,
+                "reference_obstacles_Gps": n / ref["obstacles"] / 1e9,
+                "ratio_reference": best / sim,
+                "with_metrics_Gps": n / full / 1e9,
+                "ratio_metrics": sim / full,
+                "two_threads_speedup": one / sim,
+                "float32_speedup": sim / f32,
+                "reference_float32_speedup": best / best32,
+            }
+        )
+    return rows
+
+
+def grid_metrics(repeats: int) -> Row:
+    """Item 1, spatial index: the metrics' cost at 10,000 obstacles (influence radius 2)."""
+    batch = grid_case(10, 10_000, seed=450, influence_radius=2.0, spatial_index=1)
+    sim = _engine(batch, repeats, with_metrics=False)
+    full = _engine(batch, repeats)
+    cost = (full - sim) / sim
+    return {"B": 10, "R": 2, "M": 10_000, "seed": 450, "metrics_over_simulation": cost}
+
+
+def overhead(repeats: int) -> Row:
+    """Item 5: the Python around the compiled code."""
+    paper = builtin("paper-2")
+    scenarios = [paper] * 10_000
+    pack = best_of(lambda: ScenarioBatch.from_scenarios(scenarios), max(1, repeats // 2))
+    call = best_of(lambda: simulate_batch(scenarios, record="metrics"), max(1, repeats // 2))
+    out = simulate_batch(scenarios, record="metrics")
+    summaries = best_of(lambda: list(out.summaries()), max(1, repeats // 2))
+    one = builtin("paper-1")
+    t_sim = best_of(lambda: simulate(one), repeats * 20)
+    tiny = ScenarioBatch.from_scenarios([one.with_overrides(iterations=1)])
+    fixed = best_of(lambda: simulate_batch(tiny, record="metrics"), repeats * 20)
+    return {
+        "B": 10_000,
+        "pack_s": pack,
+        "call_s": call,
+        "pack_share": pack / call,
+        "summaries_us": summaries / len(scenarios) * 1e6,
+        "simulate_paper1_us": t_sim * 1e6,
+        "batch_fixed_us": fixed * 1e6,
+    }
+
+
+def _wall(args: list[str], repeats: int, env: dict[str, str] | None = None) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, *args], capture_output=True, env=env, check=False)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def startup(repeats: int) -> Row:
+    """Item 6: fresh processes, warm cache (best of ``repeats``)."""
+    cli = ["-m", "apfnav"]
+    _wall([*cli, "run", "paper-1"], 1)
+    return {
+        "bare_python_s": _wall(["-c", "pass"], repeats),
+        "help_s": _wall([*cli, "--help"], repeats),
+        "version_s": _wall([*cli, "--version"], repeats),
+        "list_s": _wall([*cli, "list"], repeats),
+        "usage_error_s": _wall([*cli, "run", "paper-1", "--bogus"], repeats),
+        "import_s": _wall(["-c", "import apfnav"], repeats),
+        "run_paper1_s": _wall([*cli, "run", "paper-1"], repeats),
+    }
+
+
+def _warmup(env: dict[str, str]) -> tuple[float, float, str]:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "apfnav", "warmup"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, done.stdout + done.stderr
+
+
+def compile_once(cold: bool) -> Row:
+    """Item 7: ``apfnav warmup`` from an empty cache (CPU seconds) and from a warm one."""
+    row: Row = {}
+    if cold:
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            wall, cpu, text = _warmup(env)
+            counts = re.findall(r"(\d+) (?:compiled functions|specialisations)", text)
+            numbers = [int(x) for x in counts]
+            row.update(
+                cold_wall_s=wall,
+                cold_cpu_s=cpu,
+                ready=numbers[0],
+                compiled=numbers[1],
+                notice="compiling kernels" in text,
+            )
+            wall, cpu, text = _warmup(env)
+            row.update(warm_wall_s=wall, warm_cpu_s=cpu, warm_notice="compiling kernels" in text)
+    else:
+        wall, cpu, text = _warmup(dict(os.environ))
+        row.update(warm_wall_s=wall, warm_cpu_s=cpu)
+    return row
+
+
+def probe() -> Row:
+    """The machine's sqrt+division rate on every thread, float64 and float32."""
+    return {"float64_Gps": peak(np.float64), "float32_Gps": peak(np.float32)}
