@@ -32,6 +32,18 @@ def _opt_int(v: float) -> int | None:
     return None if v < 0 else int(v)
 
 
+# columns of the metrics table read by Result.robots
+_REACHED_AT, _AT_TARGET, _MIN_CLEARANCE = (
+    column(n) for n in ("reached_at", "at_target", "min_clearance")
+)
+_FIRST_VIOLATION, _VIOLATED, _PATH_LENGTH = (
+    column(n) for n in ("first_violation", "violated_obstacle", "path_length")
+)
+_FINAL_DISTANCE, _STALLED_AT, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
+    column(n) for n in ("final_distance", "stalled_at", "min_robot_distance", "stall_kind")
+)
+
+
 @dataclass(frozen=True)
 class RobotResult:
     """Outcome of one robot.
@@ -181,33 +193,34 @@ class Result:
     def robots(self) -> list[RobotResult]:
         """One :class:`RobotResult` per robot, in scenario order."""
         out = []
-        names = self.scenario.robot_names
+        scenario = self.scenario
+        names = [r.name for r in scenario.robots]
         complete = self.iterations > 0 and self.trajectory.shape[0] == self.iterations + 1
         follow = self.leader_follower_distance if complete else {}
-        for i, robot in enumerate(self.scenario.robots):
-            row = self.metrics[i]
-            path_length = float(row[column("path_length")])
+        rows = self.metrics.tolist()  # Python floats, read once
+        for i, robot in enumerate(scenario.robots):
+            row = rows[i]
+            path_length = row[_PATH_LENGTH]
             path_ratio = settled_at = None
             if robot.follows is None:
-                straight = math.dist(self.scenario.goal.position, robot.start)
+                straight = math.dist(scenario.goal.position, robot.start)
                 path_ratio = path_length / straight if straight > 0.0 else None
             elif complete:
                 settled_at = settling_iteration(
-                    follow[robot.name], robot.min_distance, self.scenario.dt * robot.k_a
+                    follow[robot.name], robot.min_distance, scenario.dt * robot.k_a
                 )
-            violation = _opt_int(row[column("first_violation")])
-            v = int(row[column("violated_obstacle")])
+            violation = _opt_int(row[_FIRST_VIOLATION])
+            v = int(row[_VIOLATED])
             violated = (
                 None if violation is None else (f"obstacles[{v}]" if v >= 0 else names[-2 - v])
             )
-            stalled_at = _opt_int(row[column("stalled_at")])
-            at_target = row[column("at_target")] == 1.0
+            stalled_at = _opt_int(row[_STALLED_AT])
             status: Status
             if violation is not None:
                 status = "collided"
             elif stalled_at is not None:
                 status = "stalled"
-            elif at_target:
+            elif row[_AT_TARGET] == 1.0:
                 status = "reached"
             else:
                 status = "max_iterations"
@@ -223,18 +236,18 @@ class Result:
                     target="goal" if robot.follows is None else robot.follows,
                     trajectory=self.trajectory[:, i, :],
                     status=status,
-                    reached_at=_opt_int(row[column("reached_at")]),
-                    min_clearance=float(row[column("min_clearance")]),
+                    reached_at=_opt_int(row[_REACHED_AT]),
+                    min_clearance=row[_MIN_CLEARANCE],
                     first_violation=violation,
                     violated=violated,
                     path_length=path_length,
-                    final_distance=float(row[column("final_distance")]),
+                    final_distance=row[_FINAL_DISTANCE],
                     stalled_at=stalled_at,
-                    min_robot_distance=float(row[column("min_robot_distance")]),
+                    min_robot_distance=row[_MIN_ROBOT_DISTANCE],
                     violations=[
                         (k, f"obstacles[{w}]" if w >= 0 else names[-2 - w]) for k, w in events
                     ],
-                    stall_kind=STALL_KINDS[int(row[column("stall_kind")])],
+                    stall_kind=STALL_KINDS[int(row[_STALL_KIND])],
                     path_ratio=path_ratio,
                     settled_at=settled_at,
                 )
