@@ -31,6 +31,8 @@ _TINY32 = 1.1754943508222875e-38
 _opts: dict[str, Any] = {"cache": True, "nogil": True, "parallel": True, "error_model": "numpy"}
 #: Scenarios per parallel task in the scenario layout.
 _BLOCK = 64
+#: Partial sums (vector lanes) over the obstacles in the obstacle layout.
+_W = 8
 
 
 @numba.njit(**_opts)
@@ -144,6 +146,8 @@ def _obstacle_lanes(
         nx = np.empty_like(qx)
         ny = np.empty_like(qy)
         held = np.zeros(n_r, dtype=np.bool_)
+        accx = np.empty(_W, dtype=qx.dtype)
+        accy = np.empty(_W, dtype=qx.dtype)
         keep = out.shape[0] > 1
         k_r, d_s, eps, infl, side, dt = (
             par[b, 3],
@@ -176,20 +180,25 @@ def _obstacle_lanes(
                 fy = gain * (dy / n)
                 px = qx[i]
                 py = qy[i]
-                sx = zero
-                sy = zero
-                for m in range(n_m):  # the lanes: obstacles
-                    rx = px - ox[b, m]
-                    ry = py - oy[b, m]
-                    c = math.sqrt(rx * rx + ry * ry)
-                    dd = c - rad[b, m]
-                    s = max(dd - d_s, zero) + eps
-                    g = k_r / (s * s * (c if c > zero else one))
-                    g = zero if (dd > infl or c <= zero) else g
-                    sx += g * (rx - side * ry)
-                    sy += g * (ry + side * rx)
-                fx += sx
-                fy += sy
+                # the lanes: obstacles, into _W partial sums (strict IEEE allows no other
+                # vectorised sum), added in order at the end
+                accx[:] = zero
+                accy[:] = zero
+                for m0 in range(0, n_m, _W):
+                    for u in range(min(_W, n_m - m0)):
+                        m = m0 + u
+                        rx = px - ox[b, m]
+                        ry = py - oy[b, m]
+                        c = math.sqrt(rx * rx + ry * ry)
+                        dd = c - rad[b, m]
+                        s = max(dd - d_s, zero) + eps
+                        g = k_r / (s * s * (c if c > zero else one))
+                        g = zero if (dd > infl or c <= zero) else g
+                        accx[u] += g * (rx - side * ry)
+                        accy[u] += g * (ry + side * rx)
+                for u in range(_W):
+                    fx += accx[u]
+                    fy += accy[u]
                 if j < 0:
                     for r in range(n_r):
                         if r == i:
