@@ -104,7 +104,7 @@ def grid_metrics(repeats: int) -> Row:
 def overhead(repeats: int) -> Row:
     """Item 5: the Python around the compiled code."""
     paper = builtin("paper-2")
-    scenarios = [paper] * 10_000
+    scenarios = [paper.model_copy() for _ in range(10_000)]  # distinct objects, as from files
     pack = best_of(lambda: ScenarioBatch.from_scenarios(scenarios), max(1, repeats // 2))
     call = best_of(lambda: simulate_batch(scenarios, record="metrics"), max(1, repeats // 2))
     out = simulate_batch(scenarios, record="metrics")

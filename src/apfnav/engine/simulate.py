@@ -148,6 +148,17 @@ oscillation_tolerance, stop_at_stall : optional
     >>> resolve(s) is s, resolve(s, method="classic").method
     (True, 'classic')
     """
+    if (
+        method is None
+        and side is None
+        and iterations is None
+        and stall_window is None
+        and stall_threshold is None
+        and oscillation_period is None
+        and oscillation_tolerance is None
+        and stop_at_stall is None
+    ):
+        return scenario  # the common call: nothing to override
     top: dict[str, Any] = {"method": method, "side": side, "iterations": iterations}
     top = {k: v for k, v in top.items() if v is not None and v != getattr(scenario, k)}
     detect = {
