@@ -25,22 +25,38 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.patches import Circle
 
     from apfnav.analysis.result import Result
+    from apfnav.world.scenario import Scenario
 
 __all__ = [
+    "FIGURE_SUFFIXES",
+    "GOAL_COLOUR",
+    "OBSTACLE_COLOUR",
+    "ROBOT_COLOURS",
     "DistanceArtists",
     "PathArtists",
+    "SceneArtists",
+    "check_figure_path",
     "figure",
+    "outside_legend",
     "plot_follower_distance",
     "plot_goal_distance",
     "plot_paths",
+    "plot_scene",
+    "robot_colour",
     "save_figure",
     "save_paths_figure",
 ]
 
-#: Colours of the robots, in scenario order (matplotlib's default cycle, leader first).
-_COLOURS = ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9")
-_OBSTACLE_COLOUR = "0.35"
-_GOAL_COLOUR = "C2"
+#: Colour of the goal and its tolerance circle (matplotlib's green, ``C2``).
+GOAL_COLOUR = "C2"
+#: Colour of the obstacles (a grey).
+OBSTACLE_COLOUR = "0.35"
+#: Colours of the robots, in scenario order, leader first: matplotlib's default cycle without
+#: the goal's green (``C2``) and the grey of ``C7``, so no robot looks like the goal or an
+#: obstacle, however many robots there are.
+ROBOT_COLOURS = ("C0", "C1", "C3", "C4", "C5", "C6", "C8", "C9")
+#: The figure formats written, chosen by the file's suffix.
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 @dataclass
@@ -102,6 +118,60 @@ class DistanceArtists:
     legend: Legend | None = None
 
 
+def robot_colour(i: int) -> str:
+    """Colour of robot ``i`` (scenario order): :data:`ROBOT_COLOURS`, cycled.
+
+    Parameters
+    ----------
+    i : int
+        Index of the robot in the scenario.
+
+    Returns
+    -------
+    str
+        A matplotlib colour, never :data:`GOAL_COLOUR` nor :data:`OBSTACLE_COLOUR`.
+
+    Examples
+    --------
+    >>> robot_colour(0), robot_colour(2), robot_colour(8)
+    ('C0', 'C3', 'C0')
+    """
+    return ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
+
+
+def check_figure_path(path: str | Path) -> str:
+    """Return the format of a figure file from its suffix, or refuse it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+
+    Returns
+    -------
+    str
+        ``"png"``, ``"svg"`` or ``"pdf"``.
+
+    Raises
+    ------
+    ValueError
+        If the suffix is none of :data:`FIGURE_SUFFIXES` (case-insensitive).
+
+    Examples
+    --------
+    >>> check_figure_path("out/field.SVG")
+    'svg'
+    >>> check_figure_path("run.gif")
+    Traceback (most recent call last):
+    ...
+    ValueError: 'run.gif' is not a .png, .svg or .pdf file
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in FIGURE_SUFFIXES:
+        raise ValueError(f"{str(path)!r} is not a .png, .svg or .pdf file")
+    return suffix[1:]
+
+
 def figure(*, figsize: tuple[float, float] = (6.4, 5.6), dpi: float = 120.0) -> Figure:
     """Return a new figure on an Agg canvas, outside pyplot (nothing to close, no display).
 
@@ -132,25 +202,38 @@ def figure(*, figsize: tuple[float, float] = (6.4, 5.6), dpi: float = 120.0) -> 
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Write a figure to ``path`` atomically; the format follows the suffix (PNG if none).
+    """Write a figure to ``path`` atomically; the format follows the suffix.
 
     Parameters
     ----------
     fig : Figure
         The figure.
     path : str or Path
-        Output file, for example ``out/fig2.png``.
+        Output file, for example ``out/fig2.png``, ``out/fig2.svg`` or ``out/fig2.pdf``.
 
     Returns
     -------
     Path
         The file written.
+
+    Raises
+    ------
+    ValueError
+        If the suffix is not one of :data:`FIGURE_SUFFIXES` (nothing is written).
     """
     final = Path(path)
-    fmt = final.suffix.lstrip(".").lower() or "png"
+    fmt = check_figure_path(final)
     with atomic_path(final) as tmp:
-        fig.savefig(tmp, format=fmt)
+        fig.savefig(tmp, format=fmt, metadata=_METADATA[fmt])
     return final
+
+
+#: Reproducible files: no creation date in a PDF, no software stamp anywhere.
+_METADATA: dict[str, dict[str, Any]] = {
+    "png": {"Software": None},
+    "svg": {"Date": None, "Creator": None},
+    "pdf": {"CreationDate": None, "Creator": None, "Producer": None},
+}
 
 
 def _axes(ax: Axes | None) -> Axes:
@@ -185,6 +268,102 @@ def _hline(ax: Axes, y: float, colour: str, linestyle: str, label: str) -> Line2
     return ax.axhline(y, color=colour, linestyle=linestyle, linewidth=1.0, label=label)
 
 
+@dataclass
+class SceneArtists:
+    """What :func:`plot_scene` drew: the obstacles and the goal.
+
+    Attributes
+    ----------
+    obstacles : list of Artist
+        One per obstacle, in scenario order: a ``Circle`` of radius ``radius +
+        safety_distance`` centred on the obstacle, or a point marker (``Line2D``) when that
+        radius is 0.
+    goal : Line2D
+        The goal marker.
+    tolerance : Circle
+        The goal's tolerance circle.
+    """
+
+    obstacles: list[Artist]
+    goal: Line2D
+    tolerance: Circle
+
+
+def plot_scene(ax: Axes, scenario: Scenario, *, zorder: float = 2.0) -> SceneArtists:
+    """Draw a scenario's obstacles and its goal with the tolerance circle.
+
+    Obstacles are discs of radius ``radius + safety_distance`` (the region a robot must not
+    enter), or point markers when that radius is 0 (the paper's point obstacles).
+
+    Parameters
+    ----------
+    ax : Axes
+        Where to draw.
+    scenario : Scenario
+        The scenario.
+    zorder : float, optional
+        Drawing order of the obstacles; the goal is drawn above the paths.
+
+    Returns
+    -------
+    SceneArtists
+        The artists drawn.
+    """
+    from matplotlib.patches import Circle
+
+    d_s = scenario.forces.safety_distance
+    obstacles: list[Artist] = []
+    for j, o in enumerate(scenario.obstacles):
+        label = "obstacle" if j == 0 else "_nolegend_"
+        r = o.radius + d_s
+        artist: Artist
+        if r > 0.0:
+            artist = Circle(
+                o.position,
+                r,
+                facecolor=OBSTACLE_COLOUR,
+                edgecolor="0.1",
+                alpha=0.6,
+                label=label,
+                zorder=zorder,
+            )
+            ax.add_patch(artist)
+        else:
+            artist = _marker(ax, o.position, "o", 7, OBSTACLE_COLOUR, label, zorder)
+        obstacles.append(artist)
+    goal = scenario.goal
+    tolerance = Circle(
+        goal.position,
+        goal.tolerance,
+        fill=False,
+        edgecolor=GOAL_COLOUR,
+        linestyle="--",
+        label=f"goal tolerance ({goal.tolerance:g})",
+        zorder=3,
+    )
+    ax.add_patch(tolerance)
+    star = _marker(ax, goal.position, "*", 13, GOAL_COLOUR, "goal", 5)
+    return SceneArtists(obstacles=obstacles, goal=star, tolerance=tolerance)
+
+
+def outside_legend(ax: Axes) -> Legend:
+    """Put the legend of ``ax`` to the right of the axes, where it hides no data.
+
+    Parameters
+    ----------
+    ax : Axes
+        The axes, with labelled artists.
+
+    Returns
+    -------
+    Legend
+        The legend, anchored at the top right corner of the axes, outside them.
+    """
+    return ax.legend(
+        loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize="small"
+    )
+
+
 def plot_paths(
     result: Result,
     ax: Axes | None = None,
@@ -194,9 +373,9 @@ def plot_paths(
 ) -> PathArtists:
     """Draw every robot's path with its start and end, the obstacles and the goal (figs 2–4).
 
-    Obstacles are drawn as discs of radius ``radius + safety_distance`` (the region a robot
-    must not enter), or as point markers when that radius is 0 (the paper's point obstacles);
-    the goal is drawn with its tolerance circle. The axes have equal aspect.
+    The scene is drawn by :func:`plot_scene`; robots take the colours of
+    :func:`robot_colour`. The axes have equal aspect, and the legend sits outside them
+    (:func:`outside_legend`), so it never covers an obstacle or a path.
 
     Parameters
     ----------
@@ -214,38 +393,13 @@ def plot_paths(
     PathArtists
         The artists drawn.
     """
-    from matplotlib.patches import Circle
-
     ax = _axes(ax)
     out = PathArtists(ax=ax)
     s = result.scenario
-    d_s = s.forces.safety_distance
-    for j, o in enumerate(s.obstacles):
-        label = "obstacle" if j == 0 else "_nolegend_"
-        r = o.radius + d_s
-        artist: Artist
-        if r > 0.0:
-            artist = Circle(
-                o.position, r, facecolor=_OBSTACLE_COLOUR, edgecolor="0.1", alpha=0.6, label=label
-            )
-            ax.add_patch(artist)
-        else:
-            artist = _marker(ax, o.position, "o", 7, _OBSTACLE_COLOUR, label, 2)
-        out.obstacles.append(artist)
-    goal = s.goal
-    out.tolerance = Circle(
-        goal.position,
-        goal.tolerance,
-        fill=False,
-        edgecolor=_GOAL_COLOUR,
-        linestyle="--",
-        label=f"goal tolerance ({goal.tolerance:g})",
-        zorder=3,
-    )
-    ax.add_patch(out.tolerance)
-    out.goal = _marker(ax, goal.position, "*", 13, _GOAL_COLOUR, "goal", 5)
+    scene = plot_scene(ax, s)
+    out.obstacles, out.goal, out.tolerance = scene.obstacles, scene.goal, scene.tolerance
     for i, robot in enumerate(s.robots):
-        colour = _COLOURS[i % len(_COLOURS)]
+        colour = robot_colour(i)
         path = result.trajectory[:, i, :]
         (out.paths[robot.name],) = ax.plot(
             path[:, 0],
@@ -267,7 +421,7 @@ def plot_paths(
     side = "" if result.side is None else f", {result.side}"
     ax.set_title(title if title is not None else f"{s.name}: {result.method}{side}")
     if legend:
-        out.legend = ax.legend(loc="best", fontsize="small", framealpha=0.9)
+        out.legend = outside_legend(ax)
     return out
 
 
@@ -322,10 +476,10 @@ def plot_goal_distance(
     """
     ax, out = _distance_axes(ax)
     s = result.scenario
-    colour = _COLOURS[s.leader_index % len(_COLOURS)]
+    colour = robot_colour(s.leader_index)
     out.lines[s.leader.name] = _distance_line(ax, result.goal_distance, colour, "leader–goal")
     tol = s.goal.tolerance
-    out.thresholds.append(_hline(ax, tol, _GOAL_COLOUR, "--", f"tolerance ({tol:g})"))
+    out.thresholds.append(_hline(ax, tol, GOAL_COLOUR, "--", f"tolerance ({tol:g})"))
     title = title or f"{s.name}: distance between leader and goal"
     return _finish_distance_axes(out, result.iterations, title, legend)
 
@@ -377,7 +531,7 @@ def plot_follower_distance(
     drawn: set[tuple[str, float]] = set()
     for name, distance in distances.items():
         i, robot = robots[name]
-        colour = _COLOURS[i % len(_COLOURS)]
+        colour = robot_colour(i)
         out.lines[name] = _distance_line(ax, distance, colour, f"{robot.follows}–{name}")
         l_s = robot.min_distance
         if ("l_s", l_s) not in drawn:
