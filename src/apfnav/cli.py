@@ -171,8 +171,8 @@ def cli() -> None:
     "plot_out",
     type=click.Path(dir_okay=False),
     default=None,
-    metavar="OUT.png",
-    help="Write a figure of the paths to this PNG file.",
+    metavar="OUT.png|.svg|.pdf",
+    help="Write a figure of the paths to this file (format by suffix: .png, .svg or .pdf).",
 )
 @_stop_option
 def run_cmd(
@@ -193,8 +193,8 @@ def run_cmd(
     """
     from apfnav.engine.simulate import simulate
 
-    if plot_out and Path(plot_out).suffix.lower() != ".png":
-        raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
+    if plot_out:
+        _check_figure_suffix(plot_out, "--plot")
     for out in (json_out, plot_out):
         if out:
             _check_writable(out)
@@ -246,6 +246,193 @@ def reproduce_cmd(out_dir: str) -> None:
     click.echo(table.to_markdown())
     if not table.all_passed:
         raise click.exceptions.Exit(1)
+
+
+# --------------------------------------------------------------------------------------------
+# Pictures: animate, field, report (thin: the work is in apfnav.viz)
+# --------------------------------------------------------------------------------------------
+def _check_figure_suffix(path: str, option: str) -> None:
+    from apfnav.viz.plotting import check_figure_path
+
+    try:
+        check_figure_path(path)
+    except ValueError as err:
+        raise click.BadParameter(str(err), param_hint=f"'{option}'") from None
+
+
+def _progress(total: int, desc: str) -> Any:
+    """A progress bar on standard error, only when it is a terminal (never in pipes or CI)."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total, desc=desc, unit="frame", file=sys.stderr, disable=not sys.stderr.isatty()
+    )
+
+
+def _load_run(source: str, **overrides: Any) -> Result:
+    """SOURCE as a run: a result JSON replayed, else a scenario simulated with overrides."""
+    from apfnav.engine.simulate import simulate
+    from apfnav.viz.replay import replay
+
+    try:
+        if _is_result_json(source):
+            if any(v is not None for v in overrides.values()):
+                raise InputError(f"{source}: a result JSON replays as recorded; drop the overrides")
+            return replay(source)
+        return simulate(resolve_scenario(source), **overrides)
+    except ValueError as err:  # ScenarioError included
+        raise InputError(str(err)) from None
+
+
+def _is_result_json(source: str) -> bool:
+    import json
+
+    path = Path(source)
+    if path.suffix.lower() != ".json" or not path.is_file():
+        return False
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return False  # resolve_scenario reports it
+    return isinstance(data, dict) and "parameters" in data
+
+
+_method_option = click.option(
+    "--method", type=click.Choice(["classic", "perpendicular"]), default=None
+)
+_side_option = click.option("--side", type=click.Choice(["right", "left"]), default=None)
+
+
+@cli.command("animate")
+@click.argument("source", metavar="SCENARIO|RESULT.json")
+@click.option(
+    "--out",
+    "out_path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    metavar="OUT.gif|.mp4",
+    help="The animation (.gif with pillow; .mp4 needs ffmpeg).",
+)
+@click.option("--fps", type=click.IntRange(1, 100), default=10, show_default=True)
+@click.option(
+    "--every",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="One frame per EVERY iterations (the last position is always shown).",
+)
+@click.option(
+    "--trail", type=click.IntRange(min=1), default=None, help="Trail length (default: all)."
+)
+@click.option("--field", is_flag=True, help="Draw the classic potential as a background.")
+@click.option("--forces", is_flag=True, help="Draw each robot's force (as dt * F).")
+@_method_option
+@_side_option
+@click.option("--iterations", type=click.IntRange(min=1), default=None)
+def animate_cmd(
+    source: str,
+    out_path: str,
+    fps: int,
+    every: int,
+    trail: int | None,
+    field: bool,
+    forces: bool,
+    method: str | None,
+    side: str | None,
+    iterations: int | None,
+) -> None:
+    """Animate a run of SCENARIO (or replay RESULT.json): robots, trails, goal, counter."""
+    from apfnav.viz.animate import MissingWriterError, check_animation_path, frame_indices
+
+    try:
+        check_animation_path(out_path)
+    except ValueError as err:
+        raise click.BadParameter(str(err), param_hint="'--out'") from None
+    except MissingWriterError as err:
+        raise InputError(str(err)) from None
+    _check_writable(out_path)
+    result = _load_run(source, method=method, side=side, iterations=iterations)
+    frames = len(frame_indices(result.trajectory.shape[0], every))
+    with _progress(frames, "animating") as bar:
+        try:
+            result.animate(
+                out_path,
+                fps=fps,
+                every=every,
+                trail=trail,
+                field=field,
+                forces=forces,
+                progress=bar.update,
+            )
+        except OSError as err:
+            raise InputError(f"{out_path}: cannot write the file: {err.strerror or err}") from None
+    click.echo(f"wrote {out_path} ({frames} frames)")
+
+
+@cli.command("field")
+@click.argument("source", metavar="SCENARIO|RESULT.json")
+@click.option(
+    "--out",
+    "out_path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    metavar="OUT.png|.svg|.pdf",
+    help="The figure (format by suffix).",
+)
+@click.option("--robot", default=None, help="Whose field (default: the leader).")
+@click.option(
+    "--at",
+    type=click.IntRange(min=0),
+    default=0,
+    show_default=True,
+    help="Iteration of the other robots' positions.",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["both", "classic", "perpendicular"]),
+    default="both",
+    show_default=True,
+    help="Which panels: both side by side, or one.",
+)
+@_side_option
+@click.option("--resolution", type=click.IntRange(11, 1001), default=121, show_default=True)
+def field_cmd(
+    source: str,
+    out_path: str,
+    robot: str | None,
+    at: int,
+    method: str,
+    side: str | None,
+    resolution: int,
+) -> None:
+    """Draw the potential and the force field of SCENARIO, classic and perpendicular."""
+    from apfnav.viz.field import save_field_figure
+
+    _check_figure_suffix(out_path, "--out")
+    _check_writable(out_path)
+    scenario = _load_run(source).scenario if _is_result_json(source) else None
+    try:
+        scenario = scenario or resolve_scenario(source)
+        if robot is not None and robot not in scenario.robot_names:
+            raise click.BadParameter(
+                f"no robot {robot!r} in {scenario.name}; robots: {', '.join(scenario.robot_names)}",
+                param_hint="'--robot'",
+            )
+        methods = ("classic", "perpendicular") if method == "both" else (method,)
+        save_field_figure(
+            scenario,
+            out_path,
+            robot=robot,
+            at=at,
+            methods=methods,
+            side=side,
+            resolution=resolution,
+        )
+    except ScenarioError as err:
+        raise InputError(str(err)) from None
+    except OSError as err:
+        raise InputError(f"{out_path}: cannot write the file: {err.strerror or err}") from None
+    click.echo(f"wrote {out_path}")
 
 
 def _usage_line(err: click.UsageError) -> str:

@@ -348,3 +348,26 @@ class Result:
         from apfnav.viz.plotting import plot_paths
 
         return plot_paths(self, ax=ax, **kwargs)
+
+    def animate(self, path: str | Path | None = None, **kwargs: Any) -> Any:
+        """Animate the run; delegates to :mod:`apfnav.viz.animate`.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the animation there (``.gif``, or ``.mp4`` when ffmpeg is installed) with
+            :func:`apfnav.viz.animate.save_animation`; if ``None``, build it only
+            (:func:`apfnav.viz.animate.animation`).
+        **kwargs
+            Passed on (``every``, ``trail``, ``fps``, ``field``, ``forces``...).
+
+        Returns
+        -------
+        Any
+            The file written, or the animation's artists when ``path`` is ``None``.
+        """
+        from apfnav.viz import animate
+
+        if path is None:
+            return animate.animation(self, **kwargs)
+        return animate.save_animation(self, path, **kwargs)

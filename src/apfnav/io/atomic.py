@@ -18,7 +18,7 @@ def _umask() -> int:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, *, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
 
     On any exception the temporary file is removed and ``path`` (if it existed) is untouched.
@@ -27,6 +27,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     ----------
     path : str or Path
         Final location.
+    suffix : str, optional
+        Suffix of the temporary file, for writers that choose the format by it (a GIF or MP4
+        writer wants ``.gif`` or ``.mp4``). Default ``.tmp``.
 
     Yields
     ------
@@ -35,7 +38,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=suffix, dir=final.parent)
     os.close(fd)
     # mkstemp creates the file owner-only (0600); give it the mode a plain open() would.
     os.chmod(tmp, 0o666 & ~_umask())

@@ -52,6 +52,7 @@ __all__ = [
     "potential_field",
     "robot_index",
     "save_field_figure",
+    "scene_bounds",
 ]
 
 
@@ -103,6 +104,7 @@ def force_field(
     robot: str | int | None = None,
     positions: ArrayLike | None = None,
     side: str | None = None,
+    teammates: bool = True,
 ) -> NDArray[np.float64]:
     """Total force on a robot placed at each of ``points``, the others held at ``positions``.
 
@@ -118,6 +120,9 @@ def force_field(
         Positions of every robot (the one at ``points`` is ignored); default their starts.
     side : {"right", "left", None}, optional
         Perpendicular side; ``None`` is the classic APF.
+    teammates : bool, optional
+        Include the leader's repulsion by its teammates (default). ``False`` leaves them
+        out: the field of the goal and the obstacles alone.
 
     Returns
     -------
@@ -150,7 +155,7 @@ def force_field(
         total = laws.follower_attraction(q, leader, k_a=me.k_a, min_distance=me.min_distance)
     for o in scenario.obstacles:
         total = total + laws.obstacle_force(q, o.position, radius=o.radius, **repel)
-    if me.follows is None:  # the leader is repelled by its teammates too
+    if me.follows is None and teammates:  # the leader is repelled by its teammates too
         for r in range(len(scenario.robots)):
             if r != i:
                 total = total + laws.obstacle_force(q, snap[r], **repel)
@@ -163,6 +168,7 @@ def potential_field(
     *,
     robot: str | int | None = None,
     positions: ArrayLike | None = None,
+    teammates: bool = True,
 ) -> NDArray[np.float64] | None:
     """Potential of the classic field at ``points``, NaN where it does not exist.
 
@@ -172,7 +178,7 @@ def potential_field(
 
     Parameters
     ----------
-    scenario, points, robot, positions
+    scenario, points, robot, positions, teammates
         As in :func:`force_field`.
 
     Returns
@@ -198,7 +204,7 @@ def potential_field(
         total = laws.attraction_potential(q, leader, k_a=me.k_a)
         undefined |= np.hypot(*np.moveaxis(q - leader, -1, 0)) < me.min_distance
     sources = [(o.position, o.radius) for o in scenario.obstacles]
-    if me.follows is None:
+    if me.follows is None and teammates:
         sources += [(tuple(snap[r]), 0.0) for r in range(len(snap)) if r != i]
     for centre, radius in sources:
         total = total + laws.repulsion_potential(q, centre, radius=radius, **repel)
@@ -240,9 +246,23 @@ def grid_points(
     return x, y, np.stack([xx, yy], axis=-1)
 
 
-def _bounds(
+def scene_bounds(
     scenario: Scenario, paths: list[NDArray[np.float64]]
 ) -> tuple[float, float, float, float]:
+    """A box around the goal, the obstacles and the given paths, padded by 8% (at least 1).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    paths : list of ndarray
+        Arrays of positions, any shape ``(..., 2)``.
+
+    Returns
+    -------
+    tuple of float
+        ``(x_min, x_max, y_min, y_max)``.
+    """
     pts = [np.asarray(scenario.goal.position)[None, :]]
     pts += [np.asarray([o.position]) for o in scenario.obstacles]
     pts += [p.reshape(-1, 2) for p in paths]
@@ -378,7 +398,7 @@ def plot_field(
             raise ValueError(f"method must be 'classic' or 'perpendicular', not {method!r}")
         run_side = None if method == "classic" else (side or scenario.side)
         runs.append((method, run_side, simulate(scenario, method=method, side=run_side)))  # type: ignore[arg-type]
-    x, y, pts = grid_points(_bounds(scenario, [r.trajectory for *_, r in runs]), resolution)
+    x, y, pts = grid_points(scene_bounds(scenario, [r.trajectory for *_, r in runs]), resolution)
     fig = figure(figsize=(5.6 * len(runs) + 1.8, 5.4))
     out = FieldArtists(figure=fig, robot=name, at=at, x=x, y=y, potential=None)
     axes = fig.subplots(1, len(runs), squeeze=False, sharex=True, sharey=True)[0]
