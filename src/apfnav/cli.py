@@ -264,9 +264,7 @@ def _progress(total: int, desc: str) -> Any:
     """A progress bar on standard error, only when it is a terminal (never in pipes or CI)."""
     from tqdm import tqdm
 
-    return tqdm(
-        total=total, desc=desc, unit="frame", file=sys.stderr, disable=not sys.stderr.isatty()
-    )
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty())
 
 
 def _load_run(source: str, **overrides: Any) -> Result:
@@ -432,6 +430,37 @@ def field_cmd(
         raise InputError(str(err)) from None
     except OSError as err:
         raise InputError(f"{out_path}: cannot write the file: {err.strerror or err}") from None
+    click.echo(f"wrote {out_path}")
+
+
+@cli.command("report")
+@click.argument("sources", nargs=-1, required=True, metavar="RESULTS...")
+@click.option(
+    "--out",
+    "out_path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    metavar="OUT.html",
+    help="The report: one self-contained HTML file.",
+)
+@click.option("--title", default="apfnav report", show_default=True)
+@click.option("--no-animation", is_flag=True, help="Leave out a single run's animation (faster).")
+def report_cmd(sources: tuple[str, ...], out_path: str, title: str, no_animation: bool) -> None:
+    """Write an HTML report of result JSONs, batch JSONLs or bench output folders."""
+    from apfnav.viz.report import write_report
+
+    if Path(out_path).suffix.lower() not in (".html", ".htm"):
+        raise click.BadParameter(f"{out_path!r} is not an .html file", param_hint="'--out'")
+    _check_writable(out_path)
+    with _progress(len(sources), "reading") as bar:
+        try:
+            write_report(
+                sources, out_path, title=title, animation=not no_animation, progress=bar.update
+            )
+        except ValueError as err:  # ScenarioError included
+            raise InputError(str(err)) from None
+        except OSError as err:
+            raise InputError(f"{out_path}: cannot write the file: {err.strerror or err}") from None
     click.echo(f"wrote {out_path}")
 
 

@@ -1,0 +1,528 @@
+"""One self-contained HTML report of runs, batches or a benchmark.
+
+:func:`build_report` reads any mix of
+
+* a result JSON (``apfnav run --json``): one row, and for a single run its paths, its
+  animation and its field figure;
+* a batch JSONL (``apfnav batch``): one row per scenario, the success rate per method and
+  the paths of the worst cases (when the lines keep trajectories);
+* a benchmark folder (``apfnav bench --out DIR``): its ``summary.json`` (one row per suite
+  and method), the success rate per method of each suite with 95% Wilson intervals, the
+  worst cases of its ``SUITE.jsonl`` files, and the figures it holds;
+
+and :func:`write_report` renders it with the Jinja2 template ``templates/report.html.j2``
+into one HTML file: figures are inlined as ``data:`` URIs (SVG, and the animation as GIF),
+the small sorting script is inline, and a Content-Security-Policy forbids every other source,
+so the page loads nothing from the network.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import math
+import tempfile
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from apfnav.io.atomic import atomic_write_text
+from apfnav.viz.plotting import figure, outside_legend, plot_paths, plot_scene, robot_colour
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from apfnav.analysis.result import Result
+
+__all__ = [
+    "Cell",
+    "Report",
+    "ReportFigure",
+    "ReportTable",
+    "build_report",
+    "render_report",
+    "wilson",
+    "write_report",
+]
+
+#: Columns of the table of runs (result JSON and batch JSONL), and their kinds.
+RUN_COLUMNS = (
+    ("source", "text"),
+    ("scenario", "text"),
+    ("method", "text"),
+    ("side", "text"),
+    ("status", "text"),
+    ("iterations", "num"),
+    ("reached_at", "num"),
+    ("path_ratio", "num"),
+    ("min_clearance", "num"),
+)
+#: Columns of the benchmark summary (``summary.json`` of ``apfnav bench``).
+BENCH_COLUMNS = (
+    ("suite", "text"),
+    ("method", "text"),
+    ("cases", "num"),
+    ("success_rate", "num"),
+    ("collision_rate", "num"),
+    ("stall_rate", "num"),
+    ("timeout_rate", "num"),
+    ("stuck_rate", "num"),
+    ("mean_path_ratio", "num"),
+    ("mean_time_s", "num"),
+    ("barn_score", "num"),
+    ("wall_s", "num"),
+)
+#: Columns of the worst benchmark cases (rows of ``SUITE.jsonl``).
+CASE_COLUMNS = (
+    ("suite", "text"),
+    ("case", "text"),
+    ("method", "text"),
+    ("seed", "num"),
+    ("status", "text"),
+    ("stall_kind", "text"),
+    ("reached_at", "num"),
+    ("path_ratio", "num"),
+    ("min_clearance", "num"),
+)
+#: How bad an end status is, worst first (the order of the worst-case lists).
+_SEVERITY = {"collided": 0, "stalled": 1, "max_iterations": 2, "reached": 3}
+_WORST = 4  # paths drawn
+_WORST_ROWS = 20  # rows of the worst-case table
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One table cell: what it shows, and the value it sorts by (``""`` for none)."""
+
+    text: str
+    value: str
+
+
+@dataclass
+class ReportTable:
+    """A sortable table of the report."""
+
+    id: str
+    caption: str
+    columns: list[str]
+    kinds: list[str]
+    rows: list[list[Cell]] = field(default_factory=list)
+    note: str = ""
+
+
+@dataclass
+class ReportFigure:
+    """A figure of the report, inlined as a ``data:`` URI."""
+
+    id: str
+    title: str
+    uri: str
+    caption: str = ""
+
+
+@dataclass
+class Report:
+    """Everything the page shows, before rendering."""
+
+    title: str
+    sources: list[str] = field(default_factory=list)
+    tables: list[ReportTable] = field(default_factory=list)
+    figures: list[ReportFigure] = field(default_factory=list)
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a success rate (95% for ``z = 1.96``).
+
+    Parameters
+    ----------
+    successes, n : int
+        Successes out of ``n`` trials.
+    z : float, optional
+        Normal quantile.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)``; ``(0, 1)`` when ``n == 0``.
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in wilson(8, 10)]
+    [0.4902, 0.9433]
+    """
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _cell(value: Any) -> Cell:
+    if value is None:
+        return Cell("", "")
+    if isinstance(value, bool):
+        return Cell(str(value).lower(), str(int(value)))
+    if isinstance(value, float):
+        return Cell(f"{value:.4g}", repr(value))
+    return Cell(str(value), str(value))
+
+
+def _row(record: dict[str, Any], columns: Iterable[tuple[str, str]]) -> list[Cell]:
+    return [_cell(record.get(name)) for name, _ in columns]
+
+
+def _table(tid: str, caption: str, columns: tuple[tuple[str, str], ...]) -> ReportTable:
+    return ReportTable(tid, caption, [c for c, _ in columns], [k for _, k in columns])
+
+
+def _uri(fig: Figure) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
+    return "data:image/svg+xml;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _file_uri(path: Path) -> str:
+    mime = {".png": "image/png", ".svg": "image/svg+xml", ".gif": "image/gif"}[path.suffix.lower()]
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not JSON: {err.msg} (line {err.lineno})") from None
+
+
+def _read_jsonl(path: Path) -> list[dict[str, Any]]:
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") from None
+    out = []
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}: line {n}: not JSON: {err.msg}") from None
+        if not isinstance(record, dict):
+            raise ValueError(f"{path}: line {n}: not a JSON object")
+        out.append(record)
+    return out
+
+
+def _run_row(record: dict[str, Any], source: str, where: str) -> dict[str, Any]:
+    """The table row of a result record (leader's reached_at and path_ratio)."""
+    robots = record.get("robots")
+    if not isinstance(robots, list) or not robots or "status" not in record:
+        raise ValueError(f"{where}: not a result record (needs 'status' and 'robots')")
+    leader = next((r for r in robots if r.get("role") == "leader"), robots[0])
+    clearances = [r["min_clearance"] for r in robots if r.get("min_clearance") is not None]
+    return {
+        "source": source,
+        "scenario": record.get("scenario"),
+        "method": record.get("method"),
+        "side": record.get("side"),
+        "status": record.get("status"),
+        "iterations": record.get("iterations"),
+        "reached_at": leader.get("reached_at"),
+        "path_ratio": leader.get("path_ratio"),
+        "min_clearance": min(clearances) if clearances else None,
+    }
+
+
+def _badness(row: dict[str, Any]) -> tuple[int, float]:
+    """Sort key of a run or case row, worst first: its status, then its least clearance."""
+    clearance = row.get("min_clearance")
+    return (
+        _SEVERITY.get(str(row.get("status")), len(_SEVERITY)),
+        math.inf if clearance is None else float(clearance),
+    )
+
+
+def _method_label(record: dict[str, Any]) -> str:
+    side = record.get("side")
+    return str(record.get("method")) + ("" if side in (None, "") else f" ({side})")
+
+
+def _success_figure(groups: dict[str, dict[str, tuple[int, int]]], title: str) -> Figure:
+    """Bars of success rate per method with Wilson intervals, one panel per group."""
+    fig = figure(
+        figsize=(max(4.0, 1.3 * max(len(g) for g in groups.values()) + 2), 3.2 * len(groups))
+    )
+    axes = fig.subplots(len(groups), 1, squeeze=False)[:, 0]
+    for ax, (name, methods) in zip(axes, groups.items(), strict=True):
+        labels = list(methods)
+        rates = [s / n if n else 0.0 for s, n in methods.values()]
+        bounds = [wilson(s, n) for s, n in methods.values()]
+        err = [
+            [max(0.0, r - lo) for r, (lo, _) in zip(rates, bounds, strict=True)],
+            [max(0.0, hi - r) for r, (_, hi) in zip(rates, bounds, strict=True)],
+        ]
+        ax.bar(
+            labels, rates, yerr=err, capsize=4, color=[robot_colour(i) for i in range(len(labels))]
+        )
+        for x, (s, n) in enumerate(methods.values()):
+            ax.annotate(f"{s}/{n}", (x, 0.02), ha="center", fontsize="small", color="w")
+        ax.set_ylim(0, 1.05)
+        ax.set_ylabel("success rate")
+        ax.set_title(f"{name}: {title}", fontsize="medium")
+        ax.tick_params(axis="x", labelrotation=20)
+    return fig
+
+
+def _worst_paths(records: list[tuple[str, dict[str, Any]]]) -> Figure | None:
+    """The paths of the worst runs that keep trajectories, over their obstacles."""
+    from apfnav.world.scenario import parse_scenario
+
+    drawn = [
+        (src, r)
+        for src, r in records
+        if all(isinstance(rb.get("trajectory"), list) for rb in r.get("robots", []))
+        and isinstance(r.get("parameters"), dict)
+    ]
+    drawn.sort(key=lambda sr: _badness(_run_row(sr[1], sr[0], sr[0])))
+    drawn = drawn[:_WORST]
+    if not drawn:
+        return None
+    fig = figure(figsize=(4.2 * len(drawn) + 1.5, 4.4))
+    axes = fig.subplots(1, len(drawn), squeeze=False)[0]
+    for ax, (src, record) in zip(axes, drawn, strict=True):
+        scenario = parse_scenario(record["parameters"], source=src)
+        plot_scene(ax, scenario)
+        for i, robot in enumerate(record["robots"]):
+            xy = list(zip(*robot["trajectory"], strict=True))
+            ax.plot(xy[0], xy[1], color=robot_colour(i), linewidth=1.4, label=robot.get("name"))
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(
+            f"{record.get('scenario')}: {_method_label(record)}\n{record.get('status')}",
+            fontsize="small",
+        )
+    outside_legend(axes[-1])
+    return fig
+
+
+def _single_run(result: Result, report: Report, *, animation: bool) -> None:
+    from apfnav.viz.animate import frame_indices, save_animation
+    from apfnav.viz.field import plot_field
+
+    s = result.scenario
+    fig = figure()
+    plot_paths(result, fig.add_subplot())
+    report.figures.append(ReportFigure("paths", f"Paths: {s.name}", _uri(fig)))
+    if animation:
+        every = max(1, math.ceil(result.trajectory.shape[0] / 100))  # at most ~100 frames
+        with tempfile.TemporaryDirectory() as tmp:
+            gif = save_animation(result, Path(tmp) / "run.gif", every=every, dpi=60.0)
+            n = len(frame_indices(result.trajectory.shape[0], every))
+            report.figures.append(
+                ReportFigure(
+                    "animation",
+                    f"Animation: {s.name}",
+                    _file_uri(gif),
+                    f"{n} frames, one per {every} iteration(s)",
+                )
+            )
+    field = plot_field(s, robot=s.leader_index, resolution=81)
+    report.figures.append(
+        ReportFigure(
+            "field",
+            f"Field of the leader: {s.name}",
+            _uri(field.figure),
+            "Left the classic APF, right the perpendicular force: heat map the classic potential"
+            " (log scale), streamlines the total force, and the path each method takes.",
+        )
+    )
+
+
+def build_report(
+    sources: Iterable[str | Path],
+    *,
+    title: str = "apfnav report",
+    animation: bool = True,
+    progress: Callable[[int], object] | None = None,
+) -> Report:
+    """Read result JSONs, batch JSONLs and benchmark folders into a :class:`Report`.
+
+    Parameters
+    ----------
+    sources : iterable of str or Path
+        Files (``.json`` a result, ``.jsonl`` a batch or a benchmark suite) and folders (a
+        benchmark output: ``summary.json``, ``SUITE.jsonl`` files and figures).
+    title : str, optional
+        The page title.
+    animation : bool, optional
+        For a single result JSON, include its animation (default).
+    progress : callable, optional
+        Called with 1 after each source is read.
+
+    Returns
+    -------
+    Report
+        The tables and figures.
+
+    Raises
+    ------
+    ValueError
+        If a source is missing or not one of those formats (the message names the file,
+        the line or field, and the reason).
+    """
+    from apfnav.viz.replay import replay_record
+
+    report = Report(title=title)
+    runs = _table("runs", "Runs", RUN_COLUMNS)
+    summary = _table("summary", "Benchmark summary", BENCH_COLUMNS)
+    worst = _table("worst", "Worst benchmark cases", CASE_COLUMNS)
+    records: list[tuple[str, dict[str, Any]]] = []
+    cases: list[dict[str, Any]] = []
+    singles: list[tuple[str, dict[str, Any]]] = []
+    folders: list[Path] = []
+    for src in sources:
+        path = Path(src)
+        report.sources.append(str(src))
+        if path.is_dir():
+            folders.append(path)
+            data = _read_json(path / "summary.json") if (path / "summary.json").is_file() else None
+            if not isinstance(data, list):
+                raise ValueError(
+                    f"{path}: not a benchmark folder (needs summary.json, a list of rows)"
+                )
+            for n, row in enumerate(data):
+                if not isinstance(row, dict) or "suite" not in row or "method" not in row:
+                    raise ValueError(
+                        f"{path / 'summary.json'}: [{n}]: a row needs 'suite' and 'method'"
+                    )
+                summary.rows.append(_row(row, BENCH_COLUMNS))
+            for jl in sorted(path.glob("*.jsonl")):
+                cases += [r for r in _read_jsonl(jl) if "suite" in r and "case" in r]
+        elif path.suffix.lower() == ".jsonl":
+            for n, record in enumerate(_read_jsonl(path), 1):
+                if "suite" in record and "case" in record:
+                    cases.append(record)
+                else:
+                    runs.rows.append(
+                        _row(_run_row(record, path.name, f"{path}: line {n}"), RUN_COLUMNS)
+                    )
+                    records.append((f"{path}: line {n}", record))
+        elif path.is_file():
+            record = _read_json(path)
+            if not isinstance(record, dict):
+                raise ValueError(f"{path}: not a result JSON (not an object)")
+            runs.rows.append(_row(_run_row(record, path.name, str(path)), RUN_COLUMNS))
+            records.append((str(path), record))
+            singles.append((str(path), record))
+        else:
+            raise ValueError(f"{path}: no such file or folder")
+        if progress is not None:
+            progress(1)
+    if summary.rows:
+        report.tables.append(summary)
+        groups: dict[str, dict[str, tuple[int, int]]] = {}
+        for row in summary.rows:
+            suite, method, count, rate = (row[i].value for i in range(4))
+            cases_n = int(count) if count else 0
+            groups.setdefault(suite, {})[method] = (round(float(rate or 0) * cases_n), cases_n)
+        report.figures.append(
+            ReportFigure(
+                "bench-success",
+                "Success rate per method",
+                _uri(_success_figure(groups, "success rate (95% Wilson interval)")),
+            )
+        )
+    if cases:
+        cases.sort(key=_badness)
+        worst.rows = [_row(r, CASE_COLUMNS) for r in cases[:_WORST_ROWS]]
+        worst.note = (
+            f"The {len(worst.rows)} worst of {len(cases)} cases: collided first, then"
+            " stalled, then out of iterations, then reached; by least clearance within each."
+        )
+        report.tables.append(worst)
+    if runs.rows:
+        report.tables.append(runs)
+        by_method: dict[str, tuple[int, int]] = {}
+        for _, r in records:
+            s, n = by_method.get(_method_label(r), (0, 0))
+            by_method[_method_label(r)] = (s + (r.get("status") == "reached"), n + 1)
+        report.figures.append(
+            ReportFigure(
+                "run-success",
+                "Runs reaching the goal, per method",
+                _uri(
+                    _success_figure({"runs": by_method}, "status 'reached' (95% Wilson interval)")
+                ),
+            )
+        )
+        worst_fig = _worst_paths(records)
+        if worst_fig is not None:
+            report.figures.append(
+                ReportFigure("worst-paths", "Paths of the worst runs", _uri(worst_fig))
+            )
+    for folder in folders:
+        for img in sorted([*folder.glob("*.svg"), *folder.glob("*.png")]):
+            report.figures.append(
+                ReportFigure(f"bench-{img.stem}", f"{folder.name}/{img.name}", _file_uri(img))
+            )
+    if len(singles) == 1 and len(records) == 1:
+        src, record = singles[0]
+        _single_run(replay_record(record, source=src), report, animation=animation)
+    return report
+
+
+def render_report(report: Report) -> str:
+    """Render a report with the package's Jinja2 template.
+
+    Parameters
+    ----------
+    report : Report
+        The report.
+
+    Returns
+    -------
+    str
+        The HTML page.
+    """
+    import jinja2
+
+    from apfnav._version import __version__
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("apfnav.viz", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+    return env.get_template("report.html.j2").render(
+        title=report.title,
+        version=__version__,
+        sources=report.sources,
+        tables=report.tables,
+        figures=report.figures,
+    )
+
+
+def write_report(sources: Iterable[str | Path], path: str | Path, **kwargs: Any) -> Path:
+    """Build (:func:`build_report`) and render a report, and write it atomically.
+
+    Parameters
+    ----------
+    sources : iterable of str or Path
+        As in :func:`build_report`.
+    path : str or Path
+        The HTML file.
+    **kwargs
+        Passed on to :func:`build_report`.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    return atomic_write_text(path, render_report(build_report(sources, **kwargs)))
