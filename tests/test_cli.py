@@ -332,7 +332,7 @@ def test_invalid_scenario_names_the_field(
         (["run"], "SCENARIO"),
         (["walk", "paper-1"], "walk"),
         (["list", "extra"], "extra"),
-        (["run", "paper-1", "--plot", "paths.svg"], "--plot"),
+        (["run", "paper-1", "--plot", "paths.gif"], "--plot"),
     ],
 )
 def test_bad_options(

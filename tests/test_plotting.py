@@ -169,7 +169,7 @@ def test_save_paths_figure_writes_a_png_atomically(s2: Result, tmp_path: Path) -
 
 
 def test_failed_save_leaves_nothing(s2: Result, tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="not supported"):
+    with pytest.raises(ValueError, match=r"is not a \.png, \.svg or \.pdf file"):
         save_paths_figure(s2, tmp_path / "paths.notaformat")
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(TypeError):

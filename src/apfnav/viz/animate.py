@@ -1,8 +1,9 @@
 """Animations of a run: robots moving over the scene, with trails, a counter and forces.
 
-:func:`animation` builds the frames with :class:`matplotlib.animation.FuncAnimation`;
-:func:`save_animation` writes them atomically, a GIF with pillow or an MP4 with ffmpeg (when
-matplotlib finds an ffmpeg writer; otherwise :class:`MissingWriterError` says what is missing).
+:func:`animation` draws the artists of a run, and :meth:`AnimationArtists.movie` animates
+them with :class:`matplotlib.animation.FuncAnimation`; :func:`save_animation` writes the
+frames atomically, a GIF with pillow or an MP4 with ffmpeg (when matplotlib finds an ffmpeg
+writer; otherwise :class:`MissingWriterError` says what is missing).
 
 Frame ``n`` shows the positions ``trajectory[frames[n]]``: every iteration (the start
 included) or every ``every``-th, and always the last position (see :func:`frame_indices`).
@@ -109,8 +110,6 @@ class AnimationArtists:
         Force arrows (length ``dt * F``: the step the force asks for), if drawn.
     counter : Text
         The iteration and time.
-    animation : FuncAnimation
-        The matplotlib animation (frame ``n`` calls :meth:`update`).
     """
 
     figure: Figure
@@ -123,7 +122,6 @@ class AnimationArtists:
     trails: list[Line2D] = field(default_factory=list)
     headings: Quiver | None = None
     forces: Quiver | None = None
-    animation: FuncAnimation | None = None
     _draw: Callable[[int], None] | None = None
 
     def update(self, n: int) -> None:
@@ -136,6 +134,25 @@ class AnimationArtists:
         """
         assert self._draw is not None
         self._draw(n)
+
+    def movie(self, fps: int = 10) -> FuncAnimation:
+        """The matplotlib animation of these artists: frame ``n`` calls :meth:`update`.
+
+        Parameters
+        ----------
+        fps : int, optional
+            Frames per second.
+
+        Returns
+        -------
+        FuncAnimation
+            The animation, to save (or show) right away.
+        """
+        from matplotlib.animation import FuncAnimation
+
+        return FuncAnimation(
+            self.figure, self.update, frames=len(self.frames), interval=1000.0 / fps, repeat=False
+        )
 
 
 def _radius(robot: Any) -> float:
@@ -152,7 +169,6 @@ def animation(
     *,
     every: int = 1,
     trail: int | None = None,
-    fps: int = 10,
     field: bool = False,
     forces: bool = False,
     dpi: float = 80.0,
@@ -167,8 +183,6 @@ def animation(
         Show every ``every``-th position (:func:`frame_indices`). Default 1.
     trail : int, optional
         Trail length in positions; default the whole path so far.
-    fps : int, optional
-        Frames per second.
     field : bool, optional
         Draw as a background the leader's classic potential of the goal and the obstacles
         (its teammates left out: they move), log-scaled (see
@@ -182,9 +196,8 @@ def animation(
     Returns
     -------
     AnimationArtists
-        The artists, showing frame 0, and the matplotlib animation.
+        The artists, showing frame 0 (:meth:`AnimationArtists.movie` animates them).
     """
-    from matplotlib.animation import FuncAnimation
     from matplotlib.patches import Circle
 
     from apfnav.viz import field as field_mod
@@ -280,9 +293,6 @@ def animation(
 
     out._draw = draw
     draw(0)
-    out.animation = FuncAnimation(
-        fig, lambda n: draw(n), frames=len(frames), interval=1000.0 / fps, repeat=False
-    )
     return out
 
 
@@ -394,13 +404,12 @@ def save_animation(
     """
     final = Path(path)
     writer = _writer(final, fps)
-    art = animation(result, fps=fps, **kwargs)
-    assert art.animation is not None
+    art = animation(result, **kwargs)
 
     def tick(i: int, n: int) -> None:
         if progress is not None:
             progress(1)
 
     with atomic_path(final, suffix=final.suffix) as tmp:
-        art.animation.save(str(tmp), writer=writer, progress_callback=tick)
+        art.movie(fps).save(str(tmp), writer=writer, progress_callback=tick)
     return final

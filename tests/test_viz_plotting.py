@@ -1,0 +1,113 @@
+"""Figures: formats by suffix, robot colours apart from the goal's and the obstacles', legend
+outside the data (issue 11, item 3). Tested through artists and file headers, not pixels."""
+
+from __future__ import annotations
+
+import itertools
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pytest
+from matplotlib.colors import to_rgba
+
+from apfnav import parse_scenario, simulate
+from apfnav.cli import main
+from apfnav.viz.plotting import (
+    GOAL_COLOUR,
+    OBSTACLE_COLOUR,
+    figure,
+    plot_paths,
+    robot_colour,
+    save_figure,
+)
+
+#: The PythonRobotics APF example scene (issue 8): its legend used to sit on the obstacles.
+PYTHONROBOTICS = {
+    "name": "pythonrobotics",
+    "iterations": 60,
+    "goal": {"position": [30.0, 30.0]},
+    "robots": [{"name": "robot", "role": "leader", "start": [0.0, 10.0]}],
+    "obstacles": [
+        {"position": [15.0, 25.0]},
+        {"position": [5.0, 15.0]},
+        {"position": [20.0, 26.0]},
+        {"position": [25.0, 25.0]},
+    ],
+}
+
+
+def _team(n: int) -> dict[str, object]:
+    robots = [{"name": "r0", "role": "leader", "start": [0.0, 0.0]}]
+    robots += [
+        {
+            "name": f"r{i}",
+            "role": "follower",
+            "follows": f"r{i - 1}",
+            "start": [-3.0 * i, 0.0],
+            "min_distance": 2.0,
+        }
+        for i in range(1, n)
+    ]
+    return {"name": "team", "iterations": 20, "goal": {"position": [30.0, 5.0]}, "robots": robots}
+
+
+def test_no_robot_takes_the_goal_or_obstacle_colour() -> None:
+    result = simulate(parse_scenario(_team(10)))
+    fig = figure()
+    art = plot_paths(result, fig.add_subplot())
+    reserved = {to_rgba(GOAL_COLOUR), to_rgba(OBSTACLE_COLOUR)}
+    colours = [to_rgba(line.get_color()) for line in art.paths.values()]
+    assert len(colours) == 10
+    assert not reserved & set(colours)
+    assert to_rgba(art.goal.get_color()) == to_rgba(GOAL_COLOUR)  # type: ignore[union-attr]
+    # neighbours in the team never share a colour (the cycle has 8)
+    assert all(a != b for a, b in itertools.pairwise(colours))
+    assert robot_colour(2) != GOAL_COLOUR  # the third robot, drawn green before
+
+
+def test_legend_sits_outside_the_axes() -> None:
+    result = simulate(parse_scenario(PYTHONROBOTICS), method="classic")
+    fig = figure()
+    ax = fig.add_subplot()
+    art = plot_paths(result, ax)
+    fig.canvas.draw()
+    assert art.legend is not None
+    legend_box = art.legend.get_window_extent()
+    axes_box = ax.get_window_extent()
+    assert legend_box.x0 >= axes_box.x1  # entirely right of the axes: it covers no data
+    assert fig.bbox.contains(legend_box.x1 - 1, legend_box.y0 + 1)  # and inside the figure
+
+
+@pytest.mark.parametrize(("suffix", "check"), [(".png", b"\x89PNG"), (".pdf", b"%PDF")])
+def test_figures_by_suffix(tmp_path: Path, suffix: str, check: bytes) -> None:
+    fig = figure()
+    fig.add_subplot().plot([0, 1], [0, 1])
+    out = save_figure(fig, tmp_path / f"f{suffix.upper()}")
+    assert out.read_bytes().startswith(check)
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
+def test_svg_is_valid_xml(tmp_path: Path) -> None:
+    fig = figure()
+    fig.add_subplot().plot([0, 1], [0, 1])
+    root = ET.parse(save_figure(fig, tmp_path / "f.svg")).getroot()
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+
+
+def test_other_suffixes_are_refused_and_nothing_is_written(tmp_path: Path) -> None:
+    fig = figure()
+    with pytest.raises(ValueError, match=r"not a \.png, \.svg or \.pdf file"):
+        save_figure(fig, tmp_path / "f.jpg")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("suffix", [".svg", ".pdf", ".png"])
+def test_run_plot_writes_each_format(tmp_path: Path, suffix: str) -> None:
+    out = tmp_path / f"paths{suffix}"
+    assert main(["run", "paper-1", "--plot", str(out)]) == 0
+    head = out.read_bytes()[:200]
+    assert {".svg": b"<svg", ".pdf": b"%PDF", ".png": b"\x89PNG"}[suffix] in head
