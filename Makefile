@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 PY     := $(BIN)/python
 
-.PHONY: demo test lint typecheck pytest bench clean
+.PHONY: demo test lint typecheck pytest bench clean browser
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -33,7 +33,18 @@ lint: $(VENV)/.stamp-dev
 typecheck: $(VENV)/.stamp-dev
 	$(BIN)/mypy
 
-pytest: $(VENV)/.stamp-dev
+# The report's browser test needs Debian's chromium and chromium-driver: installed here when
+# /usr/bin/chromium is missing and make runs as root (CI); otherwise that test skips, loudly.
+browser:
+	@if [ ! -x /usr/bin/chromium ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver; \
+	  else \
+	    echo "make: no /usr/bin/chromium and not root: the report's browser test will skip"; \
+	  fi; \
+	fi
+
+pytest: $(VENV)/.stamp-dev browser
 	$(BIN)/pytest -q
 
 test: lint typecheck pytest

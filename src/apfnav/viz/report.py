@@ -269,8 +269,8 @@ def _success_figure(groups: dict[str, dict[str, tuple[int, int]]], title: str) -
         ax.bar(
             labels, rates, yerr=err, capsize=4, color=[robot_colour(i) for i in range(len(labels))]
         )
-        for x, (s, n) in enumerate(methods.values()):
-            ax.annotate(f"{s}/{n}", (x, 0.02), ha="center", fontsize="small", color="w")
+        for x, ((won, n), rate) in enumerate(zip(methods.values(), rates, strict=True)):
+            ax.annotate(f"{won}/{n}", (x, min(rate, 0.9) + 0.03), ha="center", fontsize="small")
         ax.set_ylim(0, 1.05)
         ax.set_ylabel("success rate")
         ax.set_title(f"{name}: {title}", fontsize="medium")
@@ -387,6 +387,8 @@ def build_report(
     for src in sources:
         path = Path(src)
         report.sources.append(str(src))
+        if not path.exists():
+            raise ValueError(f"{path}: no such file or folder")
         if path.is_dir():
             folders.append(path)
             data = _read_json(path / "summary.json") if (path / "summary.json").is_file() else None
@@ -411,15 +413,13 @@ def build_report(
                         _row(_run_row(record, path.name, f"{path}: line {n}"), RUN_COLUMNS)
                     )
                     records.append((f"{path}: line {n}", record))
-        elif path.is_file():
+        else:
             record = _read_json(path)
             if not isinstance(record, dict):
                 raise ValueError(f"{path}: not a result JSON (not an object)")
             runs.rows.append(_row(_run_row(record, path.name, str(path)), RUN_COLUMNS))
             records.append((str(path), record))
             singles.append((str(path), record))
-        else:
-            raise ValueError(f"{path}: no such file or folder")
         if progress is not None:
             progress(1)
     if summary.rows:
@@ -436,12 +436,13 @@ def build_report(
                 _uri(_success_figure(groups, "success rate (95% Wilson interval)")),
             )
         )
+    failed = sorted((r for r in cases if r.get("status") != "reached"), key=_badness)
     if cases:
-        cases.sort(key=_badness)
-        worst.rows = [_row(r, CASE_COLUMNS) for r in cases[:_WORST_ROWS]]
+        worst.rows = [_row(r, CASE_COLUMNS) for r in failed[:_WORST_ROWS]]
         worst.note = (
-            f"The {len(worst.rows)} worst of {len(cases)} cases: collided first, then"
-            " stalled, then out of iterations, then reached; by least clearance within each."
+            f"{len(failed)} of {len(cases)} cases did not reach; the worst"
+            f" {len(worst.rows)}: collided first, then stalled, then out of iterations, by"
+            " least clearance within each."
         )
         report.tables.append(worst)
     if runs.rows:
