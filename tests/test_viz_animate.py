@@ -108,12 +108,29 @@ def test_gif_has_one_frame_per_shown_position(s2: Result, tmp_path: Path) -> Non
     assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
 
 
-def test_cli_animate_paper_2_one_frame_per_iteration(tmp_path: Path) -> None:
+def test_cli_animate_paper_2_one_frame_per_iteration(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "paper-2.gif"
     assert main(["animate", "paper-2", "--out", str(out)]) == 0
     with Image.open(out) as gif:
         assert gif.n_frames == 101  # 100 iterations and the start
         assert gif.info["duration"] == 100  # 10 frames per second
+    captured = capsys.readouterr()
+    assert captured.out == f"wrote {out} (101 frames)\n"
+    assert captured.err == ""  # not a terminal: no progress bar
+
+
+def test_cli_animate_progress_on_a_terminal(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    out = tmp_path / "a.gif"
+    assert main(["animate", "paper-2", "--every", "25", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "animating" in err and "5/5" in err
 
 
 def test_cli_animate_replays_a_result_json(tmp_path: Path) -> None:

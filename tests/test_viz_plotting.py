@@ -111,3 +111,11 @@ def test_run_plot_writes_each_format(tmp_path: Path, suffix: str) -> None:
     assert main(["run", "paper-1", "--plot", str(out)]) == 0
     head = out.read_bytes()[:200]
     assert {".svg": b"<svg", ".pdf": b"%PDF", ".png": b"\x89PNG"}[suffix] in head
+
+
+def test_reproduce_writes_vector_figures(tmp_path: Path) -> None:
+    assert main(["reproduce", "--out", str(tmp_path), "--format", "svg"]) == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["claims.csv", "claims.md", *(f"fig{i}.svg" for i in range(2, 7))]
+    for i in range(2, 7):
+        assert ET.parse(tmp_path / f"fig{i}.svg").getroot().tag.endswith("svg")

@@ -238,11 +238,20 @@ def list_cmd() -> None:
     show_default=True,
     help="Folder for the figures and the claims table.",
 )
-def reproduce_cmd(out_dir: str) -> None:
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["png", "svg", "pdf"]),
+    default="png",
+    show_default=True,
+    help="Format of the figures.",
+)
+def reproduce_cmd(out_dir: str, fmt: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
-    from apfnav.paper.reproduce import reproduce
+    from apfnav.paper.reproduce import FIGURES, reproduce
 
-    table = reproduce(Path(out_dir))
+    with _progress(len(FIGURES) + 2, "reproducing") as bar:
+        table = reproduce(Path(out_dir), fmt=fmt, progress=bar.update)
     click.echo(table.to_markdown())
     if not table.all_passed:
         raise click.exceptions.Exit(1)

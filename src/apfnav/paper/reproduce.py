@@ -73,7 +73,9 @@ def _figures(runs: Mapping[str, Result]) -> dict[str, Callable[[Axes], object]]:
     }
 
 
-def reproduce(out_dir: Path) -> ClaimTable:
+def reproduce(
+    out_dir: Path, *, fmt: str = "png", progress: Callable[[int], object] | None = None
+) -> ClaimTable:
     """Reproduce the paper into ``out_dir``: figures 2–6 and the claims table.
 
     Runs ``paper-1`` and ``paper-2`` with the classic APF and with the perpendicular force to
@@ -87,6 +89,10 @@ def reproduce(out_dir: Path) -> ClaimTable:
     ----------
     out_dir : Path
         Output folder (created if needed).
+    fmt : {"png", "svg", "pdf"}, optional
+        Format of the figures (``fig2.svg`` ... with ``"svg"``). Default ``"png"``.
+    progress : callable, optional
+        Called with 1 after each file is written (for a progress bar).
 
     Returns
     -------
@@ -101,8 +107,12 @@ def reproduce(out_dir: Path) -> ClaimTable:
     for name, draw in _figures(runs).items():
         fig = plotting.figure(figsize=(6.4, 5.4) if name in FIGURES[:3] else (6.4, 4.0))
         draw(fig.add_subplot())
-        plotting.save_figure(fig, out / name)
+        plotting.save_figure(fig, out / Path(name).with_suffix(f".{fmt}"))
+        if progress is not None:
+            progress(1)
     table = evaluate_claims(runs)
     atomic_write_text(out / "claims.md", table.to_markdown())
     atomic_write_text(out / "claims.csv", table.to_csv())
+    if progress is not None:
+        progress(2)
     return table
