@@ -29,7 +29,7 @@ ALLOWED_UP = {
 #: Third-party packages each layer may import (besides the standard library and NumPy).
 THIRD_PARTY_ONLY = {"physics": {"numpy", "numba"}, "io": set()}
 #: Packages that only the layers from the named one up may import.
-FROM_LAYER = {"matplotlib": "viz", "click": "cli"}
+FROM_LAYER = {"matplotlib": "viz", "jinja2": "viz", "click": "cli"}
 
 
 def _module_name(path: Path, root: Path) -> str:

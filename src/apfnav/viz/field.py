@@ -399,7 +399,7 @@ def plot_field(
         run_side = None if method == "classic" else (side or scenario.side)
         runs.append((method, run_side, simulate(scenario, method=method, side=run_side)))  # type: ignore[arg-type]
     x, y, pts = grid_points(scene_bounds(scenario, [r.trajectory for *_, r in runs]), resolution)
-    fig = figure(figsize=(5.6 * len(runs) + 1.8, 5.4))
+    fig = figure(figsize=(4.6 * len(runs) + 1.4, 5.6))
     out = FieldArtists(figure=fig, robot=name, at=at, x=x, y=y, potential=None)
     axes = fig.subplots(1, len(runs), squeeze=False, sharex=True, sharey=True)[0]
     extent = (x[0], x[-1], y[0], y[-1])

@@ -201,7 +201,7 @@ def figure(*, figsize: tuple[float, float] = (6.4, 5.6), dpi: float = 120.0) -> 
     return fig
 
 
-def save_figure(fig: Figure, path: str | Path) -> Path:
+def save_figure(fig: Figure, path: str | Path, *, dpi: float | None = None) -> Path:
     """Write a figure to ``path`` atomically; the format follows the suffix.
 
     Parameters
@@ -210,6 +210,8 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
         The figure.
     path : str or Path
         Output file, for example ``out/fig2.png``, ``out/fig2.svg`` or ``out/fig2.pdf``.
+    dpi : float, optional
+        Resolution of a PNG (and of the images inside an SVG or PDF); default the figure's.
 
     Returns
     -------
@@ -224,7 +226,7 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     final = Path(path)
     fmt = check_figure_path(final)
     with atomic_path(final) as tmp:
-        fig.savefig(tmp, format=fmt, metadata=_METADATA[fmt])
+        fig.savefig(tmp, format=fmt, metadata=_METADATA[fmt], dpi=dpi or "figure")
     return final
 
 
