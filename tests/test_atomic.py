@@ -144,13 +144,25 @@ def _raw_writes(tree: ast.AST) -> list[str]:
                 and isinstance(mode, ast.Constant)
                 and any(c in str(mode.value) for c in "wax+")
             )
-            if (writes_open or name in _RAW_WRITERS or name == "savefig") and not inside_atomic:
+            if name == "savefig" and _to_memory(node):
+                pass  # rendered into an in-memory buffer: no file is written
+            elif (writes_open or name in _RAW_WRITERS or name == "savefig") and not inside_atomic:
                 found.append(f"{node.lineno}: {name}")
         for child in ast.iter_child_nodes(node):
             visit(child, inside_atomic)
 
     visit(tree, False)
     return found
+
+
+def _to_memory(call: ast.Call) -> bool:
+    """``savefig(io.BytesIO())`` or ``savefig(buf := io.BytesIO())``."""
+    target = call.args[0] if call.args else None
+    if isinstance(target, ast.NamedExpr):
+        target = target.value
+    return isinstance(target, ast.Call) and getattr(
+        target.func, "attr", getattr(target.func, "id", "")
+    ) in ("BytesIO", "StringIO")
 
 
 def test_the_checker_sees_raw_writes() -> None:
@@ -163,6 +175,7 @@ def test_the_checker_sees_raw_writes() -> None:
             fig.savefig(tmp, format="png")
             open(tmp, "wb").write(b)
         open(p).read()
+        fig.savefig(buf := io.BytesIO(), format="svg")
         """
     )
     assert _raw_writes(ast.parse(sample)) == ["2: open", "3: write_text", "4: savefig"]
