@@ -293,6 +293,8 @@ def animation(
 
     out._draw = draw
     draw(0)
+    fig.canvas.draw()  # lay the figure out once; the frames only move artists inside the axes
+    fig.set_layout_engine("none")
     return out
 
 
@@ -333,12 +335,44 @@ def _background(ax: Axes, result: Result, bounds: tuple[float, float, float, flo
     )
 
 
+def _gif_writer_class() -> Any:
+    from matplotlib.animation import AbstractMovieWriter
+
+    class GifWriter(AbstractMovieWriter):
+        """A GIF written with pillow, each frame taken from the canvas as the animation has
+        just drawn it (matplotlib's ``PillowWriter`` draws every frame twice more)."""
+
+        def setup(self, fig: Any, outfile: Any, dpi: float | None = None) -> None:
+            super().setup(fig, outfile, dpi)
+            self.images: list[Any] = []
+
+        def grab_frame(self, **savefig_kwargs: Any) -> None:
+            from PIL import Image
+
+            canvas: Any = self.fig.canvas  # an Agg canvas (figure() makes one)
+            rgb = np.asarray(canvas.buffer_rgba())[..., :3]
+            self.images.append(Image.fromarray(rgb.copy(), "RGB"))
+
+        def finish(self) -> None:
+            first, *rest = self.images
+            first.save(
+                self.outfile,
+                format="GIF",
+                save_all=True,
+                append_images=rest,
+                duration=round(1000 / self.fps),
+                loop=0,
+            )
+
+    return GifWriter
+
+
 def _writer(path: Path, fps: int) -> Any:
     from matplotlib import animation as mpl_animation
 
     suffix = path.suffix.lower()
     if suffix == ".gif":
-        return mpl_animation.PillowWriter(fps=fps)
+        return _gif_writer_class()(fps=fps)
     if suffix == ".mp4":
         if not mpl_animation.writers.is_available("ffmpeg"):
             raise MissingWriterError(
