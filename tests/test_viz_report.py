@@ -149,10 +149,19 @@ def test_batch_report_has_runs_success_and_worst_paths(batch: Path) -> None:
     assert {f.id for f in report.figures} == {"run-success", "worst-paths"}
 
 
-def test_single_result_has_paths_animation_and_field(tmp_path: Path) -> None:
-    js = tmp_path / "r.json"
+@pytest.fixture(scope="module")
+def single(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    """The report of one run (paper-1, perpendicular): the report object and its page."""
+    js = tmp_path_factory.mktemp("single") / "r.json"
     assert main(["run", "paper-1", "--json", str(js)]) == 0
     report = build_report([js])
+    page = js.with_suffix(".html")
+    page.write_text(render_report(report), encoding="utf-8")
+    return report, page
+
+
+def test_single_result_has_paths_animation_and_field(single: Any) -> None:
+    report, _ = single
     figs = {f.id: f for f in report.figures}
     assert list(figs) == ["run-success", "worst-paths", "paths", "animation", "field"]
     with Image.open(io.BytesIO(_decoded(figs["animation"].uri))) as gif:
@@ -282,9 +291,25 @@ def test_report_renders_in_chromium(
     )
     assert len(sizes) == 4 and all(ok and w > 0 and h > 0 for ok, w, h in sizes)
     assert [e for e in browser.get_log("browser") if e["level"] == "SEVERE"] == []
-    shot = REPO / "out" / "report-screenshot.png"
+    shot = REPO / "out" / "report-screenshot.png"  # the note shows it
     shot.parent.mkdir(exist_ok=True)
     header[wall].click()  # back to ascending for the picture
     assert browser.save_screenshot(str(shot))
     with Image.open(shot) as img:
         assert img.size[0] > 0
+
+
+def test_single_run_report_renders_in_chromium(browser: Any, single: Any) -> None:
+    report, page = single
+    browser.get(page.as_uri())
+    assert [e for e in browser.get_log("browser") if e["level"] == "SEVERE"] == []
+    images = browser.execute_script(
+        "return Array.from(document.images).map(i => [i.alt, i.complete, i.naturalWidth])"
+    )
+    assert [alt for alt, *_ in images] == [f.title for f in report.figures]
+    assert all(ok and width > 0 for _, ok, width in images)  # the GIF and the SVGs decode
+    rows = browser.execute_script(
+        "return Array.from(document.querySelectorAll('#table-runs tbody tr'))"
+        ".map(r => r.cells[4].textContent)"
+    )
+    assert rows == ["reached"]
