@@ -183,3 +183,12 @@ def test_result_animate(s2: Result, tmp_path: Path) -> None:
     path = s2.animate(tmp_path / "a.gif", every=50, dpi=30.0)
     with Image.open(path) as gif:
         assert gif.n_frames == 3
+
+
+def test_atomic_path_keeps_the_suffix_a_writer_needs(tmp_path: Path) -> None:
+    from apfnav.io.atomic import atomic_path
+
+    with atomic_path(tmp_path / "run.gif", suffix=".gif") as tmp:
+        assert tmp.suffix == ".gif" and tmp.parent == tmp_path and tmp.name != "run.gif"
+        tmp.write_bytes(b"GIF89a")
+    assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]

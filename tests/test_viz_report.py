@@ -313,3 +313,16 @@ def test_single_run_report_renders_in_chromium(browser: Any, single: Any) -> Non
         ".map(r => r.cells[4].textContent)"
     )
     assert rows == ["reached"]
+
+
+def test_cli_report_progress_only_on_a_terminal(
+    batch: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sys
+
+    out = tmp_path / "r.html"
+    assert main(["report", str(batch), "--out", str(out)]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["report", str(batch), "--out", str(out)]) == 0
+    assert "reading" in capsys.readouterr().err
