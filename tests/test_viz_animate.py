@@ -137,9 +137,11 @@ def test_cli_animate_replays_a_result_json(tmp_path: Path) -> None:
     js = tmp_path / "r.json"
     assert main(["run", "paper-1", "--method", "classic", "--json", str(js)]) == 0
     out = tmp_path / "r.gif"
-    assert main(["animate", str(js), "--out", str(out), "--every", "20", "--field"]) == 0
+    argv = ["animate", str(js), "--out", str(out), "--every", "20", "--field", "--dpi", "50"]
+    assert main(argv) == 0
     with Image.open(out) as gif:
         assert gif.n_frames == 6
+        assert gif.size == (380, 280)  # 7.6 x 5.6 inches at 50 dots per inch
 
 
 def test_cli_mp4_without_ffmpeg_is_refused(

@@ -163,7 +163,7 @@ def single(tmp_path_factory: pytest.TempPathFactory) -> Any:
 def test_single_result_has_paths_animation_and_field(single: Any) -> None:
     report, _ = single
     figs = {f.id: f for f in report.figures}
-    assert list(figs) == ["run-success", "worst-paths", "paths", "animation", "field"]
+    assert list(figs) == ["paths", "animation", "field"]
     with Image.open(io.BytesIO(_decoded(figs["animation"].uri))) as gif:
         assert gif.format == "GIF" and gif.n_frames == 51  # 101 positions, every second
     assert "51 frames" in figs["animation"].caption

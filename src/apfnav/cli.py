@@ -333,6 +333,9 @@ _side_option = click.option("--side", type=click.Choice(["right", "left"]), defa
 )
 @click.option("--field", is_flag=True, help="Draw the classic potential as a background.")
 @click.option("--forces", is_flag=True, help="Draw each robot's force (as dt * F).")
+@click.option(
+    "--dpi", type=click.IntRange(20, 400), default=80, show_default=True, help="Frame resolution."
+)
 @_method_option
 @_side_option
 @click.option("--iterations", type=click.IntRange(min=1), default=None)
@@ -344,6 +347,7 @@ def animate_cmd(
     trail: int | None,
     field: bool,
     forces: bool,
+    dpi: int,
     method: str | None,
     side: str | None,
     iterations: int | None,
@@ -369,6 +373,7 @@ def animate_cmd(
                 trail=trail,
                 field=field,
                 forces=forces,
+                dpi=float(dpi),
                 progress=bar.update,
             )
         except OSError as err:

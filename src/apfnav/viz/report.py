@@ -446,6 +446,7 @@ def build_report(
         report.tables.append(worst)
     if runs.rows:
         report.tables.append(runs)
+    if len(records) > 1 or (records and not singles):  # a lone result JSON: see below
         by_method: dict[str, tuple[int, int]] = {}
         for _, r in records:
             s, n = by_method.get(_method_label(r), (0, 0))
@@ -469,7 +470,7 @@ def build_report(
             report.figures.append(
                 ReportFigure(f"bench-{img.stem}", f"{folder.name}/{img.name}", _file_uri(img))
             )
-    if len(singles) == 1 and len(records) == 1:
+    if len(singles) == 1 and len(records) == 1:  # one run: its paths, animation and field
         src, record = singles[0]
         _single_run(replay_record(record, source=src), report, animation=animation)
     return report
