@@ -113,26 +113,23 @@ def targets(data: dict[str, Any]) -> list[str]:
         ),
     ]
     st = t["startup"]
-    for key, what in (
-        ("help_s", "`apfnav --help`"),
-        ("version_s", "`apfnav --version`"),
-        ("list_s", "`apfnav list`"),
-        ("usage_error_s", "`apfnav run paper-1 --bogus` (argument error)"),
+    for key, what, goal in (
+        ("help", "`apfnav --help`", 0.15),
+        ("version", "`apfnav --version`", 0.15),
+        ("list", "`apfnav list`", 0.15),
+        ("usage_error", "`apfnav run paper-1 --bogus` (argument error)", 0.15),
+        ("import", "`import apfnav`", 0.3),
+        ("run_paper1", "`apfnav run paper-1`, warm cache", 0.4),
     ):
+        wall, cpu = st[f"{key}_s"], st[f"{key}_cpu_s"]
         rows.append(
-            (f"6. {what}, fresh process", "≤ 0.15 s", f"{st[key]:.3f} s", _met(st[key] <= 0.15))
+            (
+                f"6. {what}, fresh process: wall (CPU)",
+                f"≤ {goal} s",
+                f"{wall:.3f} s ({cpu:.3f} s)",
+                "yes" if wall <= goal else ("in CPU time" if cpu <= goal else "**no**"),
+            )
         )
-    rows.append(
-        ("6. `import apfnav`", "≤ 0.3 s", f"{st['import_s']:.3f} s", _met(st["import_s"] <= 0.3))
-    )
-    rows.append(
-        (
-            "6. `apfnav run paper-1`, warm cache",
-            "≤ 0.4 s",
-            f"{st['run_paper1_s']:.3f} s",
-            _met(st["run_paper1_s"] <= 0.4),
-        )
-    )
     c = t["compile"]
     if "cold_cpu_s" in c:
         rows.append(
@@ -170,6 +167,10 @@ def targets(data: dict[str, Any]) -> list[str]:
         " tested to give apfnav's trajectories to 1e-12), or apfnav itself. The machine's"
         f" sqrt+division peak (probe, every thread): {peak64:.3f} G/s float64,"
         f" {t['probe']['float32_Gps']:.3f} G/s float32. Sizes are (B, R, M), 100 iterations.",
+        "",
+        "On a shared machine a fresh process also waits for a core: the start-up rows give"
+        ' the CPU time the command used beside its wall time, and "in CPU time" where only'
+        " that meets the target.",
         "",
         "| what | target | measured | met |",
         "|---|---|---|---|",

@@ -124,28 +124,40 @@ def overhead(repeats: int) -> Row:
     }
 
 
-def _wall(args: list[str], repeats: int, env: dict[str, str] | None = None) -> float:
-    best = float("inf")
+def _wall(args: list[str], repeats: int) -> tuple[float, float]:
+    """Best wall time and best CPU time (user + system) of a fresh process running ``args``.
+
+    The CPU time is what the command costs; on a shared machine its wall time also counts
+    the waits for a core.
+    """
+    wall = cpu = float("inf")
     for _ in range(repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
-        subprocess.run([sys.executable, *args], capture_output=True, env=env, check=False)
-        best = min(best, time.perf_counter() - t)
-    return best
+        subprocess.run([sys.executable, *args], capture_output=True, check=False)
+        wall = min(wall, time.perf_counter() - t)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        used = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        cpu = min(cpu, used)
+    return wall, cpu
 
 
 def startup(repeats: int) -> Row:
-    """Item 6: fresh processes, warm cache (best of ``repeats``)."""
+    """Item 6: fresh processes, warm cache (best of ``repeats``), wall and CPU seconds."""
     cli = ["-m", "apfnav"]
     _wall([*cli, "run", "paper-1"], 1)
-    return {
-        "bare_python_s": _wall(["-c", "pass"], repeats),
-        "help_s": _wall([*cli, "--help"], repeats),
-        "version_s": _wall([*cli, "--version"], repeats),
-        "list_s": _wall([*cli, "list"], repeats),
-        "usage_error_s": _wall([*cli, "run", "paper-1", "--bogus"], repeats),
-        "import_s": _wall(["-c", "import apfnav"], repeats),
-        "run_paper1_s": _wall([*cli, "run", "paper-1"], repeats),
-    }
+    row: Row = {}
+    for key, args in (
+        ("bare_python", ["-c", "pass"]),
+        ("help", [*cli, "--help"]),
+        ("version", [*cli, "--version"]),
+        ("list", [*cli, "list"]),
+        ("usage_error", [*cli, "run", "paper-1", "--bogus"]),
+        ("import", ["-c", "import apfnav"]),
+        ("run_paper1", [*cli, "run", "paper-1"]),
+    ):
+        row[f"{key}_s"], row[f"{key}_cpu_s"] = _wall(args, repeats)
+    return row
 
 
 def _warmup(env: dict[str, str]) -> tuple[float, float, str]:
