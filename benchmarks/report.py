@@ -41,7 +41,7 @@ def targets(data: dict[str, Any]) -> list[str]:
                 f"≥ {goal}" if goal else "—",
                 f"{r['apfnav_Gps']:.3f} / {r['reference_Gps']:.3f} G/s = {r['ratio_reference']:.2f}"
                 f" (apfnav at {r['apfnav_Gps'] / peak64:.2f} of the sqrt+div peak)",
-                _met(r["ratio_reference"] >= goal) if goal else "—",
+                (_met(r["ratio_reference"] >= goal) + " (against this reference)") if goal else "—",
             )
         )
     for r in t["throughput"]:
