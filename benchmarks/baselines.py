@@ -37,15 +37,17 @@ def padded(batch: ScenarioBatch) -> dict[str, Any]:
         raise ValueError("the baselines need scenarios of one size")
     if np.any(batch.iterations != batch.iterations[0]):
         raise ValueError("the baselines need one number of iterations")
+    robots = batch.robots
+    discs = batch.obstacles.discs
     return {
-        "start": batch.start.reshape(n_b, n_r, 2),
-        "target": batch.target.reshape(n_b, n_r)[0],
-        "k_a": batch.k_a.reshape(n_b, n_r),
-        "min_distance": batch.min_distance.reshape(n_b, n_r),
-        "max_step": batch.max_step.reshape(n_b, n_r),
-        "obstacles": batch.obstacles.reshape(n_b, n_m, 2),
-        "radius": batch.radius.reshape(n_b, n_m),
-        "params": batch.params,
+        "start": robots["start"].reshape(n_b, n_r, 2),
+        "target": robots["target"].reshape(n_b, n_r)[0],
+        "k_a": robots["k_a"].reshape(n_b, n_r),
+        "min_distance": robots["min_distance"].reshape(n_b, n_r),
+        "max_step": robots["max_step"].reshape(n_b, n_r),
+        "obstacles": discs["centre"].reshape(n_b, n_m, 2),
+        "radius": discs["radius"].reshape(n_b, n_m),
+        "scalars": batch.scalars,
         "iterations": int(batch.iterations[0]),
     }
 
@@ -58,19 +60,19 @@ def numpy_run(
     max_step: Array,
     obstacles: Array,
     radius: Array,
-    params: Array,
+    scalars: NDArray[Any],
     iterations: int,
 ) -> Array:
     """Plain NumPy broadcasting of the Euler loop; returns ``(N + 1, B, R, 2)`` positions."""
     n_b, n_r, _ = start.shape
-    col = {name: params[:, i] for i, name in enumerate(("gx", "gy", "tol", "k_r", "d_s", "eps"))}
-    infl = params[:, 6][:, None, None]
-    side = params[:, 7][:, None, None]
-    dt = params[:, 8][:, None]
-    goal = np.stack([col["gx"], col["gy"]], axis=1)[:, None, :]
-    k_r = col["k_r"][:, None, None]
-    d_s = col["d_s"][:, None, None]
-    eps = col["eps"][:, None, None]
+    infl = scalars["influence_radius"][:, None, None]
+    side = scalars["side"].astype(np.float64)[:, None, None]
+    dt = scalars["dt"][:, None]
+    goal = scalars["goal"][:, None, :]
+    tolerance = scalars["tolerance"]
+    k_r = scalars["k_r"][:, None, None]
+    d_s = scalars["safety_distance"][:, None, None]
+    eps = scalars["epsilon"][:, None, None]
     leader = target < 0
     follows = np.where(leader, 0, target)
     others = leader[:, None] & ~np.eye(n_r, dtype=bool)  # leader i is repelled by robot r
@@ -82,7 +84,7 @@ def numpy_run(
     q = start.copy()
     for k in range(iterations):
         to_goal = goal - q
-        held |= leader & (np.sqrt((to_goal**2).sum(-1)) <= col["tol"][:, None])
+        held |= leader & (np.sqrt((to_goal**2).sum(-1)) <= tolerance[:, None])
         # attraction: to the goal (leader) or to the robot followed, off below l_s
         d = np.where(leader[None, :, None], to_goal, q[:, follows] - q)
         dist = np.sqrt((d**2).sum(-1))
@@ -142,7 +144,7 @@ def python_run(
     max_step: Array,
     obstacles: Array,
     radius: Array,
-    params: Array,
+    scalars: NDArray[Any],
     iterations: int,
 ) -> Array:
     """A plain-Python Euler loop over apfnav's scalar laws; ``(N + 1, B, R, 2)`` positions."""
@@ -150,8 +152,13 @@ def python_run(
     out = np.empty((iterations + 1, n_b, n_r, 2))
     out[0] = start
     for b in range(n_b):
-        gx, gy, tol, k_r, d_s, eps, infl, side_f, dt = (float(v) for v in params[b, :9])
-        side = int(side_f)
+        sc = scalars[b]
+        gx, gy = (float(v) for v in sc["goal"])
+        tol, k_r, d_s, eps, infl, dt = (
+            float(sc[name])
+            for name in ("tolerance", "k_r", "safety_distance", "epsilon", "influence_radius", "dt")
+        )
+        side = int(sc["side"])
         q = [(float(x), float(y)) for x, y in start[b]]
         obs = [
             (float(x), float(y), float(r))

@@ -166,7 +166,12 @@ def test_the_cache_stamp_covers_every_compiled_module_in_every_subpackage(tmp_pa
     compiled = sorted(
         p.relative_to(copy).as_posix() for p in copy.rglob("*.py") if b"numba" in p.read_bytes()
     )
-    assert {"physics/laws.py", "physics/kernel.py", "physics/metrics.py"} <= set(compiled)
+    assert {
+        "physics/laws.py",
+        "physics/kernel.py",
+        "physics/metrics.py",
+        "physics/structs.py",  # the tables' dtypes are compiled into every signature
+    } <= set(compiled)
     for name in compiled:  # an edit of any compiled module, wherever it lives, changes it
         path = copy / name
         original = path.read_bytes()

@@ -64,25 +64,11 @@ def test_random_scenarios_in_float32_stay_within_the_bound() -> None:
 def test_float32_batch_equals_the_float32_loop(index: int) -> None:
     scenario = PAPER[index]
     a = to_arrays(scenario)
-    n_robots = a.start.shape[0]
+    n_robots = a.robots.shape[0]
+    # the precision of a run is that of its outputs; the tables stay float64
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float32)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float32)
-
-    def f32(x: np.ndarray) -> np.ndarray:
-        return x.astype(np.float32)
-
-    kernel.run(
-        f32(a.start),
-        a.target,
-        f32(a.k_a),
-        f32(a.min_distance),
-        f32(a.max_step),
-        f32(a.obstacles),
-        f32(a.radius),
-        f32(a.params),
-        trajectory,
-        force,
-    )
+    kernel.run(a.robots, a.obstacles, a.scalars[0], trajectory, force)
     out = simulate_batch([PAPER[0], scenario], dtype="float32")
     np.testing.assert_array_equal(out.trajectory(1), trajectory, strict=True)
     np.testing.assert_array_equal(out.force(1), force, strict=True)

@@ -10,27 +10,36 @@ import pytest
 from apfnav.physics import kernel
 from apfnav.physics.grid import LANES, obstacle_layout
 from apfnav.physics.laws import attraction, obstacle_force
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles, table
+
+World = tuple[np.ndarray, Obstacles, np.ndarray, int]
 
 
-def _run(args: list[np.ndarray], spatial_index: int) -> tuple[np.ndarray, np.ndarray]:
-    start, target, k_a, md, ms, obs, rad, params, n = args
-    p = params.copy()
-    p[kernel.PARAM_NAMES.index("spatial_index")] = spatial_index
-    trajectory = np.empty((n + 1, start.shape[0], 2))
-    force = np.empty((n, start.shape[0], 2))
-    kernel.run(start, target, k_a, md, ms, obs, rad, p, trajectory, force)
+def _run(world: World, spatial_index: int) -> tuple[np.ndarray, np.ndarray]:
+    robots, obstacles, scalars, n = world
+    sc = scalars.copy()
+    sc["spatial_index"] = spatial_index
+    trajectory = np.empty((n + 1, robots.shape[0], 2))
+    force = np.empty((n, robots.shape[0], 2))
+    kernel.run(robots, obstacles, sc[0], trajectory, force)
     return trajectory, force
 
 
-def _scenario(
-    rng: np.random.Generator, n_obstacles: int, influence: float, spread: float
-) -> list[np.ndarray]:
+def _discs(centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    return table(DISC, centre.shape[0], centre=centre, radius=radius)
+
+
+def _scalars(**fields: object) -> np.ndarray:
+    return table(SCALARS, 1, **fields)
+
+
+def _scenario(rng: np.random.Generator, n_obstacles: int, influence: float, spread: float) -> World:
     n_robots = int(rng.integers(1, 4))
     start = rng.uniform(-spread, spread, (n_robots, 2))
     target = np.arange(-1, n_robots - 1, dtype=np.int64)  # a chain behind the leader
     obstacles = rng.uniform(-spread, spread, (n_obstacles, 2))
     radius = np.where(rng.random(n_obstacles) < 0.5, 0.0, rng.uniform(0.0, 1.5, n_obstacles))
-    params = kernel.pack_params(
+    scalars = _scalars(
         goal=tuple(rng.uniform(-spread, spread, 2)),
         tolerance=1.0,
         k_r=float(rng.uniform(0.5, 20.0)),
@@ -40,17 +49,10 @@ def _scenario(
         side=int(rng.choice([-1, 0, 1])),
         dt=0.5,
     )
-    return [
-        start,
-        target,
-        np.ones(n_robots),
-        np.full(n_robots, 1.0),
-        np.full(n_robots, 2.0),
-        obstacles,
-        radius,
-        params,
-        int(rng.integers(20, 60)),
-    ]
+    robots = table(
+        ROBOT, n_robots, start=start, target=target, k_a=1.0, min_distance=1.0, max_step=2.0
+    )
+    return robots, Obstacles(_discs(obstacles, radius)), scalars, int(rng.integers(20, 60))
 
 
 @pytest.mark.parametrize("seed", range(24))
@@ -81,9 +83,10 @@ def test_obstacles_exactly_at_the_influence_radius_are_found() -> None:
         near = q + ring * (influence + radius_ring[:, None])
         obstacles = np.concatenate([far, near])
         radius = np.concatenate([np.zeros(400), radius_ring])
-        layout = obstacle_layout(obstacles, radius, influence)
+        discs = _discs(obstacles, radius)
+        layout = obstacle_layout(discs, influence, 0.0)
         assert layout[2][4] * layout[2][5] > 1  # a real grid, not one cell
-        params = kernel.pack_params(
+        scalars = _scalars(
             goal=(1000.0, 0.0),
             tolerance=1.0,
             k_r=1.0,
@@ -94,10 +97,10 @@ def test_obstacles_exactly_at_the_influence_radius_are_found() -> None:
             dt=1.0,
             spatial_index=1,
         )
-        args = [np.array([-1]), np.ones(1), np.zeros(1), obstacles, radius, params]
-        with_grid = kernel.robot_force(0, q, *args)
-        params[9] = 0
-        without = kernel.robot_force(0, q, *args)
+        robots = table(ROBOT, 1, start=q, target=-1)
+        with_grid = kernel.robot_force(0, q, robots, Obstacles(discs), scalars[0])
+        scalars["spatial_index"] = 0
+        without = kernel.robot_force(0, q, robots, Obstacles(discs), scalars[0])
         assert with_grid == without
         # and the ring does act: the force differs from the attraction alone
         assert not np.allclose(with_grid, attraction(q[0], [1000.0, 0.0]))
@@ -111,7 +114,7 @@ def test_force_sum_matches_exact_sum_in_scenario_order() -> None:
         obstacles = rng.uniform(-50.0, 50.0, (2000, 2))
         radius = rng.uniform(0.0, 1.0, 2000)
         q = rng.uniform(-40.0, 40.0, 2)
-        params = kernel.pack_params(
+        scalars = _scalars(
             goal=(60.0, 60.0),
             tolerance=1.0,
             k_r=3.0,
@@ -122,7 +125,11 @@ def test_force_sum_matches_exact_sum_in_scenario_order() -> None:
             dt=1.0,
         )
         fx, fy = kernel.robot_force(
-            0, q[None, :], np.array([-1]), np.ones(1), np.zeros(1), obstacles, radius, params
+            0,
+            q[None, :],
+            table(ROBOT, 1, start=q, target=-1),
+            Obstacles(_discs(obstacles, radius)),
+            scalars[0],
         )
         terms = obstacle_force(
             q, obstacles, k_r=3.0, side="left", radius=radius, influence_radius=influence
@@ -137,7 +144,7 @@ def test_layout_holds_every_obstacle_once_in_stable_cell_order() -> None:
     rng = np.random.default_rng(5)
     obstacles = rng.uniform(0.0, 30.0, (500, 2))
     radius = rng.uniform(0.0, 0.5, 500)
-    work, cells, grid = obstacle_layout(obstacles, radius, 1.0)
+    work, cells, grid = obstacle_layout(_discs(obstacles, radius), 1.0, 0.0)
     nx, ny = int(grid[4]), int(grid[5])
     assert nx * ny > 1 and cells.shape == (nx * ny + 1,)
     assert cells[0] == 0 and cells[-1] == 500 and np.all(np.diff(cells) >= 0)
@@ -159,14 +166,14 @@ def test_layout_holds_every_obstacle_once_in_stable_cell_order() -> None:
 
 def test_no_grid_without_a_finite_radius_or_for_degenerate_layouts() -> None:
     obstacles = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 1.0]])
-    work, cells, grid = obstacle_layout(obstacles, np.zeros(3), math.inf)
+    work, cells, grid = obstacle_layout(_discs(obstacles, np.zeros(3)), math.inf, 0.0)
     assert cells.tolist() == [0, 3] and grid[4] == grid[5] == 1.0
     np.testing.assert_array_equal(work[:2, :3], obstacles.T)  # the scenario's order
     same_point = np.full((5, 2), 2.0)
-    _, cells, grid = obstacle_layout(same_point, np.zeros(5), 1.0)
+    _, cells, grid = obstacle_layout(_discs(same_point, np.zeros(5)), 1.0, 0.0)
     assert cells.tolist() == [0, 5]
     line = np.stack([np.arange(100.0), np.zeros(100)], axis=1)  # zero height: cells in x only
-    _, cells, grid = obstacle_layout(line, np.zeros(100), 1.0)
+    _, cells, grid = obstacle_layout(_discs(line, np.zeros(100)), 1.0, 0.0)
     assert grid[5] == 1.0 and 1 < grid[4] <= 100
 
 
@@ -174,18 +181,19 @@ def test_no_grid_without_a_finite_radius_or_for_degenerate_layouts() -> None:
 def test_step_and_robot_force_are_the_loop_of_run(seed: int) -> None:
     # The public one-step functions build the same layout and run the same compiled step.
     rng = np.random.default_rng(seed)
-    start, target, k_a, md, ms, obs, rad, params, n = _scenario(rng, 200, 4.0, 20.0)
-    trajectory, force = _run([start, target, k_a, md, ms, obs, rad, params, n], -1)
-    positions = start.copy()
-    held = np.zeros(start.shape[0], dtype=bool)
+    world = _scenario(rng, 200, 4.0, 20.0)
+    robots, obstacles, scalars, n = world
+    trajectory, force = _run(world, -1)
+    positions = robots["start"].copy()
+    held = np.zeros(robots.shape[0], dtype=bool)
     for k in range(n):
         new = np.empty_like(positions)
         f = np.empty_like(positions)
         if not held.any():
-            for i in range(start.shape[0]):
-                fx, fy = kernel.robot_force(i, positions, target, k_a, md, obs, rad, params)
+            for i in range(robots.shape[0]):
+                fx, fy = kernel.robot_force(i, positions, robots, obstacles, scalars[0])
                 assert (fx, fy) == (force[k, i, 0], force[k, i, 1]) or held.any()
-        kernel.step(positions, held, target, k_a, md, ms, obs, rad, params, new, f)
+        kernel.step(positions, held, robots, obstacles, scalars[0], new, f)
         np.testing.assert_array_equal(new, trajectory[k + 1])
         np.testing.assert_array_equal(f, force[k])
         positions = new

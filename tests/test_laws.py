@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from apfnav.physics import kernel, laws
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles, table
 
 SQRT_HALF = math.sqrt(0.5)  # 1/√2
 SQRT10 = math.sqrt(10.0)
@@ -391,7 +392,9 @@ RADIUS = np.zeros(1)
 
 
 def _force(i: int, side: int, min_distance: float = 2.0) -> tuple[float, float]:
-    params = kernel.pack_params(
+    scalars = table(
+        SCALARS,
+        1,
         goal=(0.0, 10.0),
         tolerance=2.0,
         k_r=100.0,
@@ -401,8 +404,9 @@ def _force(i: int, side: int, min_distance: float = 2.0) -> tuple[float, float]:
         side=side,
         dt=1.0,
     )
-    min_d = np.full(3, min_distance)
-    return kernel.robot_force(i, POSITIONS, TARGET, K_A, min_d, OBSTACLES, RADIUS, params)
+    robots = table(ROBOT, 3, start=POSITIONS, target=TARGET, k_a=K_A, min_distance=min_distance)
+    obstacles = Obstacles(table(DISC, 1, centre=OBSTACLES, radius=RADIUS))
+    return kernel.robot_force(i, POSITIONS, robots, obstacles, scalars[0])
 
 
 def test_leader_total_force_eq_8_and_12() -> None:

@@ -15,8 +15,9 @@ import pytest
 from apfnav import builtin, simulate
 from apfnav.analysis.result import Result
 from apfnav.engine.simulate import to_arrays
-from apfnav.physics import kernel, metrics
+from apfnav.physics import metrics
 from apfnav.physics.metrics import METRIC_NAMES, column
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles, table
 from apfnav.world.scenario import ScenarioError, parse_scenario
 
 
@@ -42,7 +43,9 @@ def measure(
     rad = np.zeros(len(obs)) if radius is None else np.asarray(radius, dtype=np.float64)
     md = np.zeros(n_robots) if min_distance is None else np.asarray(min_distance, float)
     tgt = np.asarray(target, dtype=np.int64)
-    params = kernel.pack_params(
+    scalars = table(
+        SCALARS,
+        1,
         goal=goal,
         tolerance=tolerance,
         k_r=1.0,
@@ -51,11 +54,15 @@ def measure(
         influence_radius=math.inf,
         side=0,
         dt=1.0,
-    )
+        stall_window=window,
+        stall_threshold=threshold,
+    )[0]
+    robots = table(ROBOT, n_robots, start=t[0], target=tgt, min_distance=md)
+    world = Obstacles(table(DISC, len(obs), centre=obs, radius=rad))
     out = np.empty((n_robots, len(METRIC_NAMES)))
-    metrics.compute(t, tgt, md, obs, rad, params, window, threshold, out)
+    metrics.compute(t, robots, world, scalars, out)
     rows = [dict(zip(METRIC_NAMES, map(float, row), strict=True)) for row in out]
-    return rows, metrics.violations(t, tgt, obs, rad, params)
+    return rows, metrics.violations(t, robots, world, scalars)
 
 
 def line(xs: Sequence[float], y: float = 0.0) -> list[tuple[float, float]]:
@@ -225,9 +232,7 @@ def test_an_oscillation_through_the_target_is_a_stall_not_a_success() -> None:
     traj[:, 1, 0] = [3.0 if k % 2 == 0 else 1.0 for k in range(n)]
     table = np.empty((2, len(METRIC_NAMES)))
     a = to_arrays(scenario)
-    metrics.compute(
-        traj, a.target, a.min_distance, a.obstacles, a.radius, a.params, 10, 0.01, table
-    )
+    metrics.compute(traj, a.robots, a.obstacles, a.scalars[0], table)
     result = Result(
         scenario=scenario, trajectory=traj, force=np.zeros((n - 1, 2, 2)), metrics=table
     )

@@ -39,6 +39,7 @@ from apfnav.analysis.result import Result
 from apfnav.engine.simulate import to_arrays
 from apfnav.physics import kernel, laws
 from apfnav.physics.metrics import METRIC_NAMES, column, violations
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles, table
 from apfnav.world.scenario import LIMIT, Scenario, ScenarioError, parse_scenario
 
 SETTINGS = settings(
@@ -381,7 +382,9 @@ def test_classic_forces_are_minus_the_gradient_of_their_potentials(
             u = u + laws.repulsion_potential(p, o, radius=r, **rep)
         return np.asarray(u)
 
-    params = kernel.pack_params(
+    scalars = table(
+        SCALARS,
+        1,
         goal=goal,
         tolerance=1.0,
         k_r=k_r,
@@ -391,15 +394,20 @@ def test_classic_forces_are_minus_the_gradient_of_their_potentials(
         side=0,
         dt=1.0,
     )
+    positions = np.array([q, follower])
     force = kernel.robot_force(
         0,
-        np.array([q, follower]),
-        np.array([-1, 0], dtype=np.int64),
-        np.array([k_a, 1.0]),
-        np.zeros(2),
-        np.array([o for o, _ in obstacles], dtype=np.float64).reshape(-1, 2),
-        np.array([r for _, r in obstacles], dtype=np.float64),
-        params,
+        positions,
+        table(ROBOT, 2, start=positions, target=[-1, 0], k_a=[k_a, 1.0]),
+        Obstacles(
+            table(
+                DISC,
+                len(obstacles),
+                centre=np.array([o for o, _ in obstacles], dtype=np.float64).reshape(-1, 2),
+                radius=[r for _, r in obstacles],
+            )
+        ),
+        scalars[0],
     )
     assert close(np.array(force), -gradient(total, qa))
 
@@ -428,12 +436,14 @@ def test_min_clearance_is_never_above_a_sampled_clearance(doc: dict[str, Any]) -
     a = to_arrays(result.scenario)
     t = result.trajectory
     for i, robot in enumerate(result.robots):
-        for (ox, oy), r in zip(a.obstacles.tolist(), a.radius.tolist(), strict=True):
+        discs = a.obstacles.discs
+        for (ox, oy), r in zip(discs["centre"].tolist(), discs["radius"].tolist(), strict=True):
             dx = t[:, i, 0] - ox
             dy = t[:, i, 1] - oy
             assert robot.min_clearance <= (np.sqrt(dx * dx + dy * dy) - r - d_s).min()
         for j in range(t.shape[1]):
-            if j != i and (a.target[i] < 0 or a.target[j] == i or a.target[i] == j):
+            target = a.robots["target"]
+            if j != i and (target[i] < 0 or target[j] == i or target[i] == j):
                 dx = t[:, i, 0] - t[:, j, 0]
                 dy = t[:, i, 1] - t[:, j, 1]
                 assert robot.min_robot_distance <= np.sqrt(dx * dx + dy * dy).min()
@@ -478,7 +488,9 @@ def test_a_step_across_an_obstacle_is_always_caught(
     traj = path[:, None, :]
     obstacles = np.array([[centre[0] + 500.0 * big, centre[1]], centre])
     rad = np.array([radius, radius])
-    params = kernel.pack_params(
+    scalars = table(
+        SCALARS,
+        1,
         goal=(1e6, 1e6),
         tolerance=1.0,
         k_r=1.0,
@@ -487,15 +499,16 @@ def test_a_step_across_an_obstacle_is_always_caught(
         influence_radius=math.inf,
         side=0,
         dt=1.0,
-    )
+    )[0]
     sampled = np.hypot(path[:, 0] - centre[0], path[:, 1] - centre[1]) - big
     assert sampled[k] > 0 and sampled[k + 1] > 0  # both ends of the step are clear
-    target = np.array([-1], dtype=np.int64)
+    robots = table(ROBOT, 1, start=path[:1], target=-1)
+    world = Obstacles(table(DISC, 2, centre=obstacles, radius=rad))
     out = np.empty((1, len(METRIC_NAMES)))
     from apfnav.physics import metrics
 
-    metrics.compute(traj, target, np.zeros(1), obstacles, rad, params, 10, 0.01, out)
-    events = violations(traj, target, obstacles, rad, params).tolist()
+    metrics.compute(traj, robots, world, scalars, out)
+    events = violations(traj, robots, world, scalars).tolist()
     assert [0, k, 1] in events
     assert out[0, column("first_violation")] <= k
     assert out[0, column("min_clearance")] <= (offset - 1.0) * big + 1e-9 * scale_of(path)

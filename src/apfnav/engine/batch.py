@@ -16,7 +16,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numba
 import numba.extending
@@ -27,7 +27,7 @@ from apfnav.analysis.result import Result, Status
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import to_arrays, violation_events
 from apfnav.io.atomic import atomic_path
-from apfnav.physics import kernel, metrics
+from apfnav.physics import kernel, metrics, structs
 from apfnav.world.scenario import Scenario
 
 __all__ = ["BatchResult", "ScenarioBatch", "parse_record", "simulate_batch"]
@@ -98,36 +98,44 @@ def _as_float64_overload(trajectory: Any, scratch: Any) -> Any:
     return upcast
 
 
+class _Outputs(NamedTuple):
+    """What the batch entry writes, and how (one place for every output of a batch)."""
+
+    mode: int  # _FULL, _EVERY or _METRICS
+    stride: int  # keep positions and forces 0, stride, 2 stride, ...
+    with_metrics: bool
+    trajectories: NDArray[Any]  # flat, in the run's precision (which it sets)
+    trajectory_offsets: NDArray[np.int64]  # scenario b's kept positions start here
+    forces: NDArray[Any]
+    force_offsets: NDArray[np.int64]
+    metrics: NDArray[np.float64]  # (sum R_b, len(METRIC_NAMES))
+    iterations_run: NDArray[np.int64]  # (B,)
+
+
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _run_batch(
     b0: int,
     b1: int,
-    start: NDArray[np.floating],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
-    max_step: NDArray[np.floating],
-    robot_off: NDArray[np.int64],
-    obstacles: NDArray[np.floating],
-    radius: NDArray[np.floating],
-    obstacle_off: NDArray[np.int64],
-    params: NDArray[np.floating],
-    iterations: NDArray[np.int64],
-    min_distance64: NDArray[np.float64],
-    obstacles64: NDArray[np.float64],
-    radius64: NDArray[np.float64],
-    params64: NDArray[np.float64],
-    mode: int,
-    stride: int,
-    traj_out: NDArray[np.floating],
-    traj_off: NDArray[np.int64],
-    force_out: NDArray[np.floating],
-    force_off: NDArray[np.int64],
-    detection: NDArray[np.float64],
-    with_metrics: bool,
-    table: NDArray[np.float64],
-    n_run: NDArray[np.int64],
+    robots: NDArray[Any],
+    robot_offsets: NDArray[np.int64],
+    obstacles: structs.Obstacles,
+    obstacle_offsets: structs.Obstacles,
+    scalars: NDArray[Any],
+    out: _Outputs,
 ) -> None:
+    # Scenarios b0 .. b1 - 1 of a packed batch (see ScenarioBatch), each by kernel.run and
+    # metrics.compute on its own rows of the tables.
+    # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
+    # output is taken out of `out` before it
+    mode = out.mode
+    stride = out.stride
+    with_metrics = out.with_metrics
+    traj_out = out.trajectories
+    traj_off = out.trajectory_offsets
+    force_out = out.forces
+    force_off = out.force_offsets
+    table = out.metrics
+    n_run = out.iterations_run
     n_sub = (b1 - b0 + _SUB_CHUNK - 1) // _SUB_CHUNK
     for c in numba.prange(n_sub):
         lo = b0 + c * _SUB_CHUNK
@@ -135,53 +143,39 @@ def _run_batch(
         # one scratch trajectory and force buffer per thread's share, sized for its largest
         need = 0
         for b in range(lo, hi):
-            need = max(need, (iterations[b] + 1) * (robot_off[b + 1] - robot_off[b]) * 2)
-        scratch_t = np.empty(need if mode != _FULL else 0, dtype=start.dtype)
-        scratch_f = np.empty(need if mode != _FULL else 0, dtype=start.dtype)
-        scratch_64 = np.empty(need if start.itemsize == 4 else 0, dtype=np.float64)
+            n_r = robot_offsets[b + 1] - robot_offsets[b]
+            need = max(need, (scalars[b].iterations + 1) * n_r * 2)
+        scratch_t = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
+        scratch_f = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
+        scratch_64 = np.empty(need if traj_out.itemsize == 4 else 0, dtype=np.float64)
         for b in range(lo, hi):
-            r0 = robot_off[b]
-            r1 = robot_off[b + 1]
-            o0 = obstacle_off[b]
-            o1 = obstacle_off[b + 1]
-            n = iterations[b]
+            r0 = robot_offsets[b]
+            r1 = robot_offsets[b + 1]
+            sc = scalars[b]
+            team = robots[r0:r1]
+            world = structs.obstacles_of(obstacles, obstacle_offsets, b)
+            n = sc.iterations
             n_r = r1 - r0
             size_t = (n + 1) * n_r * 2
             size_f = n * n_r * 2
+            t0 = traj_off[b]
+            f0 = force_off[b]
             if mode == _FULL:
-                trajectory = traj_out[traj_off[b] : traj_off[b] + size_t].reshape((n + 1, n_r, 2))
-                force = force_out[force_off[b] : force_off[b] + size_f].reshape((n, n_r, 2))
+                trajectory = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
+                force = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
             else:
                 trajectory = scratch_t[:size_t].reshape((n + 1, n_r, 2))
                 force = scratch_f[:size_f].reshape((n, n_r, 2))
-            window = int(detection[b, 0])
-            period = int(detection[b, 2])
-            done = kernel.run(
-                start[r0:r1],
-                target[r0:r1],
-                k_a[r0:r1],
-                min_distance[r0:r1],
-                max_step[r0:r1],
-                obstacles[o0:o1],
-                radius[o0:o1],
-                params[b],
-                trajectory,
-                force,
-                window if detection[b, 4] != 0.0 else 0,
-                detection[b, 1],
-                period,
-                detection[b, 3],
-            )
-            n_run[b] = done
-            n = done
+            n = kernel.run(team, world, sc, trajectory, force)
+            n_run[b] = n
             if mode == _EVERY:
-                t_at = traj_off[b]
+                t_at = t0
                 for k in range(0, n + 1, stride):
                     for r in range(n_r):
                         traj_out[t_at] = trajectory[k, r, 0]
                         traj_out[t_at + 1] = trajectory[k, r, 1]
                         t_at += 2
-                f_at = force_off[b]
+                f_at = f0
                 for k in range(0, n, stride):
                     for r in range(n_r):
                         force_out[f_at] = force[k, r, 0]
@@ -191,16 +185,10 @@ def _run_batch(
                 continue
             metrics.compute(
                 _as_float64(trajectory[: n + 1], scratch_64),
-                target[r0:r1],
-                min_distance64[r0:r1],
-                obstacles64[o0:o1],
-                radius64[o0:o1],
-                params64[b],
-                window,
-                detection[b, 1],
+                team,
+                world,
+                sc,
                 table[r0:r1],
-                period,
-                detection[b, 3],
             )
 
 
@@ -533,39 +521,20 @@ stop_at_stall : optional
     f_off = np.concatenate([[0], np.cumsum(f_len)]).astype(np.int64)
     traj_out = np.empty(int(t_off[-1]), dtype=real)
     force_out = np.empty(int(f_off[-1]), dtype=real)
-    table = np.full((batch.start.shape[0], len(metrics.METRIC_NAMES)), np.nan)
+    table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
     n_run = batch.iterations.copy()
-
-    def cast(a: NDArray[Any]) -> NDArray[Any]:
-        return np.ascontiguousarray(a, dtype=real)
-
-    args = (
-        cast(batch.start),
-        batch.target,
-        cast(batch.k_a),
-        cast(batch.min_distance),
-        cast(batch.max_step),
-        batch.robot_offsets,
-        cast(batch.obstacles),
-        cast(batch.radius),
-        batch.obstacle_offsets,
-        cast(batch.params),
-        batch.iterations,
-        batch.min_distance,
-        batch.obstacles,
-        batch.radius,
-        batch.params,
-        mode,
-        max(stride, 1),
-        traj_out,
-        t_off,
-        force_out,
-        f_off,
-        batch.detection,
-        bool(with_metrics),
-        table,
-        n_run,
+    out = _Outputs(
+        mode=mode,
+        stride=max(stride, 1),
+        with_metrics=bool(with_metrics),
+        trajectories=traj_out,
+        trajectory_offsets=t_off,
+        forces=force_out,
+        force_offsets=f_off,
+        metrics=table,
+        iterations_run=n_run,
     )
+    tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
     previous = numba.get_num_threads()
     if threads is not None:
         numba.set_num_threads(int(threads))
@@ -573,7 +542,7 @@ stop_at_stall : optional
     try:
         for b0 in range(0, len(batch), chunk):
             b1 = min(b0 + chunk, len(batch))
-            _run_batch(b0, b1, *args)
+            _run_batch(b0, b1, *tables, batch.scalars, out)
             if progress is not None:
                 progress(b1 - b0)
     finally:

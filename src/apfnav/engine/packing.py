@@ -1,12 +1,14 @@
-"""Many scenarios as one set of packed arrays, the input of the batch engine.
+"""Many scenarios as one set of packed tables, the input of the batch engine.
 
-Scenarios of different sizes are stored back to back ("packed", like a sparse matrix's rows):
-robot ``r`` of scenario ``b`` is row ``robot_offsets[b] + r`` of the robot arrays, obstacle
-``m`` is row ``obstacle_offsets[b] + m`` of the obstacle arrays. Each scenario's slice holds
-exactly its own robots and obstacles: padding is never needed, so nothing masked can ever
-enter a sum, and a scenario's slices are the very arrays :func:`apfnav.simulate` would pass
-to the compiled loop. :meth:`ScenarioBatch.from_arrays` takes the padded form (``(B, M, 2)``
-with per-scenario counts) that Monte Carlo code produces and packs it.
+Scenarios of different sizes are stored back to back ("packed", like a sparse matrix's rows),
+in the tables of :mod:`apfnav.physics.structs`: robot ``r`` of scenario ``b`` is row
+``robot_offsets[b] + r`` of ``robots``, its disc ``m`` is row ``obstacle_offsets.discs[b] + m``
+of ``obstacles.discs`` (each kind of obstacle has its own table and offsets), its scalars are
+record ``scalars[b]``. Each scenario's slice holds exactly its own robots and obstacles:
+padding is never needed, so nothing masked can ever enter a sum, and a scenario's slices are
+the very tables :func:`apfnav.simulate` would pass to the compiled loop.
+:meth:`ScenarioBatch.from_arrays` takes the padded form (``(B, M, 2)`` with per-scenario
+counts) that Monte Carlo code produces and packs it.
 """
 
 from __future__ import annotations
@@ -19,68 +21,53 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav.engine.simulate import detection_row, resolve, to_arrays
-from apfnav.physics import kernel
+from apfnav.engine.simulate import resolve, to_arrays
+from apfnav.physics import structs
 from apfnav.physics.laws import side_code
-from apfnav.world.scenario import Detection, Scenario
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
+from apfnav.world.scenario import Scenario
 
 __all__ = ["ScenarioBatch"]
 
 
-def _offsets(counts: NDArray[np.int64]) -> NDArray[np.int64]:
-    out = np.zeros(counts.shape[0] + 1, dtype=np.int64)
-    np.cumsum(counts, out=out[1:])
-    return out
-
-
 @dataclass(frozen=True, eq=False)
 class ScenarioBatch:
-    """``B`` scenarios as packed arrays (see the module docstring for the layout).
+    """``B`` scenarios as packed tables (see the module docstring for the layout).
 
     Attributes
     ----------
-    start, target, k_a, min_distance, max_step : ndarray
-        Robot arrays, ``(sum R_b, 2)`` and ``(sum R_b,)``; ``target`` holds indices local
-        to the scenario (``-1`` for the leader).
+    robots : ndarray of ROBOT, shape (sum R_b,)
+        Every scenario's robots (:data:`apfnav.physics.structs.ROBOT`); ``target`` holds
+        indices local to the scenario (``-1`` for the leader).
     robot_offsets : ndarray of int64, shape (B + 1,)
         Scenario ``b``'s robots are rows ``robot_offsets[b]:robot_offsets[b + 1]``.
-    obstacles, radius : ndarray
-        Obstacle arrays, ``(sum M_b, 2)`` and ``(sum M_b,)``.
-    obstacle_offsets : ndarray of int64, shape (B + 1,)
-        Scenario ``b``'s obstacles are rows ``obstacle_offsets[b]:obstacle_offsets[b + 1]``.
-    params : ndarray, shape (B, len(PARAM_NAMES))
-        One parameter vector per scenario, see :data:`apfnav.physics.kernel.PARAM_NAMES`.
-    iterations : ndarray of int64, shape (B,)
-        Iterations per scenario.
-    detection : ndarray, shape (B, len(DETECTION_NAMES))
-        Stall and oscillation detection per scenario, columns :data:`DETECTION_NAMES`
-        (``stop_at_stall`` as 0 or 1); the defaults of :class:`apfnav.world.scenario.Detection`
-        when omitted.
+    obstacles : Obstacles
+        Every scenario's obstacles, one table per kind
+        (:class:`apfnav.physics.structs.Obstacles`).
+    obstacle_offsets : Obstacles
+        The offsets of each kind's table (``B + 1`` int64 each): scenario ``b``'s discs are
+        rows ``obstacle_offsets.discs[b]:obstacle_offsets.discs[b + 1]``.
+    scalars : ndarray of SCALARS, shape (B,)
+        One record per scenario (:data:`apfnav.physics.structs.SCALARS`): goal, repulsion,
+        side, step, spatial index, detection and iterations.
     scenarios : tuple of Scenario, optional
         The scenarios themselves, when the batch was built from them.
     """
 
-    start: NDArray[np.float64]
-    target: NDArray[np.int64]
-    k_a: NDArray[np.float64]
-    min_distance: NDArray[np.float64]
-    max_step: NDArray[np.float64]
+    robots: NDArray[Any]
     robot_offsets: NDArray[np.int64]
-    obstacles: NDArray[np.float64]
-    radius: NDArray[np.float64]
-    obstacle_offsets: NDArray[np.int64]
-    params: NDArray[np.float64]
-    iterations: NDArray[np.int64]
-    detection: NDArray[np.float64] | None = None
+    obstacles: Obstacles
+    obstacle_offsets: Obstacles
+    scalars: NDArray[Any]
     scenarios: tuple[Scenario, ...] | None = None
 
-    def __post_init__(self) -> None:
-        if self.detection is None:
-            row = detection_row(Detection())
-            object.__setattr__(self, "detection", np.tile(row, (len(self), 1)))
-
     def __len__(self) -> int:
-        return int(self.iterations.shape[0])
+        return int(self.scalars.shape[0])
+
+    @property
+    def iterations(self) -> NDArray[np.int64]:
+        """Iterations per scenario, shape ``(B,)``."""
+        return np.asarray(self.scalars["iterations"])
 
     @property
     def n_robots(self) -> NDArray[np.int64]:
@@ -89,8 +76,8 @@ class ScenarioBatch:
 
     @property
     def n_obstacles(self) -> NDArray[np.int64]:
-        """Obstacles per scenario, shape ``(B,)``."""
-        return np.diff(self.obstacle_offsets)
+        """Obstacles per scenario (of every kind), shape ``(B,)``."""
+        return np.asarray(sum(np.diff(offsets) for offsets in self.obstacle_offsets))
 
     @property
     def interactions(self) -> int:
@@ -139,19 +126,14 @@ class ScenarioBatch:
         arrays = [to_arrays(s) for s in scenarios]
         if not arrays:
             raise ValueError("a batch needs at least one scenario")
+        robots, robot_offsets = structs.stack(a.robots for a in arrays)
+        obstacles, obstacle_offsets = structs.stack_obstacles(a.obstacles for a in arrays)
         return cls(
-            start=np.concatenate([a.start for a in arrays]),
-            target=np.concatenate([a.target for a in arrays]),
-            k_a=np.concatenate([a.k_a for a in arrays]),
-            min_distance=np.concatenate([a.min_distance for a in arrays]),
-            max_step=np.concatenate([a.max_step for a in arrays]),
-            robot_offsets=_offsets(np.array([a.start.shape[0] for a in arrays], np.int64)),
-            obstacles=np.concatenate([a.obstacles for a in arrays]).reshape(-1, 2),
-            radius=np.concatenate([a.radius for a in arrays]),
-            obstacle_offsets=_offsets(np.array([a.radius.shape[0] for a in arrays], np.int64)),
-            params=np.stack([a.params for a in arrays]),
-            iterations=np.array([a.iterations for a in arrays], dtype=np.int64),
-            detection=np.stack([detection_row(s.detection) for s in scenarios]),
+            robots=robots,
+            robot_offsets=robot_offsets,
+            obstacles=obstacles,
+            obstacle_offsets=obstacle_offsets,
+            scalars=np.concatenate([a.scalars for a in arrays]),
             scenarios=tuple(scenarios),
         )
 
@@ -210,7 +192,8 @@ class ScenarioBatch:
         iterations : int, optional
             Iterations (the same for every scenario). Default 100.
         spatial_index : int, optional
-            See :func:`apfnav.physics.kernel.pack_params`.
+            ``-1`` automatic (default), ``0`` never, ``1`` always; see
+            :data:`apfnav.physics.structs.SCALARS`.
 
         Returns
         -------
@@ -222,8 +205,8 @@ class ScenarioBatch:
         >>> import numpy as np
         >>> b = ScenarioBatch.from_arrays(start=np.zeros((3, 1, 2)), goal=[10.0, 10.0],
         ...     obstacles=np.full((3, 2, 2), 5.0) + [[[0, 1]]], n_obstacles=[0, 1, 2])
-        >>> b.n_obstacles.tolist(), b.obstacles.shape
-        ([0, 1, 2], (3, 2))
+        >>> b.n_obstacles.tolist(), b.obstacles.discs.shape
+        ([0, 1, 2], (3,))
         """
         q = np.asarray(start, dtype=np.float64)
         if q.ndim != 3 or q.shape[2] != 2:
@@ -259,50 +242,63 @@ class ScenarioBatch:
             sides = per_scenario(float(side_code(side)))
         else:
             sides = per_scenario(side)
-        g = np.broadcast_to(np.asarray(goal, dtype=np.float64), (n_b, 2))
-        columns = {
-            "goal_x": g[:, 0],
-            "goal_y": g[:, 1],
-            "tolerance": per_scenario(tolerance),
-            "k_r": per_scenario(k_r),
-            "safety_distance": per_scenario(safety_distance),
-            "epsilon": per_scenario(epsilon),
-            "influence_radius": per_scenario(influence_radius),
-            "side": sides,
-            "dt": per_scenario(dt),
-            "spatial_index": per_scenario(float(spatial_index)),
-        }
-        params = np.stack([columns[name] for name in kernel.PARAM_NAMES], axis=1)
         rad = np.broadcast_to(np.asarray(radius, dtype=np.float64), (n_b, n_m))[keep]
+        disc_offsets = np.zeros(n_b + 1, dtype=np.int64)
+        np.cumsum(counts, out=disc_offsets[1:])
         batch = cls(
-            start=q.reshape(-1, 2).copy(),
-            target=tgt.reshape(-1).copy(),
-            k_a=per_robot(k_a).copy(),
-            min_distance=per_robot(min_distance).copy(),
-            max_step=per_robot(max_step).copy(),
-            robot_offsets=_offsets(np.full(n_b, n_r, np.int64)),
-            obstacles=obs[keep].reshape(-1, 2),
-            radius=np.ascontiguousarray(rad),
-            obstacle_offsets=_offsets(counts),
-            params=np.ascontiguousarray(params),
-            iterations=np.full(n_b, int(iterations), dtype=np.int64),
+            robots=structs.table(
+                ROBOT,
+                n_b * n_r,
+                start=q.reshape(-1, 2),
+                target=tgt.reshape(-1),
+                k_a=per_robot(k_a),
+                min_distance=per_robot(min_distance),
+                max_step=per_robot(max_step),
+            ),
+            robot_offsets=np.arange(0, (n_b + 1) * n_r, n_r, dtype=np.int64),
+            obstacles=Obstacles(
+                discs=structs.table(DISC, rad.shape[0], centre=obs[keep], radius=rad)
+            ),
+            obstacle_offsets=Obstacles(discs=disc_offsets),
+            scalars=structs.table(
+                SCALARS,
+                n_b,
+                goal=np.broadcast_to(np.asarray(goal, dtype=np.float64), (n_b, 2)),
+                tolerance=per_scenario(tolerance),
+                k_r=per_scenario(k_r),
+                safety_distance=per_scenario(safety_distance),
+                epsilon=per_scenario(epsilon),
+                influence_radius=per_scenario(influence_radius),
+                side=sides,
+                dt=per_scenario(dt),
+                spatial_index=spatial_index,
+                iterations=int(iterations),
+            ),
         )
         batch._check()
         return batch
 
     def _check(self) -> None:
+        sc = self.scalars
+        robots = self.robots
         finite = {
-            "start": self.start,
-            "obstacles": self.obstacles,
-            "goal/tolerance/k_r/safety_distance/epsilon/dt": self.params[:, [0, 1, 2, 3, 4, 5, 8]],
-            "k_a": self.k_a,
-            "min_distance": self.min_distance,
-            "radius": self.radius,
+            "start": robots["start"],
+            "obstacles": self.obstacles.discs["centre"],
+            "goal": sc["goal"],
+            "tolerance": sc["tolerance"],
+            "k_r": sc["k_r"],
+            "safety_distance": sc["safety_distance"],
+            "epsilon": sc["epsilon"],
+            "dt": sc["dt"],
+            "k_a": robots["k_a"],
+            "min_distance": robots["min_distance"],
+            "radius": self.obstacles.discs["radius"],
         }
         for name, arr in finite.items():
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"{name} must be finite")
         if np.any(self.iterations < 1):
             raise ValueError("iterations must be at least 1")
-        if np.any(self.params[:, [2, 3, 5, 8]] <= 0.0) or np.any(self.params[:, 6] <= 0.0):
+        positive = ("tolerance", "k_r", "epsilon", "dt", "influence_radius")
+        if any(np.any(sc[name] <= 0.0) for name in positive):
             raise ValueError("tolerance, k_r, epsilon, dt and influence_radius must be positive")

@@ -9,47 +9,46 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.analysis.result import Result
-from apfnav.physics import kernel, metrics
+from apfnav.physics import kernel, metrics, structs
 from apfnav.physics.laws import side_code
-from apfnav.world.scenario import Detection, Scenario
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
+from apfnav.world.scenario import Scenario
 
 __all__ = [
-    "DETECTION_NAMES",
     "ScenarioArrays",
-    "detection_row",
     "resolve",
     "simulate",
     "to_arrays",
     "violation_events",
 ]
 
-#: Columns of a packed detection row (see :func:`detection_row`).
-DETECTION_NAMES = (
-    "stall_window",
-    "stall_threshold",
-    "oscillation_period",
-    "oscillation_tolerance",
-    "stop_at_stall",
-)
-
 
 @dataclass(frozen=True)
 class ScenarioArrays:
-    """A scenario as the arrays the compiled kernels take (see :mod:`apfnav.physics.kernel`)."""
+    """A scenario as the tables the compiled kernels take (see :mod:`apfnav.physics.structs`).
 
-    start: NDArray[np.float64]
-    target: NDArray[np.int64]
-    k_a: NDArray[np.float64]
-    min_distance: NDArray[np.float64]
-    max_step: NDArray[np.float64]
-    obstacles: NDArray[np.float64]
-    radius: NDArray[np.float64]
-    params: NDArray[np.float64]
-    iterations: int
+    Attributes
+    ----------
+    robots : ndarray of ROBOT, shape (R,)
+        The team.
+    obstacles : Obstacles
+        The obstacles, one table per kind.
+    scalars : ndarray of SCALARS, shape (1,)
+        The scenario's scalars (the kernels take the record ``scalars[0]``).
+    """
+
+    robots: NDArray[Any]
+    obstacles: Obstacles
+    scalars: NDArray[Any]
+
+    @property
+    def iterations(self) -> int:
+        """Iterations of the scenario."""
+        return int(self.scalars["iterations"][0])
 
 
 def to_arrays(scenario: Scenario) -> ScenarioArrays:
-    """Convert a scenario to kernel arrays.
+    """Convert a scenario to the kernels' tables.
 
     Parameters
     ----------
@@ -59,58 +58,56 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
     Returns
     -------
     ScenarioArrays
-        The arrays.
+        The tables.
+
+    Examples
+    --------
+    >>> from apfnav import builtin
+    >>> a = to_arrays(builtin("paper-2"))
+    >>> a.robots["target"].tolist(), a.obstacles.discs.shape, int(a.scalars["side"][0])
+    ([-1, 0], (4,), 1)
     """
     index = {r.name: i for i, r in enumerate(scenario.robots)}
     robots = scenario.robots
-    side = 0 if scenario.method == "classic" else side_code(scenario.side)
     f = scenario.forces
+    det = scenario.detection
     return ScenarioArrays(
-        start=np.array([r.start for r in robots], dtype=np.float64).reshape(-1, 2),
-        target=np.array(
-            [-1 if r.follows is None else index[r.follows] for r in robots], dtype=np.int64
+        robots=structs.table(
+            ROBOT,
+            len(robots),
+            start=np.array([r.start for r in robots], dtype=np.float64).reshape(-1, 2),
+            target=[-1 if r.follows is None else index[r.follows] for r in robots],
+            k_a=[r.k_a for r in robots],
+            min_distance=[r.min_distance for r in robots],
+            max_step=[r.max_step for r in robots],
         ),
-        k_a=np.array([r.k_a for r in robots], dtype=np.float64),
-        min_distance=np.array([r.min_distance for r in robots], dtype=np.float64),
-        max_step=np.array([r.max_step for r in robots], dtype=np.float64),
-        obstacles=np.array([o.position for o in scenario.obstacles], dtype=np.float64).reshape(
-            -1, 2
+        obstacles=Obstacles(
+            discs=structs.table(
+                DISC,
+                len(scenario.obstacles),
+                centre=np.array([o.position for o in scenario.obstacles]).reshape(-1, 2),
+                radius=[o.radius for o in scenario.obstacles],
+            )
         ),
-        radius=np.array([o.radius for o in scenario.obstacles], dtype=np.float64),
-        params=kernel.pack_params(
+        scalars=structs.table(
+            SCALARS,
+            1,
             goal=scenario.goal.position,
             tolerance=scenario.goal.tolerance,
             k_r=f.k_r,
             safety_distance=f.safety_distance,
             epsilon=f.epsilon,
             influence_radius=f.influence_radius,
-            side=side,
+            side=0 if scenario.method == "classic" else side_code(scenario.side),
             dt=scenario.dt,
+            stall_window=det.stall_window,
+            stall_threshold=det.stall_threshold,
+            oscillation_period=det.oscillation_period,
+            oscillation_tolerance=det.oscillation_tolerance,
+            stop_at_stall=det.stop_at_stall,
+            iterations=scenario.iterations,
         ),
-        iterations=scenario.iterations,
     )
-
-
-def detection_row(detection: Detection) -> NDArray[np.float64]:
-    """Pack a scenario's detection settings in the order of :data:`DETECTION_NAMES`.
-
-    Parameters
-    ----------
-    detection : Detection
-        The settings.
-
-    Returns
-    -------
-    ndarray, shape (5,)
-        ``stop_at_stall`` as 0 or 1.
-
-    Examples
-    --------
-    >>> from apfnav.world.scenario import Detection
-    >>> detection_row(Detection()).tolist()
-    [10.0, 0.01, 4.0, 0.001, 0.0]
-    """
-    return np.array([float(getattr(detection, name)) for name in DETECTION_NAMES])
 
 
 def resolve(
@@ -233,43 +230,15 @@ def simulate(
         oscillation_tolerance=oscillation_tolerance,
         stop_at_stall=stop_at_stall,
     )
-    det = scenario.detection
     a = to_arrays(scenario)
-    n_robots = a.start.shape[0]
+    n_robots = a.robots.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
-    n = kernel.run(
-        a.start,
-        a.target,
-        a.k_a,
-        a.min_distance,
-        a.max_step,
-        a.obstacles,
-        a.radius,
-        a.params,
-        trajectory,
-        force,
-        det.stall_window if det.stop_at_stall else 0,
-        det.stall_threshold,
-        det.oscillation_period,
-        det.oscillation_tolerance,
-    )
+    n = kernel.run(a.robots, a.obstacles, a.scalars[0], trajectory, force)
     trajectory = trajectory[: n + 1]
     force = force[:n]
     table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
-    metrics.compute(
-        trajectory,
-        a.target,
-        a.min_distance,
-        a.obstacles,
-        a.radius,
-        a.params,
-        det.stall_window,
-        det.stall_threshold,
-        table,
-        det.oscillation_period,
-        det.oscillation_tolerance,
-    )
+    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars[0], table)
     return Result(
         scenario=scenario,
         trajectory=trajectory,
@@ -302,5 +271,5 @@ def violation_events(
         return np.empty((0, 3), dtype=np.int64)
     positions = np.asarray(trajectory, dtype=np.float64)
     return np.asarray(
-        metrics.violations(positions, arrays.target, arrays.obstacles, arrays.radius, arrays.params)
+        metrics.violations(positions, arrays.robots, arrays.obstacles, arrays.scalars[0])
     )

@@ -1,6 +1,6 @@
 """The obstacle layout of the force loop, and its spatial index (a uniform grid).
 
-:func:`obstacle_layout` copies a scenario's obstacles once per run into the padded
+:func:`obstacle_layout` copies a scenario's disc obstacles once per run into the padded
 structure-of-arrays layout that :mod:`apfnav.physics.kernel` reads, sorted (stably) by the cell of a
 uniform grid when the influence radius is finite. A robot then visits only the cells within
 reach (:func:`cell_range`). Every obstacle it skips is beyond the influence radius, where the
@@ -11,6 +11,7 @@ the all-pairs loop over the same layout give equal results.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -31,18 +32,19 @@ _inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, in
 
 @_jit
 def obstacle_layout(
-    obstacles: NDArray[np.floating], radius: NDArray[np.floating], influence_radius: float
+    discs: NDArray[Any], influence_radius: float, like: float
 ) -> tuple[NDArray[np.floating], NDArray[np.int64], NDArray[np.float64]]:
     """Copy the obstacles into the padded, grid-sorted layout the force loop reads.
 
     Parameters
     ----------
-    obstacles : ndarray, shape (M, 2)
-        Obstacle centres.
-    radius : ndarray, shape (M,)
-        Obstacle radii.
+    discs : ndarray of DISC, shape (M,)
+        The disc obstacles (:data:`apfnav.physics.structs.DISC`).
     influence_radius : float
         Beyond it an obstacle exerts no force; ``inf`` means no grid (one cell).
+    like : float
+        A number of the run's precision: the layout holds the obstacles rounded to it, and
+        the grid is built from those rounded values.
 
     Returns
     -------
@@ -57,9 +59,15 @@ def obstacle_layout(
         beyond which no obstacle acts (influence radius plus the largest radius), and the
         grid size.
     """
-    n = obstacles.shape[0]
+    n = discs.shape[0]
     padded = (n + LANES - 1) // LANES * LANES
-    work = np.zeros((5, padded), dtype=obstacles.dtype)
+    # the obstacles in the run's precision, in their own order (rows x, y, radius)
+    rows = np.full((3, n), like)
+    for m in range(n):
+        rows[0, m] = discs[m].centre[0]
+        rows[1, m] = discs[m].centre[1]
+        rows[2, m] = discs[m].radius
+    work = np.zeros((5, padded), dtype=rows.dtype)
     grid = np.zeros(6, dtype=np.float64)
     grid[4] = 1.0
     grid[5] = 1.0
@@ -71,20 +79,17 @@ def obstacle_layout(
         x1 = -math.inf
         y1 = -math.inf
         for m in range(n):
-            max_radius = max(max_radius, float(radius[m]))
-            x0 = min(x0, float(obstacles[m, 0]))
-            y0 = min(y0, float(obstacles[m, 1]))
-            x1 = max(x1, float(obstacles[m, 0]))
-            y1 = max(y1, float(obstacles[m, 1]))
+            max_radius = max(max_radius, float(rows[2, m]))
+            x0 = min(x0, float(rows[0, m]))
+            y0 = min(y0, float(rows[1, m]))
+            x1 = max(x1, float(rows[0, m]))
+            y1 = max(y1, float(rows[1, m]))
         reach = float(influence_radius) + max_radius
     grid[3] = reach
     cells = np.zeros(2, dtype=np.int64)
     cells[1] = n
     if not (reach < math.inf and n > 1 and math.isfinite(x1 - x0) and math.isfinite(y1 - y0)):
-        for m in range(n):
-            work[0, m] = obstacles[m, 0]
-            work[1, m] = obstacles[m, 1]
-            work[2, m] = radius[m]
+        work[:3, :n] = rows
         return work, cells, grid
     # Cells at least `reach` wide (a query spans at most 3 x 3 of them), but never more
     # than about 3 n cells in all, however spread out the obstacles are.
@@ -97,8 +102,8 @@ def obstacle_layout(
     cell = np.empty(n, dtype=np.int64)
     cells = np.zeros(nx * ny + 1, dtype=np.int64)
     for m in range(n):
-        ix = min(int(np.floor((float(obstacles[m, 0]) - x0) * inv)), nx - 1)
-        iy = min(int(np.floor((float(obstacles[m, 1]) - y0) * inv)), ny - 1)
+        ix = min(int(np.floor((float(rows[0, m]) - x0) * inv)), nx - 1)
+        iy = min(int(np.floor((float(rows[1, m]) - y0) * inv)), ny - 1)
         cell[m] = iy * nx + ix
         cells[cell[m] + 1] += 1
     for c in range(nx * ny):
@@ -107,9 +112,9 @@ def obstacle_layout(
     for m in range(n):  # a stable counting sort: the original order within each cell
         p = fill[cell[m]]
         fill[cell[m]] += 1
-        work[0, p] = obstacles[m, 0]
-        work[1, p] = obstacles[m, 1]
-        work[2, p] = radius[m]
+        work[0, p] = rows[0, m]
+        work[1, p] = rows[1, m]
+        work[2, p] = rows[2, m]
     grid[0] = x0
     grid[1] = y0
     grid[2] = inv

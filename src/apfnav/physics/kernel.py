@@ -5,17 +5,33 @@ the one loop used by :func:`apfnav.simulate` (one scenario) and by the batch eng
 scenarios, each run by this same function), so a scenario gives bit-identical results
 whichever way it is run.
 
-Array conventions (one scenario, ``R`` robots, ``M`` obstacles, ``N`` iterations):
+What it takes (one scenario, ``R`` robots, ``M`` obstacles, ``N`` iterations): the named tables
+of :mod:`apfnav.physics.structs`, never positional slots:
 
-* ``start`` ``(R, 2)``; ``target`` ``(R,)`` int64: ``-1`` for the leader (it goes to the
-  goal), otherwise the index of the robot followed;
-* ``k_a``, ``min_distance``, ``max_step`` ``(R,)``; ``max_step = inf`` means no speed limit;
-* ``obstacles`` ``(M, 2)``, ``radius`` ``(M,)``;
-* ``params`` ``(10,)``, see :data:`PARAM_NAMES`;
-* outputs ``trajectory`` ``(N + 1, R, 2)`` and ``force`` ``(N, R, 2)``.
+* ``robots``: a :data:`~apfnav.physics.structs.ROBOT` table ``(R,)``;
+* ``obstacles``: an :class:`~apfnav.physics.structs.Obstacles`, one table per kind (discs);
+* ``scalars``: one :data:`~apfnav.physics.structs.SCALARS` record;
+* outputs ``trajectory`` ``(N + 1, R, 2)`` and ``force`` ``(N, R, 2)``, float64 or float32:
+  their type is the precision of the run (the tables are float64 and each value is rounded
+  to it where it enters the loop; the laws are written once for both).
 
-Every array may be float64 or float32 (all of one precision); the laws are written once for
-both.
+How to add a field (a per-robot gain, say ``k_x``):
+
+1. add the line ``("k_x", np.float64, (), 1.0)`` (name, type, shape, default) to
+   :data:`~apfnav.physics.structs.ROBOT` with its documentation (or to the scenario's
+   :data:`~apfnav.physics.structs.SCALARS`; a new kind of obstacle is a table of its own in
+   :class:`~apfnav.physics.structs.Obstacles`);
+2. fill it where a scenario is packed (:func:`apfnav.engine.simulate.to_arrays` and, for
+   padded arrays, :meth:`apfnav.engine.packing.ScenarioBatch.from_arrays`); tables built
+   without it take the default;
+3. read it in the law that uses it, here: ``_lit(robots[i].k_x, qx)`` (the rounding to the
+   run's precision).
+
+Nothing else changes: the signatures of :func:`run`, :func:`step`, the batch entry and the
+metrics take the tables whole, and a batch packs and slices every field alike. A method code
+with its gains is a field of :data:`~apfnav.physics.structs.SCALARS`; an obstacle kind is a
+field of :class:`~apfnav.physics.structs.Obstacles` (with its packing in
+:func:`~apfnav.physics.structs.obstacles_of`) and its sum beside :func:`_obstacle_sum`.
 
 How the obstacle sum is evaluated (the order is part of the result, to the last bit):
 
@@ -44,28 +60,13 @@ from numpy.typing import NDArray
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
 from apfnav.physics.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
 from apfnav.physics.metrics import team_settled
+from apfnav.physics.structs import Obstacles
 
 __all__ = [
-    "PARAM_NAMES",
-    "pack_params",
     "robot_force",
     "run",
     "step",
 ]
-
-#: Order of the scalar parameters in the ``params`` vector of the kernels.
-PARAM_NAMES = (
-    "goal_x",
-    "goal_y",
-    "tolerance",
-    "k_r",
-    "safety_distance",
-    "epsilon",
-    "influence_radius",
-    "side",
-    "dt",
-    "spatial_index",
-)
 
 # error_model="numpy": a division by zero gives inf/nan instead of raising, so no check
 # (and no branch) is inserted; the laws never divide by zero anyway. The time loop and what
@@ -76,67 +77,8 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _loop_jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
 
-
-def pack_params(
-    *,
-    goal: tuple[float, float],
-    tolerance: float,
-    k_r: float,
-    safety_distance: float,
-    epsilon: float,
-    influence_radius: float,
-    side: int,
-    dt: float,
-    spatial_index: int = -1,
-    dtype: type[np.floating] | np.dtype[np.floating] = np.float64,
-) -> NDArray[Any]:
-    """Pack the scalar parameters of one scenario in the order of :data:`PARAM_NAMES`.
-
-    Parameters
-    ----------
-    goal : tuple of float
-        Goal position ``q_g``.
-    tolerance : float
-        Goal tolerance: the leader stops once within it.
-    k_r, safety_distance, epsilon, influence_radius : float
-        Repulsion parameters, see :func:`apfnav.physics.laws.obstacle_force`.
-    side : int
-        ``+1`` right, ``-1`` left, ``0`` classic.
-    dt : float
-        Euler step, ``q(k+1) = q(k) + dt * F(k)``.
-    spatial_index : int, optional
-        ``-1`` (default) uses the grid when the influence radius is finite and there are at
-        least :data:`GRID_MIN_OBSTACLES` obstacles, ``0`` never, ``1`` whenever the radius
-        is finite. The results are equal either way; only the time differs.
-    dtype : numpy floating type, optional
-        Precision of the run (float64 by default).
-
-    Returns
-    -------
-    ndarray, shape (10,)
-        The parameter vector.
-
-    Examples
-    --------
-    >>> pack_params(goal=(1.0, 2.0), tolerance=2.0, k_r=100.0, safety_distance=0.0,
-    ...             epsilon=1e-3, influence_radius=float("inf"), side=1, dt=1.0)[:3]
-    array([1., 2., 2.])
-    """
-    return np.array(
-        [
-            goal[0],
-            goal[1],
-            tolerance,
-            k_r,
-            safety_distance,
-            epsilon,
-            influence_radius,
-            float(side),
-            dt,
-            float(spatial_index),
-        ],
-        dtype=dtype,
-    )
+Table = NDArray[Any]  # a structured array of apfnav.physics.structs
+Record = Any  # one record of such a table
 
 
 # --------------------------------------------------------------------------------------------
@@ -149,21 +91,21 @@ def _obstacle_sum(
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
-    params: NDArray[np.floating],
+    scalars: Record,
 ) -> tuple[float, float]:
     """Sum of the obstacle forces (F_r + F_p) on a robot at ``(qx, qy)``, in lane order."""
-    k_r = params[3]
-    d_s = params[4]
-    eps = params[5]
-    infl = params[6]
-    side = int(params[7])
+    k_r = _lit(scalars.k_r, qx)
+    d_s = _lit(scalars.safety_distance, qx)
+    eps = _lit(scalars.epsilon, qx)
+    infl = _lit(scalars.influence_radius, qx)
+    side = scalars.side
     zero = _lit(0.0, qx)  # a zero of the run's precision
     x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
     y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
     nx = int(grid[4])
     ny = int(grid[5])
-    choice = params[9]  # spatial_index: -1 automatic, 0 never, 1 always
-    use_grid = nx * ny > 1 and (choice > 0.0 or (choice < 0.0 and cells[-1] >= GRID_MIN_OBSTACLES))
+    choice = scalars.spatial_index  # -1 automatic, 0 never, 1 always
+    use_grid = nx * ny > 1 and (choice > 0 or (choice < 0 and cells[-1] >= GRID_MIN_OBSTACLES))
     if use_grid:
         ix0, ix1 = cell_range(float(qx), grid[0], grid[2], grid[3], nx)
         iy0, iy1 = cell_range(float(qy), grid[1], grid[2], grid[3], ny)
@@ -220,33 +162,36 @@ def _force_on(
     i: int,
     k: int,
     trajectory: NDArray[np.floating],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
+    robots: Table,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
-    params: NDArray[np.floating],
+    scalars: Record,
 ) -> tuple[float, float]:
     # Total force on robot i from the snapshot trajectory[k], eqs (8)/(9) or (12)/(13).
     qx = trajectory[k, i, 0]
     qy = trajectory[k, i, 1]
-    j = target[i]
+    robot = robots[i]
+    j = robot.target
+    k_a = _lit(robot.k_a, qx)
     if j < 0:
-        fx, fy = _attraction_xy(params[0] - qx, params[1] - qy, k_a[i])
+        fx, fy = _attraction_xy(_lit(scalars.goal[0], qx) - qx, _lit(scalars.goal[1], qx) - qy, k_a)
     else:
         fx, fy = _follower_attraction_xy(
-            trajectory[k, j, 0] - qx, trajectory[k, j, 1] - qy, k_a[i], min_distance[i]
+            trajectory[k, j, 0] - qx,
+            trajectory[k, j, 1] - qy,
+            k_a,
+            _lit(robot.min_distance, qx),
         )
-    ox, oy = _obstacle_sum(qx, qy, work, cells, grid, params)
+    ox, oy = _obstacle_sum(qx, qy, work, cells, grid, scalars)
     fx += ox
     fy += oy
     if j < 0:
-        k_r = params[3]
-        d_s = params[4]
-        eps = params[5]
-        infl = params[6]
-        side = int(params[7])
+        k_r = _lit(scalars.k_r, qx)
+        d_s = _lit(scalars.safety_distance, qx)
+        eps = _lit(scalars.epsilon, qx)
+        infl = _lit(scalars.influence_radius, qx)
+        side = scalars.side
         zero = _lit(0.0, qx)
         for r in range(trajectory.shape[1]):
             if r != i:
@@ -271,24 +216,23 @@ def _advance(
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
     held: NDArray[np.bool_],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
-    max_step: NDArray[np.floating],
+    robots: Table,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
-    params: NDArray[np.floating],
+    scalars: Record,
 ) -> None:
     # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
-    dt = params[8]
-    tol = params[2]
+    dt = _lit(scalars.dt, trajectory)
+    tol = _lit(scalars.tolerance, trajectory)
+    goal_x = _lit(scalars.goal[0], trajectory)
+    goal_y = _lit(scalars.goal[1], trajectory)
     for i in range(trajectory.shape[1]):
         qx = trajectory[k, i, 0]
         qy = trajectory[k, i, 1]
-        if target[i] < 0 and not held[i]:
-            gx = params[0] - qx
-            gy = params[1] - qy
+        if robots[i].target < 0 and not held[i]:
+            gx = goal_x - qx
+            gy = goal_y - qy
             if math.sqrt(gx * gx + gy * gy) <= tol:
                 held[i] = True
         if held[i]:
@@ -297,12 +241,12 @@ def _advance(
             trajectory[k + 1, i, 0] = qx
             trajectory[k + 1, i, 1] = qy
             continue
-        fx, fy = _force_on(i, k, trajectory, target, k_a, min_distance, work, cells, grid, params)
+        fx, fy = _force_on(i, k, trajectory, robots, work, cells, grid, scalars)
         force[k, i, 0] = fx
         force[k, i, 1] = fy
         sx = dt * fx
         sy = dt * fy
-        lim = max_step[i]
+        lim = _lit(robots[i].max_step, qx)
         if lim < math.inf:
             n = math.sqrt(sx * sx + sy * sy)
             if n > lim:
@@ -319,47 +263,28 @@ def _steps(
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
     held: NDArray[np.bool_],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
-    max_step: NDArray[np.floating],
+    robots: Table,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
-    params: NDArray[np.floating],
+    scalars: Record,
 ) -> None:
     # Iterations k0 .. k1 - 1: the time loop shared by run and step.
     for k in range(k0, k1):
-        _advance(
-            k,
-            trajectory,
-            force,
-            held,
-            target,
-            k_a,
-            min_distance,
-            max_step,
-            work,
-            cells,
-            grid,
-            params,
-        )
+        _advance(k, trajectory, force, held, robots, work, cells, grid, scalars)
 
 
 @_jit
 def robot_force(
     i: int,
     positions: NDArray[np.floating],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
-    obstacles: NDArray[np.floating],
-    radius: NDArray[np.floating],
-    params: NDArray[np.floating],
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
 ) -> tuple[float, float]:
     """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
 
-    The leader (``target[i] < 0``) is attracted to the goal and repelled by every obstacle
+    The leader (``target < 0``) is attracted to the goal and repelled by every obstacle
     and by every other robot (a moving obstacle of radius 0); a follower is attracted to the
     robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
     only. Compiled; the same code as inside :func:`run` (which builds the obstacle layout
@@ -370,18 +295,20 @@ def robot_force(
     i : int
         The robot.
     positions : ndarray, shape (R, 2)
-        The snapshot.
-    target, k_a, min_distance, obstacles, radius, params
-        As in :func:`run`.
+        The snapshot; its type is the precision of the evaluation.
+    robots, obstacles, scalars
+        As in :func:`run` (the robots' ``start`` is not read).
 
     Returns
     -------
     tuple of float
         ``(fx, fy)``.
     """
-    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    work, cells, grid = obstacle_layout(
+        obstacles.discs, _lit(scalars.influence_radius, positions), _lit(0.0, positions)
+    )
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
-    fx, fy = _force_on(i, 0, snapshot, target, k_a, min_distance, work, cells, grid, params)
+    fx, fy = _force_on(i, 0, snapshot, robots, work, cells, grid, scalars)
     return fx, fy
 
 
@@ -389,13 +316,9 @@ def robot_force(
 def step(
     positions: NDArray[np.floating],
     held: NDArray[np.bool_],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
-    max_step: NDArray[np.floating],
-    obstacles: NDArray[np.floating],
-    radius: NDArray[np.floating],
-    params: NDArray[np.floating],
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
     new_positions: NDArray[np.floating],
     force: NDArray[np.floating],
 ) -> None:
@@ -408,11 +331,11 @@ def step(
     Parameters
     ----------
     positions : ndarray, shape (R, 2)
-        The snapshot.
+        The snapshot; its type is the precision of the step.
     held : ndarray of bool, shape (R,)
         Which robots hold their position; updated in place.
-    target, k_a, min_distance, max_step, obstacles, radius, params
-        As in :func:`run`.
+    robots, obstacles, scalars
+        As in :func:`run` (the robots' ``start`` is not read).
     new_positions, force : ndarray, shape (R, 2)
         Written: the positions after the step, and the force of each robot.
 
@@ -422,62 +345,46 @@ def step(
         The results are written into ``new_positions``, ``force`` and ``held``.
     """
     n_robots = positions.shape[0]
-    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
+    work, cells, grid = obstacle_layout(
+        obstacles.discs, _lit(scalars.influence_radius, positions), _lit(0.0, positions)
+    )
     pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
     pair[0] = positions
     out = np.empty((1, n_robots, 2), dtype=force.dtype)
-    _steps(0, 1, pair, out, held, target, k_a, min_distance, max_step, work, cells, grid, params)
+    _steps(0, 1, pair, out, held, robots, work, cells, grid, scalars)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
 
 @_jit
 def run(
-    start: NDArray[np.floating],
-    target: NDArray[np.int64],
-    k_a: NDArray[np.floating],
-    min_distance: NDArray[np.floating],
-    max_step: NDArray[np.floating],
-    obstacles: NDArray[np.floating],
-    radius: NDArray[np.floating],
-    params: NDArray[np.floating],
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
-    stop_window: int = 0,
-    stop_threshold: float = 0.0,
-    stop_period: int = 0,
-    stop_tolerance: float = 0.0,
 ) -> int:
-    """Run ``force.shape[0]`` iterations from ``start``; fill ``trajectory`` and ``force``.
+    """Run ``force.shape[0]`` iterations from the robots' start; fill ``trajectory`` and ``force``.
 
-    ``trajectory[0]`` is ``start``; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
-    (up to holding at the goal and the speed limit). Compiled.
+    ``trajectory[0]`` is the start; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
+    (up to holding at the goal and the speed limit). With ``scalars.stop_at_stall`` the run
+    stops early at the first position where :func:`apfnav.physics.metrics.team_settled`
+    holds. Compiled.
 
     Parameters
     ----------
-    start : ndarray, shape (R, 2)
-        Start positions.
-    target : ndarray of int64, shape (R,)
-        ``-1`` for the leader, otherwise the index of the robot followed.
-    k_a, min_distance, max_step : ndarray, shape (R,)
-        Attractive gains, ``l_s`` and speed limits (``inf``: none) per robot.
-    obstacles : ndarray, shape (M, 2)
-        Obstacle centres.
-    radius : ndarray, shape (M,)
-        Obstacle radii.
-    params : ndarray, shape (10,)
-        The scalar parameters, see :data:`PARAM_NAMES` and :func:`pack_params`.
+    robots : ndarray of ROBOT, shape (R,)
+        The team (:data:`apfnav.physics.structs.ROBOT`).
+    obstacles : Obstacles
+        The obstacles, one table per kind (:class:`apfnav.physics.structs.Obstacles`).
+    scalars : record of SCALARS
+        The scenario's scalars (:data:`apfnav.physics.structs.SCALARS`); its ``iterations``
+        is not read (the output arrays say how many).
     trajectory : ndarray, shape (N + 1, R, 2)
-        Written: the positions, the start first.
+        Written: the positions, the start first. Its type (float64 or float32) is the
+        precision of the run.
     force : ndarray, shape (N, R, 2)
         Written: the total force on every robot at each step.
-    stop_window : int, optional
-        With ``stop_window > 0`` the run stops early at the first position where
-        :func:`apfnav.physics.metrics.team_settled` holds for this stall window and the threshold,
-        oscillation period and tolerance below. Default 0: no early stop.
-    stop_threshold, stop_period, stop_tolerance : optional
-        Stall threshold, longest oscillation period and oscillation tolerance of the early
-        stop.
 
     Returns
     -------
@@ -485,40 +392,21 @@ def run(
         The number of iterations run, ``n``: rows ``trajectory[: n + 1]`` and
         ``force[:n]`` are filled (``n = N`` unless the run stopped early).
     """
-    work, cells, grid = obstacle_layout(obstacles, radius, params[6])
-    held = np.zeros(start.shape[0], dtype=np.bool_)
-    trajectory[0] = start
+    work, cells, grid = obstacle_layout(
+        obstacles.discs, _lit(scalars.influence_radius, trajectory), _lit(0.0, trajectory)
+    )
+    held = np.zeros(robots.shape[0], dtype=np.bool_)
+    for i in range(robots.shape[0]):
+        trajectory[0, i, 0] = robots[i].start[0]
+        trajectory[0, i, 1] = robots[i].start[1]
     n: int = force.shape[0]
+    stop = scalars.stop_at_stall and scalars.stall_window > 0
     # without an early stop the whole run is one call of the time loop; with one, a call
     # per iteration, each followed by the test
-    stride = 1 if stop_window > 0 else max(n, 1)
+    stride = 1 if stop else max(n, 1)
     for k0 in range(0, n, stride):
         k1 = min(k0 + stride, n)
-        _steps(
-            k0,
-            k1,
-            trajectory,
-            force,
-            held,
-            target,
-            k_a,
-            min_distance,
-            max_step,
-            work,
-            cells,
-            grid,
-            params,
-        )
-        if stop_window > 0 and team_settled(
-            trajectory,
-            k1,
-            target,
-            min_distance,
-            params,
-            stop_window,
-            stop_threshold,
-            stop_period,
-            stop_tolerance,
-        ):
+        _steps(k0, k1, trajectory, force, held, robots, work, cells, grid, scalars)
+        if stop and team_settled(trajectory, k1, robots, scalars):
             return k1
     return n

@@ -57,12 +57,13 @@ _TINY = 2.2250738585072014e-308
 _TINY32 = 1.1754943508222875e-38
 
 
-def _lit(value: float, like: float) -> float:
+def _lit(value: float, like: float | NDArray[Any]) -> float:
     """``value`` in the floating type of ``like`` (compiled: float32 stays float32).
 
     The laws are written once for both precisions: a bare literal such as ``0.0`` is a
     float64 in compiled code and would silently promote a float32 computation to float64.
-    In plain Python (the laws' ``.py_func``) this is the identity.
+    ``like`` may also be an array (its element type counts). In plain Python (the laws'
+    ``.py_func``) this is the identity.
     """
     return value
 
@@ -75,7 +76,8 @@ def _tiny(like: float) -> float:
 @numba.extending.overload(_lit, inline="always")
 def _lit_overload(value: Any, like: Any) -> Any:
     # The implementations carry the same annotations as the typing signature (numba checks).
-    if isinstance(like, numba.types.Float) and like.bitwidth == 32:
+    kind = like.dtype if isinstance(like, numba.types.Array) else like
+    if isinstance(kind, numba.types.Float) and kind.bitwidth == 32:
 
         def lit32(value: Any, like: Any) -> Any:
             return np.float32(value)

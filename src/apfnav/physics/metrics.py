@@ -33,10 +33,20 @@ along a straight line is never taken for an oscillating one.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from apfnav.physics.laws import _lit
+from apfnav.physics.structs import (
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+    Obstacles,
+)
 
 __all__ = [
     "METRIC_NAMES",
@@ -53,15 +63,6 @@ __all__ = [
     "team_settled",
     "violations",
 ]
-
-#: Default stall window, in iterations.
-STALL_WINDOW = 10
-#: Default stall threshold: least total displacement over the window of a moving robot.
-STALL_THRESHOLD = 1e-2
-#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
-OSCILLATION_PERIOD = 4
-#: Default distance within which a position counts as a repeat of one ``p`` steps before.
-OSCILLATION_TOLERANCE = 1e-3
 
 #: Kinds of stall, by the code in the ``stall_kind`` column.
 STALL_KINDS = (None, "standstill", "oscillation")
@@ -85,6 +86,9 @@ _COL = {name: i for i, name in enumerate(METRIC_NAMES)}
 
 _jit = numba.njit(cache=True, nogil=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
+
+Table = NDArray[Any]  # a structured array of apfnav.physics.structs
+Record = Any  # one record of such a table
 
 
 @_inline
@@ -179,12 +183,13 @@ def segment_pair_distance(
 # Compiled building blocks (shared by compute, violations and the early stop of the kernel)
 # --------------------------------------------------------------------------------------------
 @_inline
-def _interacts(target: NDArray[np.int64], i: int, r: int) -> bool:
+def _interacts(robots: Table, i: int, r: int) -> bool:
     # the leader meets every other robot; a follower meets the robot it follows and its own
     # followers (the robots for which the leader's repulsion or the following acts)
     if r == i:
         return False
-    return bool(target[i] < 0 or r == target[i] or target[r] == i)
+    j = robots[i].target
+    return bool(j < 0 or r == j or robots[r].target == i)
 
 
 @_inline
@@ -192,18 +197,18 @@ def _obstacle_d2(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    obstacles: NDArray[np.float64],
+    discs: Table,
     m: int,
 ) -> float:
-    # squared distance of segment k of robot i from the centre of obstacle m
+    # squared distance of segment k of robot i from the centre of disc m
     return float(
         _point_segment_d2(
             trajectory[k, i, 0],
             trajectory[k, i, 1],
             trajectory[k + 1, i, 0],
             trajectory[k + 1, i, 1],
-            obstacles[m, 0],
-            obstacles[m, 1],
+            discs[m].centre[0],
+            discs[m].centre[1],
             k == 0,
         )
     )
@@ -236,19 +241,19 @@ def _target_distance(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
+    robots: Table,
+    scalars: Record,
 ) -> tuple[float, bool]:
     # distance of robot i at position k to its target, and whether it is within tolerance
+    # (in the trajectory's precision: the early stop of a float32 run reads it)
     x = trajectory[k, i, 0]
     y = trajectory[k, i, 1]
-    j = target[i]
+    j = robots[i].target
     if j < 0:
-        dist = math.hypot(params[0] - x, params[1] - y)
-        return dist, dist <= params[2]
+        dist = math.hypot(_lit(scalars.goal[0], x) - x, _lit(scalars.goal[1], x) - y)
+        return dist, dist <= _lit(scalars.tolerance, x)
     dist = math.hypot(trajectory[k, j, 0] - x, trajectory[k, j, 1] - y)
-    return dist, dist <= min_distance[i]
+    return dist, dist <= _lit(robots[i].min_distance, x)
 
 
 @_inline
@@ -303,17 +308,12 @@ def stall_state(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
-    window: int,
-    threshold: float,
-    period: int,
-    tolerance: float,
+    robots: Table,
+    scalars: Record,
 ) -> tuple[int, int, bool]:
     """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
 
-    Nothing is detected before ``window`` steps have been made. Compiled.
+    Nothing is detected before ``stall_window`` steps have been made. Compiled.
 
     Parameters
     ----------
@@ -321,16 +321,12 @@ def stall_state(
         Positions; only positions ``0 .. k`` are read.
     k, i : int
         The position and the robot.
-    target, min_distance, params
-        As in :func:`compute`.
-    window : int
-        Stall window, in steps (below 1: nothing is detected).
-    threshold : float
-        Least total displacement over the window of a moving robot.
-    period : int
-        Longest cycle recognised as an oscillation.
-    tolerance : float
-        Distance within which a position repeats the one ``p`` steps before.
+    robots, scalars
+        As in :func:`compute`: the detection is the scalars' ``stall_window`` (below 1:
+        nothing is detected), ``stall_threshold`` (least total displacement over the window
+        of a moving robot), ``oscillation_period`` (longest cycle recognised) and
+        ``oscillation_tolerance`` (distance within which a position repeats the one ``p``
+        steps before).
 
     Returns
     -------
@@ -342,12 +338,15 @@ def stall_state(
         True when the robot moved less than the threshold over the window, stalled or
         resting at its target.
     """
+    window = scalars.stall_window
     if window < 1 or k < window:
         return 0, 0, False
-    if _window_path(trajectory, k, i, window) < threshold:
-        _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+    if _window_path(trajectory, k, i, window) < scalars.stall_threshold:
+        _, ok = _target_distance(trajectory, k, i, robots, scalars)
         return (0 if ok else 1), 0, True
-    p = _cycle_period(trajectory, k, i, window, period, tolerance)
+    p = _cycle_period(
+        trajectory, k, i, window, scalars.oscillation_period, scalars.oscillation_tolerance
+    )
     return (2 if p > 0 else 0), p, False
 
 
@@ -355,23 +354,18 @@ def stall_state(
 def team_settled(
     trajectory: NDArray[np.float64],
     k: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
-    window: int,
-    threshold: float,
-    period: int,
-    tolerance: float,
+    robots: Table,
+    scalars: Record,
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
-    This is the early-stop test of :func:`apfnav.physics.kernel.run` (with ``stop_window > 0``, as
-    :func:`apfnav.simulate` runs a scenario whose ``detection.stop_at_stall`` is set): from
-    then on nothing changes but by less than the stall threshold. Compiled.
+    This is the early-stop test of :func:`apfnav.physics.kernel.run` (when the scalars'
+    ``stop_at_stall`` is set, as from a scenario's ``detection.stop_at_stall``): from then on
+    nothing changes but by less than the stall threshold. Compiled.
 
     Parameters
     ----------
-    trajectory, k, target, min_distance, params, window, threshold, period, tolerance
+    trajectory, k, robots, scalars
         As in :func:`stall_state`, for every robot.
 
     Returns
@@ -381,9 +375,7 @@ def team_settled(
     """
     any_stalled = False
     for i in range(trajectory.shape[1]):
-        kind, _, at_rest = stall_state(
-            trajectory, k, i, target, min_distance, params, window, threshold, period, tolerance
-        )
+        kind, _, at_rest = stall_state(trajectory, k, i, robots, scalars)
         if kind > 0:
             any_stalled = True
         elif not at_rest:
@@ -394,9 +386,8 @@ def team_settled(
 @_inline
 def _scan_violations(
     trajectory: NDArray[np.float64],
-    target: NDArray[np.int64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
+    robots: Table,
+    discs: Table,
     d_s: float,
     i: int,
     events: NDArray[np.int64],
@@ -408,25 +399,25 @@ def _scan_violations(
     min_clear = math.inf
     min_robot = math.inf
     for k in range(trajectory.shape[0] - 1):
-        for m in range(obstacles.shape[0]):
-            d2 = _obstacle_d2(trajectory, k, i, obstacles, m)
-            boundary = radius[m] + d_s
+        for m in range(discs.shape[0]):
+            d2 = _obstacle_d2(trajectory, k, i, discs, m)
+            radius = discs[m].radius
+            boundary = radius + d_s
             reach = max(min_clear, 0.0) + boundary
             if d2 > reach * reach * _SAFE:
                 continue  # neither a new least clearance nor a violation: skip the root
-            c = math.sqrt(d2) - radius[m] - d_s
+            c = math.sqrt(d2) - radius - d_s
             min_clear = min(min_clear, c)
             if c <= 0.0 and (
                 k == 0
-                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, obstacles, m)) - radius[m] - d_s
-                > 0.0
+                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, discs, m)) - radius - d_s > 0.0
             ):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
                     events[n_episodes, 1] = m
                 n_episodes += 1
         for r in range(trajectory.shape[1]):
-            if not _interacts(target, i, r):
+            if not _interacts(robots, i, r):
                 continue
             c = _robot_distance(trajectory, k, i, r)
             min_robot = min(min_robot, c)
@@ -441,10 +432,9 @@ def _scan_violations(
 @_jit
 def violations(
     trajectory: NDArray[np.float64],
-    target: NDArray[np.int64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
 ) -> NDArray[np.int64]:
     """Every violation episode of every robot, as rows ``(robot, segment, what)``.
 
@@ -452,7 +442,7 @@ def violations(
 
     Parameters
     ----------
-    trajectory, target, obstacles, radius, params
+    trajectory, robots, obstacles, scalars
         As in :func:`compute`.
 
     Returns
@@ -467,7 +457,7 @@ def violations(
     none = np.empty((0, 2), dtype=np.int64)
     for i in range(n_robots):
         counts[i], _, _ = _scan_violations(
-            trajectory, target, obstacles, radius, params[4], i, none
+            trajectory, robots, obstacles.discs, scalars.safety_distance, i, none
         )
     out = np.empty((counts.sum(), 3), dtype=np.int64)
     row = 0
@@ -475,7 +465,7 @@ def violations(
         if counts[i] == 0:
             continue
         events = np.empty((counts[i], 2), dtype=np.int64)
-        _scan_violations(trajectory, target, obstacles, radius, params[4], i, events)
+        _scan_violations(trajectory, robots, obstacles.discs, scalars.safety_distance, i, events)
         for e in range(counts[i]):
             out[row, 0] = i
             out[row, 1] = events[e, 0]
@@ -487,36 +477,28 @@ def violations(
 @_jit
 def compute(
     trajectory: NDArray[np.float64],
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-    stall_window: int,
-    stall_threshold: float,
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
     out: NDArray[np.float64],
-    oscillation_period: int = OSCILLATION_PERIOD,
-    oscillation_tolerance: float = OSCILLATION_TOLERANCE,
 ) -> None:
     """Fill ``out`` with the metrics of one trajectory, a row per robot.
 
-    The target of the leader is the goal (tolerance ``params[2]``); the target of a
-    follower is the robot it follows, and it is "at target" when within ``min_distance`` of
-    it. Compiled; safe to call from a parallel loop (no Python objects).
+    The target of the leader is the goal (within the scalars' ``tolerance``); the target of a
+    follower is the robot it follows, and it is "at target" when within its ``min_distance``
+    of it. Clearances are measured against ``radius + safety_distance``. The stall detector
+    reads the scalars' ``stall_window``, ``stall_threshold``, ``oscillation_period`` and
+    ``oscillation_tolerance`` (see the module docstring). Compiled; safe to call from a
+    parallel loop (no Python objects).
 
     Parameters
     ----------
     trajectory : ndarray of float64, shape (N + 1, R, 2)
         Positions, the start first, ``N >= 1``.
-    target, min_distance, obstacles, radius, params
-        As in :func:`apfnav.physics.kernel.run` (float64; ``params[4]`` is ``d_s``).
-    stall_window, stall_threshold : int, float
-        Window and threshold of the stall detector (see the module docstring).
+    robots, obstacles, scalars
+        As in :func:`apfnav.physics.kernel.run`.
     out : ndarray of float64, shape (R, len(METRIC_NAMES))
         Written: the metrics, columns :data:`METRIC_NAMES`.
-    oscillation_period, oscillation_tolerance : int, float, optional
-        Longest oscillation recognised, and the distance within which a position repeats.
-        Defaults :data:`OSCILLATION_PERIOD`, :data:`OSCILLATION_TOLERANCE`.
 
     Returns
     -------
@@ -529,7 +511,7 @@ def compute(
         reached_at = -1
         path = 0.0
         for k in range(n1):
-            _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+            _, ok = _target_distance(trajectory, k, i, robots, scalars)
             if ok:
                 reached_at = k
                 break
@@ -538,25 +520,17 @@ def compute(
                 trajectory[k + 1, i, 0] - trajectory[k, i, 0],
                 trajectory[k + 1, i, 1] - trajectory[k, i, 1],
             )
-        final, at_target = _target_distance(trajectory, last, i, target, min_distance, params)
+        final, at_target = _target_distance(trajectory, last, i, robots, scalars)
         # collisions: the first episode, and how many
         first = np.full((1, 2), -1, dtype=np.int64)
         n_episodes, min_clear, min_robot = _scan_violations(
-            trajectory, target, obstacles, radius, params[4], i, first
+            trajectory, robots, obstacles.discs, scalars.safety_distance, i, first
         )
         # stall at the end, and where it began
-        kind, p, _ = stall_state(
-            trajectory,
-            last,
-            i,
-            target,
-            min_distance,
-            params,
-            stall_window,
-            stall_threshold,
-            oscillation_period,
-            oscillation_tolerance,
-        )
+        kind, p, _ = stall_state(trajectory, last, i, robots, scalars)
+        stall_window = scalars.stall_window
+        stall_threshold = scalars.stall_threshold
+        oscillation_tolerance = scalars.oscillation_tolerance
         stalled_at = -1
         if kind == 1:
             k = last

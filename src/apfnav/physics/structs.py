@@ -1,0 +1,221 @@
+"""The world as the compiled layer reads it: a few named tables, each field defined here once.
+
+The compiled functions take NumPy structured arrays (which Numba compiles: ``robots[i].k_a``
+is a field load) and named tuples of them, never positional slots:
+
+* :data:`ROBOT`: one row per robot (start, the robot followed, gains, limits);
+* :data:`DISC`: one row per disc obstacle; :class:`Obstacles` holds one table per kind of
+  obstacle (today discs only), so another kind joins as a table of its own;
+* :data:`SCALARS`: one record per scenario (goal, repulsion, side, step, spatial index,
+  detection, iterations).
+
+Every table is float64 (and int64 or bool where a field counts or chooses). A float32 run
+reads the same tables and rounds each value to float32 where it enters the physics (in the
+obstacle layout, once per run, and in the time loop), so no table is copied per precision; the
+precision of a run is that of its output arrays. Compiled with Numba, as the functions that
+read these tables (the cache stamp of :mod:`apfnav.physics._cache` covers this module).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "DISC",
+    "OSCILLATION_PERIOD",
+    "OSCILLATION_TOLERANCE",
+    "ROBOT",
+    "SCALARS",
+    "STALL_THRESHOLD",
+    "STALL_WINDOW",
+    "Obstacles",
+    "obstacles_of",
+    "stack",
+    "stack_obstacles",
+    "table",
+]
+
+#: Default stall window, in iterations.
+STALL_WINDOW = 10
+#: Default stall threshold: least total displacement over the window of a moving robot.
+STALL_THRESHOLD = 1e-2
+#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
+OSCILLATION_PERIOD = 4
+#: Default distance within which a position counts as a repeat of one ``p`` steps before.
+OSCILLATION_TOLERANCE = 1e-3
+
+_REQUIRED = object()
+#: Default of each field that has one, by table dtype (see :func:`table`).
+_DEFAULTS: dict[np.dtype[Any], dict[str, Any]] = {}
+
+
+def _define(*fields: tuple[str, Any, tuple[int, ...], Any]) -> np.dtype[Any]:
+    # one table: (name, type, shape, default or _REQUIRED) per field
+    dtype = np.dtype([(name, kind, shape) for name, kind, shape, _ in fields], align=True)
+    _DEFAULTS[dtype] = {name: d for name, _, _, d in fields if d is not _REQUIRED}
+    return dtype
+
+
+#: One robot: its ``start`` position, the robot it follows (``target``, ``-1`` for the leader,
+#: which goes to the goal; an index local to its scenario), its attractive gain ``k_a``, the
+#: ``min_distance`` ``l_s`` below which a follower's attraction is off, and its speed limit
+#: ``max_step`` (``inf``: none).
+ROBOT = _define(
+    ("start", np.float64, (2,), _REQUIRED),
+    ("target", np.int64, (), _REQUIRED),
+    ("k_a", np.float64, (), 1.0),
+    ("min_distance", np.float64, (), 0.0),
+    ("max_step", np.float64, (), math.inf),
+)
+
+#: One disc obstacle: its ``centre`` and ``radius``.
+DISC = _define(
+    ("centre", np.float64, (2,), _REQUIRED),
+    ("radius", np.float64, (), 0.0),
+)
+
+#: The scalars of one scenario: the ``goal`` and its ``tolerance`` (the leader stops once
+#: within it), the repulsion ``k_r``, ``safety_distance``, ``epsilon``, ``influence_radius``
+#: (see :func:`apfnav.physics.laws.obstacle_force`), the perpendicular ``side`` (``+1`` right,
+#: ``-1`` left, ``0`` classic), the Euler step ``dt``, the ``spatial_index`` choice (``-1``
+#: automatic, ``0`` never, ``1`` whenever the influence radius is finite; the results are
+#: equal either way), the stall and oscillation detection (see :mod:`apfnav.physics.metrics`;
+#: with ``stop_at_stall`` the run stops once the team has settled) and the number of
+#: ``iterations`` (read by the batch engine; a single run takes it from its output arrays).
+SCALARS = _define(
+    ("goal", np.float64, (2,), _REQUIRED),
+    ("tolerance", np.float64, (), _REQUIRED),
+    ("k_r", np.float64, (), _REQUIRED),
+    ("safety_distance", np.float64, (), _REQUIRED),
+    ("epsilon", np.float64, (), _REQUIRED),
+    ("influence_radius", np.float64, (), _REQUIRED),
+    ("side", np.int64, (), _REQUIRED),
+    ("dt", np.float64, (), _REQUIRED),
+    ("spatial_index", np.int64, (), -1),
+    ("stall_window", np.int64, (), STALL_WINDOW),
+    ("stall_threshold", np.float64, (), STALL_THRESHOLD),
+    ("oscillation_period", np.int64, (), OSCILLATION_PERIOD),
+    ("oscillation_tolerance", np.float64, (), OSCILLATION_TOLERANCE),
+    ("stop_at_stall", np.bool_, (), False),
+    ("iterations", np.int64, (), 0),
+)
+
+
+class Obstacles(NamedTuple):
+    """The obstacles of a scenario, one table per kind.
+
+    In a packed batch the same tuple holds every scenario's rows, and another one of the same
+    kind holds each table's offsets (``B + 1`` int64 each): scenario ``b``'s discs are rows
+    ``offsets.discs[b]:offsets.discs[b + 1]`` (see :func:`obstacles_of`).
+
+    Attributes
+    ----------
+    discs : ndarray of DISC, shape (M,)
+        Disc obstacles.
+    """
+
+    discs: NDArray[Any]
+
+
+def table(dtype: np.dtype[Any], n: int, **columns: Any) -> NDArray[Any]:
+    """A table of ``n`` rows of ``dtype``, each field given (broadcast) or its default.
+
+    Parameters
+    ----------
+    dtype : numpy.dtype
+        :data:`ROBOT`, :data:`DISC` or :data:`SCALARS`.
+    n : int
+        Number of rows.
+    **columns
+        One value or array per field; a field without a default must be given.
+
+    Returns
+    -------
+    ndarray of dtype, shape (n,)
+        The table.
+
+    Examples
+    --------
+    >>> t = table(DISC, 2, centre=[[0.0, 1.0], [2.0, 3.0]])
+    >>> t["centre"].tolist(), t["radius"].tolist()
+    ([[0.0, 1.0], [2.0, 3.0]], [0.0, 0.0])
+    >>> s = table(SCALARS, 1, goal=(1.0, 2.0), tolerance=2.0, k_r=100.0, safety_distance=0.0,
+    ...           epsilon=1e-3, influence_radius=float("inf"), side=1, dt=1.0)[0]
+    >>> s["goal"].tolist(), int(s["side"]), int(s["stall_window"])
+    ([1.0, 2.0], 1, 10)
+    """
+    assert dtype.names is not None
+    values = _DEFAULTS[dtype] | columns
+    missing = set(dtype.names) - set(values)
+    unknown = set(values) - set(dtype.names)
+    if missing or unknown:
+        raise TypeError(f"fields missing {sorted(missing)}, unknown {sorted(unknown)}")
+    out = np.zeros(n, dtype=dtype)
+    for name, value in values.items():
+        out[name] = value
+    return out
+
+
+def stack(tables: Iterable[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[np.int64]]:
+    """Tables of one dtype back to back, and the offsets of each (``len + 1`` int64).
+
+    Parameters
+    ----------
+    tables : iterable of ndarray
+        Tables of one structured dtype.
+
+    Returns
+    -------
+    tuple of ndarray
+        The concatenated table and the offsets.
+    """
+    parts = list(tables)
+    offsets = np.zeros(len(parts) + 1, dtype=np.int64)
+    np.cumsum([p.shape[0] for p in parts], out=offsets[1:])
+    return np.concatenate(parts), offsets
+
+
+def stack_obstacles(
+    parts: Iterable[Obstacles],
+) -> tuple[Obstacles, Obstacles]:
+    """Every kind's tables back to back, and its offsets, as two :class:`Obstacles`.
+
+    Parameters
+    ----------
+    parts : iterable of Obstacles
+        One scenario's obstacles each.
+
+    Returns
+    -------
+    tuple of Obstacles
+        The packed tables and, of the same kind, their offsets.
+    """
+    kinds = list(zip(*parts, strict=True))
+    packed = [stack(kind) for kind in kinds]
+    return Obstacles(*(p[0] for p in packed)), Obstacles(*(p[1] for p in packed))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def obstacles_of(tables: Obstacles, offsets: Obstacles, b: int) -> Obstacles:
+    """Scenario ``b``'s rows of every obstacle table (views), in compiled code.
+
+    Parameters
+    ----------
+    tables, offsets : Obstacles
+        Packed tables and their offsets (see :class:`Obstacles`).
+    b : int
+        The scenario.
+
+    Returns
+    -------
+    Obstacles
+        Views of its rows.
+    """
+    d = offsets.discs
+    return Obstacles(tables.discs[d[b] : d[b + 1]])
