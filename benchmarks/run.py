@@ -131,10 +131,8 @@ def paper_one(repeats: int) -> Row:
     trajectory = np.empty((n + 1, 1, 2))
     force = np.empty((n, 1, 2))
 
-    scalars = a.scalars[0]
-
     def loop() -> None:
-        kernel.run(a.robots, a.obstacles, scalars, trajectory, force)
+        kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force)
 
     t_loop = best_of(loop, repeats * 20)
     t_simulate = best_of(lambda: simulate(scenario), repeats * 4)

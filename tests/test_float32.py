@@ -68,7 +68,7 @@ def test_float32_batch_equals_the_float32_loop(index: int) -> None:
     # the precision of a run is that of its outputs; the tables stay float64
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float32)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float32)
-    kernel.run(a.robots, a.obstacles, a.scalars[0], trajectory, force)
+    kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force)
     out = simulate_batch([PAPER[0], scenario], dtype="float32")
     np.testing.assert_array_equal(out.trajectory(1), trajectory, strict=True)
     np.testing.assert_array_equal(out.force(1), force, strict=True)

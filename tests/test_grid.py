@@ -21,7 +21,7 @@ def _run(world: World, spatial_index: int) -> tuple[np.ndarray, np.ndarray]:
     sc["spatial_index"] = spatial_index
     trajectory = np.empty((n + 1, robots.shape[0], 2))
     force = np.empty((n, robots.shape[0], 2))
-    kernel.run(robots, obstacles, sc[0], trajectory, force)
+    kernel.run(robots, obstacles, sc, trajectory, force)
     return trajectory, force
 
 
@@ -98,9 +98,9 @@ def test_obstacles_exactly_at_the_influence_radius_are_found() -> None:
             spatial_index=1,
         )
         robots = table(ROBOT, 1, start=q, target=-1)
-        with_grid = kernel.robot_force(0, q, robots, Obstacles(discs), scalars[0])
+        with_grid = kernel.robot_force(0, q, robots, Obstacles(discs), scalars)
         scalars["spatial_index"] = 0
-        without = kernel.robot_force(0, q, robots, Obstacles(discs), scalars[0])
+        without = kernel.robot_force(0, q, robots, Obstacles(discs), scalars)
         assert with_grid == without
         # and the ring does act: the force differs from the attraction alone
         assert not np.allclose(with_grid, attraction(q[0], [1000.0, 0.0]))
@@ -129,7 +129,7 @@ def test_force_sum_matches_exact_sum_in_scenario_order() -> None:
             q[None, :],
             table(ROBOT, 1, start=q, target=-1),
             Obstacles(_discs(obstacles, radius)),
-            scalars[0],
+            scalars,
         )
         terms = obstacle_force(
             q, obstacles, k_r=3.0, side="left", radius=radius, influence_radius=influence
@@ -191,9 +191,9 @@ def test_step_and_robot_force_are_the_loop_of_run(seed: int) -> None:
         f = np.empty_like(positions)
         if not held.any():
             for i in range(robots.shape[0]):
-                fx, fy = kernel.robot_force(i, positions, robots, obstacles, scalars[0])
+                fx, fy = kernel.robot_force(i, positions, robots, obstacles, scalars)
                 assert (fx, fy) == (force[k, i, 0], force[k, i, 1]) or held.any()
-        kernel.step(positions, held, robots, obstacles, scalars[0], new, f)
+        kernel.step(positions, held, robots, obstacles, scalars, new, f)
         np.testing.assert_array_equal(new, trajectory[k + 1])
         np.testing.assert_array_equal(f, force[k])
         positions = new

@@ -406,7 +406,7 @@ def _force(i: int, side: int, min_distance: float = 2.0) -> tuple[float, float]:
     )
     robots = table(ROBOT, 3, start=POSITIONS, target=TARGET, k_a=K_A, min_distance=min_distance)
     obstacles = Obstacles(table(DISC, 1, centre=OBSTACLES, radius=RADIUS))
-    return kernel.robot_force(i, POSITIONS, robots, obstacles, scalars[0])
+    return kernel.robot_force(i, POSITIONS, robots, obstacles, scalars)
 
 
 def test_leader_total_force_eq_8_and_12() -> None:

@@ -56,7 +56,7 @@ def measure(
         dt=1.0,
         stall_window=window,
         stall_threshold=threshold,
-    )[0]
+    )
     robots = table(ROBOT, n_robots, start=t[0], target=tgt, min_distance=md)
     world = Obstacles(table(DISC, len(obs), centre=obs, radius=rad))
     out = np.empty((n_robots, len(METRIC_NAMES)))
@@ -232,7 +232,7 @@ def test_an_oscillation_through_the_target_is_a_stall_not_a_success() -> None:
     traj[:, 1, 0] = [3.0 if k % 2 == 0 else 1.0 for k in range(n)]
     table = np.empty((2, len(METRIC_NAMES)))
     a = to_arrays(scenario)
-    metrics.compute(traj, a.robots, a.obstacles, a.scalars[0], table)
+    metrics.compute(traj, a.robots, a.obstacles, a.scalars, table)
     result = Result(
         scenario=scenario, trajectory=traj, force=np.zeros((n - 1, 2, 2)), metrics=table
     )

@@ -407,7 +407,7 @@ def test_classic_forces_are_minus_the_gradient_of_their_potentials(
                 radius=[r for _, r in obstacles],
             )
         ),
-        scalars[0],
+        scalars,
     )
     assert close(np.array(force), -gradient(total, qa))
 
@@ -499,7 +499,7 @@ def test_a_step_across_an_obstacle_is_always_caught(
         influence_radius=math.inf,
         side=0,
         dt=1.0,
-    )[0]
+    )
     sampled = np.hypot(path[:, 0] - centre[0], path[:, 1] - centre[1]) - big
     assert sampled[k] > 0 and sampled[k + 1] > 0  # both ends of the step are clear
     robots = table(ROBOT, 1, start=path[:1], target=-1)

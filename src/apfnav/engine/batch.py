@@ -151,10 +151,10 @@ def _run_batch(
         for b in range(lo, hi):
             r0 = robot_offsets[b]
             r1 = robot_offsets[b + 1]
-            sc = scalars[b]
+            sc = scalars[b : b + 1]  # the kernels take a table of one row
             team = robots[r0:r1]
             world = structs.obstacles_of(obstacles, obstacle_offsets, b)
-            n = sc.iterations
+            n = sc[0].iterations
             n_r = r1 - r0
             size_t = (n + 1) * n_r * 2
             size_f = n * n_r * 2

@@ -34,7 +34,7 @@ class ScenarioArrays:
     obstacles : Obstacles
         The obstacles, one table per kind.
     scalars : ndarray of SCALARS, shape (1,)
-        The scenario's scalars (the kernels take the record ``scalars[0]``).
+        The scenario's scalars, a table of one row.
     """
 
     robots: NDArray[Any]
@@ -72,40 +72,44 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
     f = scenario.forces
     det = scenario.detection
     return ScenarioArrays(
-        robots=structs.table(
+        robots=structs.rows(
             ROBOT,
-            len(robots),
-            start=np.array([r.start for r in robots], dtype=np.float64).reshape(-1, 2),
-            target=[-1 if r.follows is None else index[r.follows] for r in robots],
-            k_a=[r.k_a for r in robots],
-            min_distance=[r.min_distance for r in robots],
-            max_step=[r.max_step for r in robots],
+            (
+                {
+                    "start": r.start,
+                    "target": -1 if r.follows is None else index[r.follows],
+                    "k_a": r.k_a,
+                    "min_distance": r.min_distance,
+                    "max_step": r.max_step,
+                }
+                for r in robots
+            ),
         ),
         obstacles=Obstacles(
-            discs=structs.table(
-                DISC,
-                len(scenario.obstacles),
-                centre=np.array([o.position for o in scenario.obstacles]).reshape(-1, 2),
-                radius=[o.radius for o in scenario.obstacles],
+            discs=structs.rows(
+                DISC, ({"centre": o.position, "radius": o.radius} for o in scenario.obstacles)
             )
         ),
-        scalars=structs.table(
+        scalars=structs.rows(
             SCALARS,
-            1,
-            goal=scenario.goal.position,
-            tolerance=scenario.goal.tolerance,
-            k_r=f.k_r,
-            safety_distance=f.safety_distance,
-            epsilon=f.epsilon,
-            influence_radius=f.influence_radius,
-            side=0 if scenario.method == "classic" else side_code(scenario.side),
-            dt=scenario.dt,
-            stall_window=det.stall_window,
-            stall_threshold=det.stall_threshold,
-            oscillation_period=det.oscillation_period,
-            oscillation_tolerance=det.oscillation_tolerance,
-            stop_at_stall=det.stop_at_stall,
-            iterations=scenario.iterations,
+            [
+                {
+                    "goal": scenario.goal.position,
+                    "tolerance": scenario.goal.tolerance,
+                    "k_r": f.k_r,
+                    "safety_distance": f.safety_distance,
+                    "epsilon": f.epsilon,
+                    "influence_radius": f.influence_radius,
+                    "side": 0 if scenario.method == "classic" else side_code(scenario.side),
+                    "dt": scenario.dt,
+                    "stall_window": det.stall_window,
+                    "stall_threshold": det.stall_threshold,
+                    "oscillation_period": det.oscillation_period,
+                    "oscillation_tolerance": det.oscillation_tolerance,
+                    "stop_at_stall": det.stop_at_stall,
+                    "iterations": scenario.iterations,
+                }
+            ],
         ),
     )
 
@@ -234,11 +238,11 @@ def simulate(
     n_robots = a.robots.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
-    n = kernel.run(a.robots, a.obstacles, a.scalars[0], trajectory, force)
+    n = kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force)
     trajectory = trajectory[: n + 1]
     force = force[:n]
     table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
-    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars[0], table)
+    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars, table)
     return Result(
         scenario=scenario,
         trajectory=trajectory,
@@ -271,5 +275,5 @@ def violation_events(
         return np.empty((0, 3), dtype=np.int64)
     positions = np.asarray(trajectory, dtype=np.float64)
     return np.asarray(
-        metrics.violations(positions, arrays.robots, arrays.obstacles, arrays.scalars[0])
+        metrics.violations(positions, arrays.robots, arrays.obstacles, arrays.scalars)
     )

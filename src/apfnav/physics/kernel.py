@@ -10,7 +10,8 @@ of :mod:`apfnav.physics.structs`, never positional slots:
 
 * ``robots``: a :data:`~apfnav.physics.structs.ROBOT` table ``(R,)``;
 * ``obstacles``: an :class:`~apfnav.physics.structs.Obstacles`, one table per kind (discs);
-* ``scalars``: one :data:`~apfnav.physics.structs.SCALARS` record;
+* ``scalars``: a :data:`~apfnav.physics.structs.SCALARS` table of one row, the scenario's
+  record (a table, not a bare record: an array crosses into compiled code faster);
 * outputs ``trajectory`` ``(N + 1, R, 2)`` and ``force`` ``(N, R, 2)``, float64 or float32:
   their type is the precision of the run (the tables are float64 and each value is rounded
   to it where it enters the loop; the laws are written once for both).
@@ -280,7 +281,7 @@ def robot_force(
     positions: NDArray[np.floating],
     robots: Table,
     obstacles: Obstacles,
-    scalars: Record,
+    scalars: Table,
 ) -> tuple[float, float]:
     """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
 
@@ -304,11 +305,12 @@ def robot_force(
     tuple of float
         ``(fx, fy)``.
     """
+    s = scalars[0]  # the scenario's record
     work, cells, grid = obstacle_layout(
-        obstacles.discs, _lit(scalars.influence_radius, positions), _lit(0.0, positions)
+        obstacles.discs, _lit(s.influence_radius, positions), _lit(0.0, positions)
     )
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
-    fx, fy = _force_on(i, 0, snapshot, robots, work, cells, grid, scalars)
+    fx, fy = _force_on(i, 0, snapshot, robots, work, cells, grid, s)
     return fx, fy
 
 
@@ -318,7 +320,7 @@ def step(
     held: NDArray[np.bool_],
     robots: Table,
     obstacles: Obstacles,
-    scalars: Record,
+    scalars: Table,
     new_positions: NDArray[np.floating],
     force: NDArray[np.floating],
 ) -> None:
@@ -344,14 +346,15 @@ def step(
     None
         The results are written into ``new_positions``, ``force`` and ``held``.
     """
+    s = scalars[0]  # the scenario's record
     n_robots = positions.shape[0]
     work, cells, grid = obstacle_layout(
-        obstacles.discs, _lit(scalars.influence_radius, positions), _lit(0.0, positions)
+        obstacles.discs, _lit(s.influence_radius, positions), _lit(0.0, positions)
     )
     pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
     pair[0] = positions
     out = np.empty((1, n_robots, 2), dtype=force.dtype)
-    _steps(0, 1, pair, out, held, robots, work, cells, grid, scalars)
+    _steps(0, 1, pair, out, held, robots, work, cells, grid, s)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
@@ -360,14 +363,14 @@ def step(
 def run(
     robots: Table,
     obstacles: Obstacles,
-    scalars: Record,
+    scalars: Table,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
 ) -> int:
     """Run ``force.shape[0]`` iterations from the robots' start; fill ``trajectory`` and ``force``.
 
     ``trajectory[0]`` is the start; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
-    (up to holding at the goal and the speed limit). With ``scalars.stop_at_stall`` the run
+    (up to holding at the goal and the speed limit). With the scalars' ``stop_at_stall`` the run
     stops early at the first position where :func:`apfnav.physics.metrics.team_settled`
     holds. Compiled.
 
@@ -377,7 +380,7 @@ def run(
         The team (:data:`apfnav.physics.structs.ROBOT`).
     obstacles : Obstacles
         The obstacles, one table per kind (:class:`apfnav.physics.structs.Obstacles`).
-    scalars : record of SCALARS
+    scalars : ndarray of SCALARS, shape (1,)
         The scenario's scalars (:data:`apfnav.physics.structs.SCALARS`); its ``iterations``
         is not read (the output arrays say how many).
     trajectory : ndarray, shape (N + 1, R, 2)
@@ -392,21 +395,22 @@ def run(
         The number of iterations run, ``n``: rows ``trajectory[: n + 1]`` and
         ``force[:n]`` are filled (``n = N`` unless the run stopped early).
     """
+    s = scalars[0]  # the scenario's record
     work, cells, grid = obstacle_layout(
-        obstacles.discs, _lit(scalars.influence_radius, trajectory), _lit(0.0, trajectory)
+        obstacles.discs, _lit(s.influence_radius, trajectory), _lit(0.0, trajectory)
     )
     held = np.zeros(robots.shape[0], dtype=np.bool_)
     for i in range(robots.shape[0]):
         trajectory[0, i, 0] = robots[i].start[0]
         trajectory[0, i, 1] = robots[i].start[1]
     n: int = force.shape[0]
-    stop = scalars.stop_at_stall and scalars.stall_window > 0
+    stop = s.stop_at_stall and s.stall_window > 0
     # without an early stop the whole run is one call of the time loop; with one, a call
     # per iteration, each followed by the test
     stride = 1 if stop else max(n, 1)
     for k0 in range(0, n, stride):
         k1 = min(k0 + stride, n)
-        _steps(k0, k1, trajectory, force, held, robots, work, cells, grid, scalars)
+        _steps(k0, k1, trajectory, force, held, robots, work, cells, grid, s)
         if stop and team_settled(trajectory, k1, robots, scalars):
             return k1
     return n

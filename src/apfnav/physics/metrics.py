@@ -309,7 +309,7 @@ def stall_state(
     k: int,
     i: int,
     robots: Table,
-    scalars: Record,
+    scalars: Table,
 ) -> tuple[int, int, bool]:
     """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
 
@@ -338,15 +338,14 @@ def stall_state(
         True when the robot moved less than the threshold over the window, stalled or
         resting at its target.
     """
-    window = scalars.stall_window
+    s = scalars[0]  # the scenario's record
+    window = s.stall_window
     if window < 1 or k < window:
         return 0, 0, False
-    if _window_path(trajectory, k, i, window) < scalars.stall_threshold:
-        _, ok = _target_distance(trajectory, k, i, robots, scalars)
+    if _window_path(trajectory, k, i, window) < s.stall_threshold:
+        _, ok = _target_distance(trajectory, k, i, robots, s)
         return (0 if ok else 1), 0, True
-    p = _cycle_period(
-        trajectory, k, i, window, scalars.oscillation_period, scalars.oscillation_tolerance
-    )
+    p = _cycle_period(trajectory, k, i, window, s.oscillation_period, s.oscillation_tolerance)
     return (2 if p > 0 else 0), p, False
 
 
@@ -355,7 +354,7 @@ def team_settled(
     trajectory: NDArray[np.float64],
     k: int,
     robots: Table,
-    scalars: Record,
+    scalars: Table,
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
@@ -434,7 +433,7 @@ def violations(
     trajectory: NDArray[np.float64],
     robots: Table,
     obstacles: Obstacles,
-    scalars: Record,
+    scalars: Table,
 ) -> NDArray[np.int64]:
     """Every violation episode of every robot, as rows ``(robot, segment, what)``.
 
@@ -452,12 +451,13 @@ def violations(
         obstacle index or ``-2 - r`` for robot ``r``; ordered by robot, then segment, then
         obstacles before robots.
     """
+    s = scalars[0]  # the scenario's record
     n_robots = trajectory.shape[1]
     counts = np.zeros(n_robots, dtype=np.int64)
     none = np.empty((0, 2), dtype=np.int64)
     for i in range(n_robots):
         counts[i], _, _ = _scan_violations(
-            trajectory, robots, obstacles.discs, scalars.safety_distance, i, none
+            trajectory, robots, obstacles.discs, s.safety_distance, i, none
         )
     out = np.empty((counts.sum(), 3), dtype=np.int64)
     row = 0
@@ -465,7 +465,7 @@ def violations(
         if counts[i] == 0:
             continue
         events = np.empty((counts[i], 2), dtype=np.int64)
-        _scan_violations(trajectory, robots, obstacles.discs, scalars.safety_distance, i, events)
+        _scan_violations(trajectory, robots, obstacles.discs, s.safety_distance, i, events)
         for e in range(counts[i]):
             out[row, 0] = i
             out[row, 1] = events[e, 0]
@@ -479,7 +479,7 @@ def compute(
     trajectory: NDArray[np.float64],
     robots: Table,
     obstacles: Obstacles,
-    scalars: Record,
+    scalars: Table,
     out: NDArray[np.float64],
 ) -> None:
     """Fill ``out`` with the metrics of one trajectory, a row per robot.
@@ -505,13 +505,14 @@ def compute(
     None
         The metrics are written into ``out``.
     """
+    s = scalars[0]  # the scenario's record
     n1 = trajectory.shape[0]
     last = n1 - 1
     for i in range(trajectory.shape[1]):
         reached_at = -1
         path = 0.0
         for k in range(n1):
-            _, ok = _target_distance(trajectory, k, i, robots, scalars)
+            _, ok = _target_distance(trajectory, k, i, robots, s)
             if ok:
                 reached_at = k
                 break
@@ -520,17 +521,17 @@ def compute(
                 trajectory[k + 1, i, 0] - trajectory[k, i, 0],
                 trajectory[k + 1, i, 1] - trajectory[k, i, 1],
             )
-        final, at_target = _target_distance(trajectory, last, i, robots, scalars)
+        final, at_target = _target_distance(trajectory, last, i, robots, s)
         # collisions: the first episode, and how many
         first = np.full((1, 2), -1, dtype=np.int64)
         n_episodes, min_clear, min_robot = _scan_violations(
-            trajectory, robots, obstacles.discs, scalars.safety_distance, i, first
+            trajectory, robots, obstacles.discs, s.safety_distance, i, first
         )
         # stall at the end, and where it began
         kind, p, _ = stall_state(trajectory, last, i, robots, scalars)
-        stall_window = scalars.stall_window
-        stall_threshold = scalars.stall_threshold
-        oscillation_tolerance = scalars.oscillation_tolerance
+        stall_window = s.stall_window
+        stall_threshold = s.stall_threshold
+        oscillation_tolerance = s.oscillation_tolerance
         stalled_at = -1
         if kind == 1:
             k = last

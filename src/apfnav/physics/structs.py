@@ -36,6 +36,7 @@ __all__ = [
     "STALL_WINDOW",
     "Obstacles",
     "obstacles_of",
+    "rows",
     "stack",
     "stack_obstacles",
     "table",
@@ -53,12 +54,16 @@ OSCILLATION_TOLERANCE = 1e-3
 _REQUIRED = object()
 #: Default of each field that has one, by table dtype (see :func:`table`).
 _DEFAULTS: dict[np.dtype[Any], dict[str, Any]] = {}
+#: Field names (in order and as a set) and defaults, by table dtype (see :func:`rows`).
+_SPEC: dict[np.dtype[Any], tuple[tuple[str, ...], frozenset[str], dict[str, Any]]] = {}
 
 
 def _define(*fields: tuple[str, Any, tuple[int, ...], Any]) -> np.dtype[Any]:
     # one table: (name, type, shape, default or _REQUIRED) per field
     dtype = np.dtype([(name, kind, shape) for name, kind, shape, _ in fields], align=True)
     _DEFAULTS[dtype] = {name: d for name, _, _, d in fields if d is not _REQUIRED}
+    names = tuple(name for name, _, _, _ in fields)
+    _SPEC[dtype] = (names, frozenset(names), _DEFAULTS[dtype])
     return dtype
 
 
@@ -160,6 +165,42 @@ def table(dtype: np.dtype[Any], n: int, **columns: Any) -> NDArray[Any]:
     for name, value in values.items():
         out[name] = value
     return out
+
+
+def rows(dtype: np.dtype[Any], records: Iterable[dict[str, Any]]) -> NDArray[Any]:
+    """A table of ``dtype`` from one mapping per row, each field given or its default.
+
+    The fast way to build the few rows of one scenario (:func:`table` is the fast way for
+    many rows given as columns).
+
+    Parameters
+    ----------
+    dtype : numpy.dtype
+        :data:`ROBOT`, :data:`DISC` or :data:`SCALARS`.
+    records : iterable of dict
+        One mapping of field name to value per row; a field without a default must be given.
+
+    Returns
+    -------
+    ndarray of dtype, shape (len(records),)
+        The table.
+
+    Examples
+    --------
+    >>> rows(DISC, [{"centre": (1.0, 2.0)}, {"centre": (3.0, 4.0), "radius": 0.5}])["radius"]
+    array([0. , 0.5])
+    """
+    names, known, defaults = _SPEC[dtype]
+    out = []
+    for record in records:
+        if not record.keys() <= known:
+            raise TypeError(f"fields unknown {sorted(record.keys() - known)}")
+        full = defaults | record
+        try:
+            out.append(tuple([full[n] for n in names]))
+        except KeyError:
+            raise TypeError(f"fields missing {sorted(known - full.keys())}") from None
+    return np.array(out, dtype=dtype)
 
 
 def stack(tables: Iterable[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[np.int64]]:
