@@ -17,6 +17,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.laws import _lit
+
 __all__ = ["GRID_MIN_OBSTACLES", "LANES", "cell_range", "obstacle_layout"]
 
 #: Number of partial sums of the obstacle loop (the vector width it is written for); the
@@ -61,13 +63,9 @@ def obstacle_layout(
     """
     n = discs.shape[0]
     padded = (n + LANES - 1) // LANES * LANES
-    # the obstacles in the run's precision, in their own order (rows x, y, radius)
-    rows = np.full((3, n), like)
-    for m in range(n):
-        rows[0, m] = discs[m].centre[0]
-        rows[1, m] = discs[m].centre[1]
-        rows[2, m] = discs[m].radius
-    work = np.zeros((5, padded), dtype=rows.dtype)
+    # every value is rounded to the run's precision first: the grid is built from the
+    # obstacles as the loop will see them
+    work = np.full((5, padded), _lit(0.0, like))  # zeros of the run's precision
     grid = np.zeros(6, dtype=np.float64)
     grid[4] = 1.0
     grid[5] = 1.0
@@ -79,17 +77,23 @@ def obstacle_layout(
         x1 = -math.inf
         y1 = -math.inf
         for m in range(n):
-            max_radius = max(max_radius, float(rows[2, m]))
-            x0 = min(x0, float(rows[0, m]))
-            y0 = min(y0, float(rows[1, m]))
-            x1 = max(x1, float(rows[0, m]))
-            y1 = max(y1, float(rows[1, m]))
+            disc = discs[m]
+            x = float(_lit(disc.centre[0], like))
+            y = float(_lit(disc.centre[1], like))
+            max_radius = max(max_radius, float(_lit(disc.radius, like)))
+            x0 = min(x0, x)
+            y0 = min(y0, y)
+            x1 = max(x1, x)
+            y1 = max(y1, y)
         reach = float(influence_radius) + max_radius
     grid[3] = reach
     cells = np.zeros(2, dtype=np.int64)
     cells[1] = n
     if not (reach < math.inf and n > 1 and math.isfinite(x1 - x0) and math.isfinite(y1 - y0)):
-        work[:3, :n] = rows
+        for m in range(n):
+            work[0, m] = discs[m].centre[0]
+            work[1, m] = discs[m].centre[1]
+            work[2, m] = discs[m].radius
         return work, cells, grid
     # Cells at least `reach` wide (a query spans at most 3 x 3 of them), but never more
     # than about 3 n cells in all, however spread out the obstacles are.
@@ -102,8 +106,8 @@ def obstacle_layout(
     cell = np.empty(n, dtype=np.int64)
     cells = np.zeros(nx * ny + 1, dtype=np.int64)
     for m in range(n):
-        ix = min(int(np.floor((float(rows[0, m]) - x0) * inv)), nx - 1)
-        iy = min(int(np.floor((float(rows[1, m]) - y0) * inv)), ny - 1)
+        ix = min(int(np.floor((float(_lit(discs[m].centre[0], like)) - x0) * inv)), nx - 1)
+        iy = min(int(np.floor((float(_lit(discs[m].centre[1], like)) - y0) * inv)), ny - 1)
         cell[m] = iy * nx + ix
         cells[cell[m] + 1] += 1
     for c in range(nx * ny):
@@ -112,9 +116,9 @@ def obstacle_layout(
     for m in range(n):  # a stable counting sort: the original order within each cell
         p = fill[cell[m]]
         fill[cell[m]] += 1
-        work[0, p] = rows[0, m]
-        work[1, p] = rows[1, m]
-        work[2, p] = rows[2, m]
+        work[0, p] = discs[m].centre[0]
+        work[1, p] = discs[m].centre[1]
+        work[2, p] = discs[m].radius
     grid[0] = x0
     grid[1] = y0
     grid[2] = inv
