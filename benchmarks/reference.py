@@ -242,7 +242,12 @@ class Prepared:
         start = np.asarray(arrays["start"])
         n_b, n_r, _ = start.shape
         self.shape = (n_b, n_r)
-        par = np.asarray(arrays["params"])[:, :9]
+        sc = arrays["scalars"]
+        names = ("tolerance", "k_r", "safety_distance", "epsilon", "influence_radius")
+        par = np.stack(
+            [sc["goal"][:, 0], sc["goal"][:, 1], *(sc[n] for n in names), sc["side"], sc["dt"]],
+            axis=1,
+        ).astype(np.float64)
         self.target = np.ascontiguousarray(arrays["target"], dtype=np.int64)
         self.tiny = dtype(_TINY32 if dtype == np.float32 else _TINY)
 
@@ -282,7 +287,7 @@ def fused_run(
     max_step: Any,
     obstacles: Any,
     radius: Any,
-    params: Any,
+    scalars: Any,
     iterations: int,
     *,
     layout: str = "scenarios",
@@ -294,7 +299,7 @@ def fused_run(
     """
     arrays = {
         "start": start, "target": target, "k_a": k_a, "min_distance": min_distance,
-        "max_step": max_step, "obstacles": obstacles, "radius": radius, "params": params,
+        "max_step": max_step, "obstacles": obstacles, "radius": radius, "scalars": scalars,
         "iterations": iterations,
     }  # fmt: skip
     return Prepared(arrays, layout, dtype).run(keep=True)
