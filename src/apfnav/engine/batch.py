@@ -227,6 +227,11 @@ class BatchResult:
     def __len__(self) -> int:
         return len(self.batch)
 
+    def _robots_of(self, b: int) -> int:
+        # scenario b's robot count from the offsets (n_robots would diff all B of them)
+        off = self.batch.robot_offsets
+        return int(off[b + 1] - off[b])
+
     def _rows(self, b: int, what: str) -> tuple[int, int]:
         if not 0 <= b < len(self):
             raise IndexError(f"scenario index {b} out of range for a batch of {len(self)}")
@@ -234,7 +239,7 @@ class BatchResult:
         if mode == _METRICS:
             raise ValueError(f"record='metrics' keeps no {what}; use record='full' or 'every:K'")
         n = int(self.iterations_run[b]) + (1 if what == "trajectory" else 0)
-        return (n + stride - 1) // stride, int(self.batch.n_robots[b])
+        return (n + stride - 1) // stride, self._robots_of(b)
 
     def _kept(
         self,
@@ -326,7 +331,7 @@ class BatchResult:
         # Result derives each robot's status from the metrics table alone
         if self.batch.scenarios is None:
             raise ValueError("summary() and status() need a batch built from scenarios")
-        n_r = int(self.batch.n_robots[b])
+        n_r = self._robots_of(b)
         empty = np.empty((0, n_r, 2))
         return Result(
             scenario=self.batch.scenarios[b],

@@ -16,12 +16,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import chain
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav.engine.simulate import resolve, to_arrays
+from apfnav.engine.simulate import disc_records, resolve, robot_records, scalar_record
 from apfnav.physics import structs
 from apfnav.physics.laws import side_code
 from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
@@ -123,17 +124,17 @@ class ScenarioBatch:
             resolve(s, method=method, side=side, iterations=iterations, **detection)
             for s in scenarios
         ]
-        arrays = [to_arrays(s) for s in scenarios]
-        if not arrays:
+        if not scenarios:
             raise ValueError("a batch needs at least one scenario")
-        robots, robot_offsets = structs.stack(a.robots for a in arrays)
-        obstacles, obstacle_offsets = structs.stack_obstacles(a.obstacles for a in arrays)
+        # every scenario's records (the mapping of to_arrays), each table built in one call
+        robots = [robot_records(s) for s in scenarios]
+        discs = [disc_records(s) for s in scenarios]
         return cls(
-            robots=robots,
-            robot_offsets=robot_offsets,
-            obstacles=obstacles,
-            obstacle_offsets=obstacle_offsets,
-            scalars=np.concatenate([a.scalars for a in arrays]),
+            robots=structs.rows(ROBOT, chain.from_iterable(robots)),
+            robot_offsets=_offsets([len(r) for r in robots]),
+            obstacles=Obstacles(discs=structs.rows(DISC, chain.from_iterable(discs))),
+            obstacle_offsets=Obstacles(discs=_offsets([len(d) for d in discs])),
+            scalars=structs.rows(SCALARS, [scalar_record(s) for s in scenarios]),
             scenarios=tuple(scenarios),
         )
 
@@ -302,3 +303,10 @@ class ScenarioBatch:
         positive = ("tolerance", "k_r", "epsilon", "dt", "influence_radius")
         if any(np.any(sc[name] <= 0.0) for name in positive):
             raise ValueError("tolerance, k_r, epsilon, dt and influence_radius must be positive")
+
+
+def _offsets(counts: list[int]) -> NDArray[np.int64]:
+    # rows per scenario -> the B + 1 offsets of a packed table
+    out = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=out[1:])
+    return out

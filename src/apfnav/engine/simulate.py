@@ -16,7 +16,10 @@ from apfnav.world.scenario import Scenario
 
 __all__ = [
     "ScenarioArrays",
+    "disc_records",
     "resolve",
+    "robot_records",
+    "scalar_record",
     "simulate",
     "to_arrays",
     "violation_events",
@@ -67,51 +70,90 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
     >>> a.robots["target"].tolist(), a.obstacles.discs.shape, int(a.scalars["side"][0])
     ([-1, 0], (4,), 1)
     """
+    return ScenarioArrays(
+        robots=structs.rows(ROBOT, robot_records(scenario)),
+        obstacles=Obstacles(discs=structs.rows(DISC, disc_records(scenario))),
+        scalars=structs.rows(SCALARS, [scalar_record(scenario)]),
+    )
+
+
+def robot_records(scenario: Scenario) -> list[dict[str, Any]]:
+    """The rows of :data:`~apfnav.physics.structs.ROBOT` for a scenario's team.
+
+    The one mapping from a scenario to the tables: :func:`to_arrays` builds one scenario's
+    tables from these records, :meth:`~apfnav.engine.packing.ScenarioBatch.from_scenarios`
+    every scenario's at once.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    list of dict
+        One record per robot, in order.
+    """
     index = {r.name: i for i, r in enumerate(scenario.robots)}
-    robots = scenario.robots
+    return [
+        {
+            "start": r.start,
+            "target": -1 if r.follows is None else index[r.follows],
+            "k_a": r.k_a,
+            "min_distance": r.min_distance,
+            "max_step": r.max_step,
+        }
+        for r in scenario.robots
+    ]
+
+
+def disc_records(scenario: Scenario) -> list[dict[str, Any]]:
+    """The rows of :data:`~apfnav.physics.structs.DISC` for a scenario's disc obstacles.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    list of dict
+        One record per obstacle, in order.
+    """
+    return [{"centre": o.position, "radius": o.radius} for o in scenario.obstacles]
+
+
+def scalar_record(scenario: Scenario) -> dict[str, Any]:
+    """The row of :data:`~apfnav.physics.structs.SCALARS` of a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario; its ``method`` and ``side`` choose the perpendicular side.
+
+    Returns
+    -------
+    dict
+        The record.
+    """
     f = scenario.forces
     det = scenario.detection
-    return ScenarioArrays(
-        robots=structs.rows(
-            ROBOT,
-            (
-                {
-                    "start": r.start,
-                    "target": -1 if r.follows is None else index[r.follows],
-                    "k_a": r.k_a,
-                    "min_distance": r.min_distance,
-                    "max_step": r.max_step,
-                }
-                for r in robots
-            ),
-        ),
-        obstacles=Obstacles(
-            discs=structs.rows(
-                DISC, ({"centre": o.position, "radius": o.radius} for o in scenario.obstacles)
-            )
-        ),
-        scalars=structs.rows(
-            SCALARS,
-            [
-                {
-                    "goal": scenario.goal.position,
-                    "tolerance": scenario.goal.tolerance,
-                    "k_r": f.k_r,
-                    "safety_distance": f.safety_distance,
-                    "epsilon": f.epsilon,
-                    "influence_radius": f.influence_radius,
-                    "side": 0 if scenario.method == "classic" else side_code(scenario.side),
-                    "dt": scenario.dt,
-                    "stall_window": det.stall_window,
-                    "stall_threshold": det.stall_threshold,
-                    "oscillation_period": det.oscillation_period,
-                    "oscillation_tolerance": det.oscillation_tolerance,
-                    "stop_at_stall": det.stop_at_stall,
-                    "iterations": scenario.iterations,
-                }
-            ],
-        ),
-    )
+    return {
+        "goal": scenario.goal.position,
+        "tolerance": scenario.goal.tolerance,
+        "k_r": f.k_r,
+        "safety_distance": f.safety_distance,
+        "epsilon": f.epsilon,
+        "influence_radius": f.influence_radius,
+        "side": 0 if scenario.method == "classic" else side_code(scenario.side),
+        "dt": scenario.dt,
+        "stall_window": det.stall_window,
+        "stall_threshold": det.stall_threshold,
+        "oscillation_period": det.oscillation_period,
+        "oscillation_tolerance": det.oscillation_tolerance,
+        "stop_at_stall": det.stop_at_stall,
+        "iterations": scenario.iterations,
+    }
 
 
 def resolve(
