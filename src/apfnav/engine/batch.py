@@ -541,6 +541,10 @@ stop_at_stall : optional
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
     previous = numba.get_num_threads()
+    if threads is None and len(batch) <= _SUB_CHUNK:
+        # one sub-chunk: one thread does all the work anyway, and waking the others costs
+        # milliseconds on a busy machine (the results are the same for any thread count)
+        threads = 1
     if threads is not None:
         numba.set_num_threads(int(threads))
     old_chunksize = numba.set_parallel_chunksize(1)  # hand out sub-chunks dynamically
