@@ -1,7 +1,7 @@
 """Nothing half-written: every output goes to a temporary file beside it, then is renamed.
 
 A write that fails (or is interrupted) midway leaves the old file, if any, exactly as it was,
-and no temporary file behind (the command line turns SIGTERM into ``SystemExit`` for that). A
+and no temporary file behind (the command line turns SIGTERM and SIGHUP into exceptions for that). A
 process killed outright (SIGKILL) cannot clean up: its old
 file is still intact and the only leftover is the hidden temporary ``.NAME.*.tmp``, never a
 partial file under the final name.
@@ -74,10 +74,10 @@ def test_a_failing_sync_keeps_the_old_result(
 WRITER = textwrap.dedent(
     """
     import os, sys, time
-    from apfnav import cli
     from apfnav.io import atomic
+    from apfnav.io.signals import exit_on_signals
 
-    cli._exit_on_sigterm()  # what the apfnav command does at start-up
+    exit_on_signals()  # what the apfnav command does at start-up
 
     def stall(fd):  # the data is in the temporary file; hang before it is renamed
         print("writing", flush=True)
@@ -89,7 +89,11 @@ WRITER = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
+@pytest.mark.parametrize(
+    "sig",
+    [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGKILL],
+    ids=lambda s: signal.Signals(s).name,
+)
 def test_a_process_killed_mid_write_leaves_the_old_file(tmp_path: Path, sig: int) -> None:
     out = tmp_path / "result.json"
     out.write_text(OLD)

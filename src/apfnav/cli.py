@@ -4,17 +4,22 @@ Every command is reachable as ``main(argv)``, which returns the exit code instea
 0 on success (``run`` succeeds whenever the simulation ran, whatever the robots' status: the
 status is in its output), 1 when ``reproduce`` finds a claim of the paper not met, 2 on bad
 input: a scenario that does not load, an unknown option or value, an output file that cannot
-be written. Bad input is reported on one line of standard error (naming the file, the field
-and the reason) with no traceback, and no output file is written.
+or must not be written (checked, every one, before anything runs), a run too large for the
+memory limit, a replay that differs with ``--strict``. Bad input is reported on one line of
+standard error (naming the file, the field and the reason) with no traceback, and no output
+file is written. A signal ends a command with ``128 + signal`` (130 Ctrl-C, 143 SIGTERM, 129
+SIGHUP) and one line, its temporary files removed; 70 is an internal error (a bug), also one
+line.
 """
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import os
 import signal
+import stat
 import sys
-import threading
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -23,11 +28,15 @@ from typing import Any
 import click
 
 from apfnav._version import __version__
+from apfnav.analysis.replay import differences, version_note
 from apfnav.analysis.result import Result, RobotResult
+from apfnav.io.paths import OutputPathError, check_outputs, same_file
+from apfnav.io.signals import Interrupted, exit_code, exit_on_signals, signal_name
+from apfnav.world.files import Document, load_document
 from apfnav.world.registry import BUILTIN, builtin
-from apfnav.world.scenario import Scenario, ScenarioError, load_scenario
+from apfnav.world.scenario import Scenario, ScenarioError
 
-__all__ = ["cli", "main", "resolve_scenario"]
+__all__ = ["cli", "main", "resolve_document", "resolve_scenario"]
 
 
 class InputError(click.ClickException):
@@ -63,34 +72,61 @@ def resolve_scenario(arg: str) -> Scenario:
     >>> resolve_scenario("paper-2").robot_names
     ['leader', 'follower']
     """
-    path = Path(arg)
-    if path.exists():
-        return load_scenario(path)
-    if arg in BUILTIN:
-        return builtin(arg)
-    if not path.suffix:
-        close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
-        hint = f"did you mean {close[0]!r}? " if close else ""
-        raise ScenarioError(
-            f"no such file, and no built-in scenario of that name; {hint}"
-            f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
-            source=arg,
-        )
-    return load_scenario(path)
+    return resolve_document(arg).scenario
 
 
-def _check_writable(path: str) -> None:
-    """Refuse, before any work is done, an output path that cannot be written.
+def resolve_document(arg: str) -> Document:
+    """As :func:`resolve_scenario`, with what a result file recorded (for the replay check).
 
-    So that a run with several outputs never writes one and then fails on the next.
+    A built-in name always means the built-in scenario, even if a file or folder of that
+    name exists (write ``./paper-1`` for the file).
+
+    Parameters
+    ----------
+    arg : str
+        ``paper-1``, ``paper-2`` or the path of a scenario or result file.
+
+    Returns
+    -------
+    Document
+        The scenario and, for a result file, its record.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`resolve_scenario`.
     """
-    folder = Path(path).parent  # a path that is itself a folder: click's dir_okay=False
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent  # missing folders are created on writing
-    if not folder.is_dir():
-        raise InputError(f"{path}: cannot write the file: {folder} is not a folder")
-    if not os.access(folder, os.W_OK):
-        raise InputError(f"{path}: cannot write the file: {folder} is not writable")
+    if arg in BUILTIN:
+        return Document(builtin(arg))
+    if arg == "":
+        raise ScenarioError("an empty scenario argument", source="''")
+    path = Path(arg)
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        if not path.suffix:
+            close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise ScenarioError(
+                f"no such file, and no built-in scenario of that name; {hint}"
+                f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
+                source=arg,
+            ) from None
+    except OSError:
+        pass  # load_document names the reason
+    return load_document(path)
+
+
+def _check_outputs(outputs: Sequence[str | None], inputs: Sequence[str] = ()) -> None:
+    """Refuse, before any work is done, outputs that cannot or must not be written.
+
+    So that a run with several outputs never writes one and then fails on the next, and
+    never overwrites one of its inputs (see :func:`apfnav.io.paths.check_outputs`).
+    """
+    try:
+        check_outputs([o for o in outputs if o is not None], inputs=inputs)
+    except OutputPathError as err:
+        raise InputError(str(err)) from None
 
 
 def _write_output(write: Callable[[Result, str], object], result: Result, path: str) -> None:
@@ -110,6 +146,49 @@ def _save_plot(result: Result, path: str) -> None:
     from apfnav.viz.plotting import save_paths_figure
 
     save_paths_figure(result, path)
+
+
+def _warn(message: str) -> None:
+    click.echo(f"apfnav: warning: {message}", err=True)
+
+
+def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None:
+    """Compare a rerun result file with what it recorded (the replay contract)."""
+    if doc.recorded is None:
+        return
+    notes = []
+    version = version_note(doc.recorded)
+    if version:
+        notes.append(version)
+    if doc.head_only:
+        same = _same_text(arg, result.to_json())
+        if not same:
+            notes.append(
+                "the rerun differs from the recorded result (a large file: compared as text)"
+            )
+    else:
+        diff = differences(doc.recorded, result)
+        if diff:
+            more = " and more" if len(diff) > 1 else ""
+            notes.append(f"the rerun differs from the recorded result in {diff[0]}{more}")
+    for note in notes:
+        if strict:
+            raise InputError(f"{arg}: {note} (--strict)")
+        _warn(f"{arg}: {note}")
+
+
+def _same_text(path: str, text: str) -> bool:
+    data = text.encode("utf-8")
+    try:
+        with open(path, "rb") as fh:
+            at = 0
+            while chunk := fh.read(2**20):
+                if data[at : at + len(chunk)] != chunk:
+                    return False
+                at += len(chunk)
+    except OSError:
+        return False
+    return at == len(data)
 
 
 def _summary_line(robot: RobotResult) -> str:
@@ -175,6 +254,12 @@ def cli() -> None:
     help="Write a figure of the paths to this PNG file.",
 )
 @_stop_option
+@click.option(
+    "--strict",
+    is_flag=True,
+    help="Rerunning a result file: exit 2 if the rerun differs from what it recorded"
+    " (otherwise a warning).",
+)
 def run_cmd(
     scenario: str,
     method: str | None,
@@ -183,6 +268,7 @@ def run_cmd(
     json_out: str | None,
     plot_out: str | None,
     stop_at_stall: bool | None,
+    strict: bool,
 ) -> None:
     """Simulate SCENARIO and print one summary line per robot.
 
@@ -191,23 +277,36 @@ def run_cmd(
     robot's status, the iteration it first reached its target, its least clearance to an
     obstacle (minus the safety distance) and its final distance to its target.
     """
-    from apfnav.engine.simulate import simulate
+    from apfnav.engine.memory import (
+        JSON_BYTES_PER_POSITION,
+        JSON_MEMORY_PER_POSITION,
+        check_memory,
+        human_bytes,
+    )
+    from apfnav.engine.simulate import resolve, run_bytes, simulate
 
-    if plot_out and Path(plot_out).suffix.lower() != ".png":
+    if plot_out is not None and Path(plot_out).suffix.lower() != ".png":
         raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
-    for out in (json_out, plot_out):
-        if out:
-            _check_writable(out)
+    _check_outputs([json_out, plot_out], inputs=[scenario])
     try:
-        s = resolve_scenario(scenario)
-        result = simulate(
-            s,
+        doc = resolve_document(scenario)
+        s = resolve(
+            doc.scenario,
             method=method,  # type: ignore[arg-type]
             side=side,  # type: ignore[arg-type]
             iterations=iterations,
             stop_at_stall=stop_at_stall,
         )
-    except ScenarioError as err:
+        if json_out is not None:
+            positions = len(s.robots) * (s.iterations + 1)
+            check_memory(
+                run_bytes(s) + positions * JSON_MEMORY_PER_POSITION,
+                f"a run of {len(s.robots)} robots x {s.iterations} iterations with --json (the"
+                f" file would weigh about {human_bytes(positions * JSON_BYTES_PER_POSITION)})",
+                "drop --json, or use 'apfnav batch --record every:K' or '--record metrics'",
+            )
+        result = simulate(s)
+    except (ScenarioError, ValueError) as err:
         raise InputError(str(err)) from None
     click.echo(
         f"{s.name}: method={result.method} side={result.side or '-'}"
@@ -215,9 +314,11 @@ def run_cmd(
     )
     for robot in result.robots:
         click.echo(_summary_line(robot))
-    if json_out:
+    if s is doc.scenario:  # no override: a result file must rerun to itself
+        _check_replay(scenario, doc, result, strict)
+    if json_out is not None:
         _write_output(_save_json, result, json_out)
-    if plot_out:
+    if plot_out is not None:
         _write_output(_save_plot, result, plot_out)
 
 
@@ -240,9 +341,17 @@ def list_cmd() -> None:
 )
 def reproduce_cmd(out_dir: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
-    from apfnav.paper.reproduce import reproduce
+    from apfnav.paper.reproduce import OUTPUTS, reproduce
 
-    table = reproduce(Path(out_dir))
+    if out_dir == "":
+        raise InputError("'': an empty output folder")
+    _check_outputs([str(Path(out_dir) / name) for name in OUTPUTS])
+    try:
+        table = reproduce(Path(out_dir))
+    except OSError as err:
+        raise InputError(
+            f"{err.filename or out_dir}: cannot write: {err.strerror or err}"
+        ) from None
     click.echo(table.to_markdown())
     if not table.all_passed:
         raise click.exceptions.Exit(1)
@@ -255,31 +364,37 @@ def _usage_line(err: click.UsageError) -> str:
     return f"{command}: error: {message} (see '{command} --help')"
 
 
-def _exit_on_sigterm() -> None:
-    """Turn SIGTERM into ``SystemExit`` so that an interrupted write removes its temporary file."""
-
-    def handler(signum: int, frame: object) -> None:
-        raise SystemExit(128 + signum)
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, handler)
-
-
 _SCENARIO_SUFFIXES = (".toml", ".yaml", ".yml", ".json")
 
 
-def _expand_scenario_args(args: Sequence[str]) -> list[str]:
-    # files and built-in names as given; a folder: its scenario files; a glob: its matches
+def _is_dir(path: str) -> bool:
+    try:
+        return stat.S_ISDIR(os.stat(path).st_mode)
+    except OSError:
+        return False
+
+
+def _expand_scenario_args(args: Sequence[str], output: str | None = None) -> list[str]:
+    """Files and built-in names as given; a folder: its scenario files; a glob: its matches.
+
+    A file found in a folder or by a glob that is the output itself is left out, so that a
+    batch over a folder never reads its own output back as a scenario.
+    """
     import glob
+
+    def listed(paths: list[str]) -> list[str]:
+        return [p for p in sorted(paths) if output is None or not same_file(p, output)]
 
     found: list[str] = []
     for arg in args:
-        if Path(arg).is_dir():
-            found += sorted(
-                str(p) for p in Path(arg).iterdir() if p.suffix.lower() in _SCENARIO_SUFFIXES
-            )
-        elif glob.has_magic(arg) and not Path(arg).exists():
-            matches = sorted(glob.glob(arg))
+        if arg not in BUILTIN and _is_dir(arg):
+            try:
+                names = [str(p) for p in Path(arg).iterdir()]
+            except OSError as err:
+                raise InputError(f"{arg}: cannot list the folder: {err.strerror or err}") from None
+            found += listed([p for p in names if Path(p).suffix.lower() in _SCENARIO_SUFFIXES])
+        elif glob.has_magic(arg) and not os.path.lexists(arg):
+            matches = listed(glob.glob(arg))
             if not matches:
                 raise InputError(f"{arg}: no scenario file matches")
             found += matches
@@ -330,31 +445,31 @@ def batch_cmd(
     from apfnav.engine.batch import parse_record, simulate_batch
 
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
-    _check_writable(out_path)
+    names = _expand_scenario_args(scenarios, output=out_path)
+    _check_outputs([out_path], inputs=names)
     try:
         parse_record(record)
-        names = _expand_scenario_args(scenarios)
         loaded = [
             resolve_scenario(arg)
             for arg in tqdm(names, desc="loading", unit="file", file=sys.stderr, disable=quiet)
         ]
+        if not loaded:
+            raise InputError("no scenario given (the folders hold no scenario files)")
+        with tqdm(
+            total=len(loaded), desc="simulating", unit="scenario", file=sys.stderr, disable=quiet
+        ) as bar:
+            result = simulate_batch(
+                loaded,
+                record=record,
+                dtype=dtype,  # type: ignore[arg-type]
+                method=method,  # type: ignore[arg-type]
+                side=side,  # type: ignore[arg-type]
+                iterations=iterations,
+                stop_at_stall=stop_at_stall,
+                progress=bar.update,
+            )
     except (ScenarioError, ValueError) as err:
         raise InputError(str(err)) from None
-    if not loaded:
-        raise InputError("no scenario given (the folders hold no scenario files)")
-    with tqdm(
-        total=len(loaded), desc="simulating", unit="scenario", file=sys.stderr, disable=quiet
-    ) as bar:
-        result = simulate_batch(
-            loaded,
-            record=record,
-            dtype=dtype,  # type: ignore[arg-type]
-            method=method,  # type: ignore[arg-type]
-            side=side,  # type: ignore[arg-type]
-            iterations=iterations,
-            stop_at_stall=stop_at_stall,
-            progress=bar.update,
-        )
     try:
         result.save_jsonl(out_path)
     except OSError as err:
@@ -384,11 +499,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     0
     """
     if argv is None:
-        _exit_on_sigterm()
+        exit_on_signals()
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         # Not standalone, click returns (not raises) the code of an Exit raised in a command.
         code = cli.main(args=args, prog_name="apfnav", standalone_mode=False)
+    except (KeyboardInterrupt, Interrupted) as e:
+        name = signal_name(e.signum) if isinstance(e, Interrupted) else "SIGINT"
+        click.echo(
+            f"apfnav: interrupted ({name}); no output written by the interrupted step", err=True
+        )
+        return exit_code(e)
+    except BrokenPipeError:  # ``apfnav run ... | head``: the reader left
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+    except MemoryError:
+        click.echo("apfnav: error: out of memory", err=True)
+        return 2
+    except OSError as e:
+        where = f"{e.filename}: " if e.filename else ""
+        click.echo(f"apfnav: error: {where}{e.strerror or e}", err=True)
+        return 2
     except click.exceptions.Exit as e:
         return int(e.exit_code)
     except click.UsageError as e:
@@ -400,7 +532,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except click.ClickException as e:
         e.show()
         return e.exit_code
-    except click.exceptions.Abort:
-        click.echo("apfnav: aborted", err=True)
-        return 1
+    except click.exceptions.Abort:  # click's own handling of Ctrl-C at a prompt
+        click.echo("apfnav: interrupted (SIGINT)", err=True)
+        return 128 + signal.SIGINT
+    except Exception as e:  # a bug: still one line, never a traceback
+        message = " ".join(str(e).split())[:300]
+        click.echo(
+            f"apfnav: internal error (a bug, please report it): {type(e).__name__}: {message}",
+            err=True,
+        )
+        return 70
     return code if isinstance(code, int) else 0

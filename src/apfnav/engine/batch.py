@@ -11,8 +11,9 @@ not grow with what nobody asked for.
 
 from __future__ import annotations
 
+import functools
 import json
-import os
+import numbers
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,17 +25,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.analysis.result import Result, Status
+from apfnav.engine.args import as_choice, as_int, as_scenarios
+from apfnav.engine.interrupt import interruptible
+from apfnav.engine.memory import check_memory
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import to_arrays, violation_events
-from apfnav.io.atomic import atomic_path
+from apfnav.io.atomic import atomic_path, flush_to_disk
 from apfnav.physics import kernel, metrics
-from apfnav.world.scenario import Scenario
+from apfnav.world.scenario import Scenario, check_float32
 
 __all__ = ["BatchResult", "ScenarioBatch", "parse_record", "simulate_batch"]
 
 Dtype = Literal["float64", "float32"]
 _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
 _FULL, _EVERY, _METRICS = 0, 1, 2
+#: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
+MAX_STRIDE = 10_000_000
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
 
@@ -58,14 +64,20 @@ def parse_record(record: str) -> tuple[int, int]:
     >>> parse_record("full"), parse_record("every:10"), parse_record("metrics")
     ((0, 1), (1, 10), (2, 0))
     """
+    if not isinstance(record, str):
+        raise TypeError(f"record must be a string, not {type(record).__name__}")
     if record == "full":
         return _FULL, 1
     if record == "metrics":
         return _METRICS, 0
     head, _, tail = record.partition(":")
-    if head == "every" and tail.isdigit() and int(tail) >= 1:
+    if head == "every" and tail.isascii() and tail.isdigit():
+        if len(tail) > 9 or not 1 <= int(tail) <= MAX_STRIDE:
+            raise ValueError(f"record 'every:K' needs 1 <= K <= {MAX_STRIDE}, not {tail[:20]}")
         return _EVERY, int(tail)
-    raise ValueError(f"record must be 'full', 'metrics' or 'every:K' with K >= 1, not {record!r}")
+    raise ValueError(
+        f"record must be 'full', 'metrics' or 'every:K' with K >= 1, not {record[:40]!r}"
+    )
 
 
 def _kept(n: NDArray[np.int64], stride: int) -> NDArray[np.int64]:
@@ -204,6 +216,52 @@ def _run_batch(
             )
 
 
+def _run_threaded(threads: int | None, b0: int, b1: int, args: tuple[Any, ...]) -> None:
+    # Numba's thread count and chunk size are per calling thread: set them in this one
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(threads)
+    old_chunksize = numba.set_parallel_chunksize(1)
+    try:
+        _run_batch(b0, b1, *args)
+    finally:
+        numba.set_parallel_chunksize(old_chunksize)
+        numba.set_num_threads(previous)
+
+
+def batch_bytes(
+    batch: ScenarioBatch,
+    t_off: NDArray[np.int64],
+    f_off: NDArray[np.int64],
+    itemsize: int,
+    threads: int | None = None,
+) -> int:
+    """Memory :func:`simulate_batch` allocates: kept rows, metrics and each thread's scratch.
+
+    Parameters
+    ----------
+    batch : ScenarioBatch
+        The packed scenarios.
+    t_off, f_off : ndarray of int64
+        Offsets of the kept trajectories and forces (their last entry is the total).
+    itemsize : int
+        Bytes per number (8 for float64, 4 for float32).
+    threads : int, optional
+        Threads that run at once (default: Numba's).
+
+    Returns
+    -------
+    int
+        Bytes.
+    """
+    kept = (int(t_off[-1]) + int(f_off[-1])) * itemsize
+    table = batch.start.shape[0] * len(metrics.METRIC_NAMES) * 8
+    largest = int(np.max((batch.iterations + 1) * batch.n_robots)) * 2
+    per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
+    n_threads: int = threads or int(numba.get_num_threads())
+    return kept + table + per_thread * min(n_threads, len(batch))
+
+
 @dataclass(frozen=True, eq=False)
 class BatchResult:
     """What :func:`simulate_batch` produced, for ``B`` scenarios.
@@ -239,9 +297,16 @@ class BatchResult:
     def __len__(self) -> int:
         return len(self.batch)
 
-    def _rows(self, b: int, what: str) -> tuple[int, int]:
-        if not 0 <= b < len(self):
+    def _index(self, b: Any) -> int:
+        # a scenario index: a Python or NumPy integer, negative counting from the end
+        if isinstance(b, bool | np.bool_) or not isinstance(b, numbers.Integral):
+            raise TypeError(f"scenario index must be an integer, not {type(b).__name__}")
+        if not -len(self) <= int(b) < len(self):
             raise IndexError(f"scenario index {b} out of range for a batch of {len(self)}")
+        return int(b) % len(self)
+
+    def _rows(self, b: int, what: str) -> tuple[int, int]:
+        b = self._index(b)
         mode, stride = parse_record(self.record)
         if mode == _METRICS:
             raise ValueError(f"record='metrics' keeps no {what}; use record='full' or 'every:K'")
@@ -256,6 +321,7 @@ class BatchResult:
         offsets: NDArray[np.int64],
     ) -> NDArray[Any]:
         # scenario b's kept rows of a flat trajectory or force buffer, shaped (rows, R_b, 2)
+        b = self._index(b)
         rows, n_r = self._rows(b, what)
         assert buffer is not None
         at = int(offsets[b])
@@ -304,6 +370,7 @@ class BatchResult:
         ndarray, shape (R_b, len(METRIC_NAMES))
             A view of :attr:`metrics`.
         """
+        b = self._index(b)
         off = self.batch.robot_offsets
         return self.metrics[off[b] : off[b + 1]]
 
@@ -324,6 +391,7 @@ class BatchResult:
         """
         if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
             raise ValueError("result() needs record='full' and a batch built from scenarios")
+        b = self._index(b)
         trajectory = self.trajectory(b)
         table = self.metrics_of(b)
         return Result(
@@ -338,6 +406,7 @@ class BatchResult:
         # Result derives each robot's status from the metrics table alone
         if self.batch.scenarios is None:
             raise ValueError("summary() and status() need a batch built from scenarios")
+        b = self._index(b)
         n_r = int(self.batch.n_robots[b])
         empty = np.empty((0, n_r, 2))
         return Result(
@@ -382,6 +451,7 @@ class BatchResult:
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
+        b = self._index(b)
         mode, stride = parse_record(self.record)
         if mode == _FULL:
             return self.result(b).to_dict() | {"dtype": self.dtype}
@@ -424,8 +494,7 @@ class BatchResult:
         with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
             for record in self.summaries():
                 fh.write(json.dumps(record, allow_nan=False) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+            flush_to_disk(fh)
         return Path(path)
 
 
@@ -507,8 +576,11 @@ stop_at_stall : optional
         "stop_at_stall": stop_at_stall,
     }
     mode, stride = parse_record(record)
-    if dtype not in _DTYPES:
-        raise ValueError(f"dtype must be 'float64' or 'float32', not {dtype!r}")
+    as_choice(dtype, "dtype", tuple(_DTYPES))
+    threads = as_int(threads, "threads", minimum=1)
+    chunk = int(as_int(chunk, "chunk", minimum=1) or 0)
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be callable, not {type(progress).__name__}")
     if isinstance(scenarios, ScenarioBatch):
         if any(v is not None for v in overrides.values()):
             raise ValueError(
@@ -517,9 +589,10 @@ stop_at_stall : optional
             )
         batch = scenarios
     else:
-        batch = ScenarioBatch.from_scenarios(scenarios, **overrides)
-    if chunk < 1:
-        raise ValueError("chunk must be at least 1")
+        batch = ScenarioBatch.from_scenarios(as_scenarios(scenarios), **overrides)
+    if dtype == "float32" and batch.scenarios is not None:
+        for b, scenario in enumerate(batch.scenarios):
+            check_float32(scenario, source=f"scenarios[{b}] ({scenario.name})")
     real = _DTYPES[dtype]
     n_r = batch.n_robots
     n = batch.iterations
@@ -531,6 +604,11 @@ stop_at_stall : optional
         f_len = _kept(n, stride) * n_r * 2
     t_off = np.concatenate([[0], np.cumsum(t_len)]).astype(np.int64)
     f_off = np.concatenate([[0], np.cumsum(f_len)]).astype(np.int64)
+    check_memory(
+        batch_bytes(batch, t_off, f_off, np.dtype(real).itemsize, threads),
+        f"a batch of {len(batch)} scenarios with record={record!r}",
+        "use record='metrics' or 'every:K' with a larger K, or fewer scenarios per call",
+    )
     traj_out = np.empty(int(t_off[-1]), dtype=real)
     force_out = np.empty(int(f_off[-1]), dtype=real)
     table = np.full((batch.start.shape[0], len(metrics.METRIC_NAMES)), np.nan)
@@ -573,7 +651,7 @@ stop_at_stall : optional
     try:
         for b0 in range(0, len(batch), chunk):
             b1 = min(b0 + chunk, len(batch))
-            _run_batch(b0, b1, *args)
+            interruptible(functools.partial(_run_threaded, threads, b0, b1, args))
             if progress is not None:
                 progress(b1 - b0)
     finally:

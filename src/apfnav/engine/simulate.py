@@ -9,6 +9,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.analysis.result import Result
+from apfnav.engine.args import as_bool, as_choice, as_float, as_int, as_scenario
+from apfnav.engine.interrupt import interruptible
+from apfnav.engine.memory import check_memory
 from apfnav.physics import kernel, metrics
 from apfnav.physics.laws import side_code
 from apfnav.world.scenario import Detection, Scenario
@@ -18,6 +21,7 @@ __all__ = [
     "ScenarioArrays",
     "detection_row",
     "resolve",
+    "run_bytes",
     "simulate",
     "to_arrays",
     "violation_events",
@@ -148,6 +152,15 @@ oscillation_tolerance, stop_at_stall : optional
     >>> resolve(s) is s, resolve(s, method="classic").method
     (True, 'classic')
     """
+    scenario = as_scenario(scenario)
+    method = as_choice(method, "method", ("classic", "perpendicular"))
+    side = as_choice(side, "side", ("right", "left"))
+    iterations = as_int(iterations, "iterations", minimum=1)
+    stall_window = as_int(stall_window, "stall_window")
+    stall_threshold = as_float(stall_threshold, "stall_threshold")
+    oscillation_period = as_int(oscillation_period, "oscillation_period")
+    oscillation_tolerance = as_float(oscillation_tolerance, "oscillation_tolerance")
+    stop_at_stall = as_bool(stop_at_stall, "stop_at_stall")
     top: dict[str, Any] = {"method": method, "side": side, "iterations": iterations}
     top = {k: v for k, v in top.items() if v is not None and v != getattr(scenario, k)}
     detect = {
@@ -233,6 +246,33 @@ def simulate(
         oscillation_tolerance=oscillation_tolerance,
         stop_at_stall=stop_at_stall,
     )
+    check_memory(
+        run_bytes(scenario),
+        f"a run of {len(scenario.robots)} robots x {scenario.iterations} iterations",
+        "run fewer iterations, or use apfnav.simulate_batch with record='metrics' or"
+        " 'every:K', which keeps a part of the trajectory",
+    )
+    return interruptible(lambda: _run(scenario))
+
+
+def run_bytes(scenario: Scenario) -> int:
+    """Memory :func:`simulate` allocates for a scenario: its trajectory and forces.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario, as it will run.
+
+    Returns
+    -------
+    int
+        Bytes: 16 per robot and position, 16 per robot and iteration (float64 pairs).
+    """
+    n_robots = len(scenario.robots)
+    return 16 * n_robots * (2 * scenario.iterations + 1)
+
+
+def _run(scenario: Scenario) -> Result:
     det = scenario.detection
     a = to_arrays(scenario)
     n_robots = a.start.shape[0]

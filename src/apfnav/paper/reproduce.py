@@ -30,10 +30,21 @@ from apfnav.world.registry import builtin
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-__all__ = ["FIGURES", "RUNS", "Claim", "ClaimTable", "evaluate_claims", "paper_runs", "reproduce"]
+__all__ = [
+    "FIGURES",
+    "OUTPUTS",
+    "RUNS",
+    "Claim",
+    "ClaimTable",
+    "evaluate_claims",
+    "paper_runs",
+    "reproduce",
+]
 
 #: Files written by :func:`reproduce`, figures first.
 FIGURES = ("fig2.png", "fig3.png", "fig4.png", "fig5.png", "fig6.png")
+#: Every file written by :func:`reproduce`.
+OUTPUTS = (*FIGURES, "claims.md", "claims.csv")
 
 
 def paper_runs() -> dict[str, Result]:

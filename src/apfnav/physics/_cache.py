@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["install", "package_digest"]
+__all__ = ["ensure_cache_dir", "install", "package_digest"]
 
 _PACKAGE = Path(__file__).resolve().parent.parent  # the apfnav package folder
 
@@ -84,4 +86,55 @@ def install() -> bool:
     return True
 
 
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
+def ensure_cache_dir() -> str | None:
+    """Give Numba a cache folder it can write when it would find none (a warning says so).
+
+    Numba caches next to the modules (``__pycache__``) or in the user's cache folder under
+    ``$HOME``; when neither can be written and ``NUMBA_CACHE_DIR`` is not set, it refuses
+    to compile a cached function at import ("no locator available"). apfnav then points it
+    at a fresh temporary folder (compiled code is not kept between runs).
+
+    Returns
+    -------
+    str or None
+        The temporary folder, or ``None`` when nothing had to change.
+    """
+    import os
+
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    compiled = {
+        p.parent / "__pycache__" for p in _PACKAGE.rglob("*.py") if b"numba" in p.read_bytes()
+    }
+    if all(_writable(folder) for folder in compiled):
+        return None
+    try:
+        from numba.misc.appdirs import AppDirs
+
+        user = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+        if _writable(user):
+            return None
+    except Exception:  # pragma: no cover - another Numba
+        pass
+    import numba
+
+    folder = tempfile.mkdtemp(prefix="apfnav-numba-cache-")
+    numba.config.CACHE_DIR = folder
+    sys.stderr.write(
+        "apfnav: warning: neither the package's __pycache__ nor the user's cache folder is"
+        f" writable; compiling into {folder} (set NUMBA_CACHE_DIR to keep compiled code)\n"
+    )
+    return folder
+
+
 install()
+ensure_cache_dir()

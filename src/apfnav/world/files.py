@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,10 +23,12 @@ from apfnav.world.model import (
     MAX_YAML_NODES,
     Scenario,
     ScenarioError,
+    _short,
+    is_result,
     parse_scenario,
 )
 
-__all__ = ["load_scenario", "parse_text"]
+__all__ = ["MAX_RESULT_HEAD_BYTES", "Document", "load_document", "load_scenario", "parse_text"]
 
 
 _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
@@ -36,7 +40,7 @@ else:  # libyaml's parser when PyYAML has it (faster; it also caps nesting at 10
     _SafeBase = yaml.CSafeLoader if yaml.__with_libyaml__ else yaml.SafeLoader
 
 
-class _UniqueKeySafeLoader(_SafeBase):
+class _UniqueKeySafeLoader(_SafeBase):  # the YAML 1.2 resolvers are set below
     """PyYAML's safe loader, refusing duplicate keys and documents that expand too far.
 
     Only plain data is constructed (no ``!!python/...`` tags: they are errors). An alias is
@@ -54,7 +58,7 @@ class _UniqueKeySafeLoader(_SafeBase):
 
 def _expanded_size(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> int:
     key = id(node)
-    if key in sizes:
+    if key in sizes:  # a node met again: an alias
         return sizes[key]
     if key in open_:
         raise yaml.composer.ComposerError(
@@ -80,10 +84,18 @@ def _expanded_size(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> i
     return size
 
 
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
 def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
+    # keys merged in with ``<<`` come first and may be overridden by the mapping's own keys;
+    # the mapping's own keys must be unique
+    own = sum(1 for k, _ in node.value if k.tag != _MERGE_TAG)
     loader.flatten_mapping(node)
+    merged = len(node.value) - own
     out: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
+    own_keys: set[Any] = set()
+    for at, (key_node, value_node) in enumerate(node.value):
         key = loader.construct_object(key_node, deep=True)
         try:
             hash(key)
@@ -91,10 +103,12 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[
             raise yaml.constructor.ConstructorError(
                 None, None, "unhashable mapping key", key_node.start_mark
             ) from None
-        if key in out:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
+        if at >= merged:
+            if key in own_keys:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {_short(key)}", key_node.start_mark
+                )
+            own_keys.add(key)
         out[key] = loader.construct_object(value_node, deep=True)
     return out
 
@@ -102,6 +116,61 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[
 _UniqueKeySafeLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
 )
+
+# YAML 1.2 (core schema) for plain scalars: only true/false are booleans, ``1e-3`` is a
+# number, dates and ``yes``/``no``/``on``/``off`` are strings. Forms that YAML 1.1 reads as
+# another number than they seem (``0100`` octal, ``0x10``, ``1:40`` sexagesimal) are refused.
+_AMBIGUOUS_TAG = "tag:apfnav,2026:ambiguous-number"
+_DIGITS = list("-+0123456789")
+_UniqueKeySafeLoader.yaml_implicit_resolvers = {}
+for _tag, _pattern, _first in (
+    ("tag:yaml.org,2002:null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
+    ("tag:yaml.org,2002:bool", r"^(?:true|True|TRUE|false|False|FALSE)$", list("tTfF")),
+    ("tag:yaml.org,2002:int", r"^[-+]?(?:0|[1-9][0-9]*)$", _DIGITS),
+    (
+        _AMBIGUOUS_TAG,
+        r"^[-+]?(?:0[0-9_]+|0[xXoObB][0-9a-fA-F_]*|[0-9][0-9_]*(?::[0-9_]+)+(?:\.[0-9_]*)?)$",
+        _DIGITS,
+    ),
+    (
+        "tag:yaml.org,2002:float",
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+        [*_DIGITS, "."],
+    ),
+    (_MERGE_TAG, r"^(?:<<)$", ["<"]),
+):
+    _UniqueKeySafeLoader.add_implicit_resolver(_tag, re.compile(_pattern), _first)
+
+
+def _construct_ambiguous(loader: yaml.SafeLoader, node: yaml.Node) -> Any:
+    text = str(node.value)
+    raise yaml.constructor.ConstructorError(
+        None,
+        None,
+        f"{_short(text)} is ambiguous (YAML 1.1 reads it as an octal, hexadecimal or"
+        " base-60 number); write the number in decimal without leading zeros, or quote it",
+        node.start_mark,
+    )
+
+
+_UniqueKeySafeLoader.add_constructor(_AMBIGUOUS_TAG, _construct_ambiguous)
+
+
+def _count_nodes(text: str) -> None:
+    # before composing anything: refuse a document of more than MAX_YAML_NODES nodes as
+    # written (each scalar, sequence and mapping; aliases are checked once composed)
+    count = 0
+    for event in yaml.parse(text, Loader=_SafeBase):
+        if isinstance(event, yaml.NodeEvent) and not isinstance(event, yaml.AliasEvent):
+            count += 1
+            if count > MAX_YAML_NODES:
+                raise yaml.composer.ComposerError(
+                    None,
+                    None,
+                    f"the document has more than {MAX_YAML_NODES} nodes",
+                    event.start_mark,  # type: ignore[arg-type]
+                )
 
 
 def _json_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -142,6 +211,7 @@ def parse_text(text: str, fmt: str, *, source: str) -> Any:
             return tomllib.loads(text)
         if fmt == "json":
             return json.loads(text, object_pairs_hook=_json_pairs)
+        _count_nodes(text)
         return yaml.load(
             text, Loader=_UniqueKeySafeLoader
         )  # a safe loader: constructs plain data only
@@ -162,6 +232,112 @@ def _syntax_reason(err: Exception) -> str:
     return str(err)
 
 
+#: Most of a large result JSON read to find its ``apfnav_version`` and ``parameters``.
+MAX_RESULT_HEAD_BYTES = 4 * MAX_DOCUMENT_BYTES
+_HEAD_START = re.compile(r'\s*\{\s*"apfnav_version"\s*:\s*')
+_HEAD_NEXT = re.compile(r'\s*,\s*"parameters"\s*:\s*')
+
+
+@dataclass(frozen=True)
+class Document:
+    """A scenario file as read: the scenario, and what a result file recorded.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The validated scenario (a result's ``parameters``).
+    recorded : dict or None
+        The whole result document, for a result file read in full; ``None`` for a scenario.
+    head_only : bool
+        A result file larger than :data:`MAX_DOCUMENT_BYTES`: only its ``apfnav_version`` and
+        ``parameters`` were read (they come first); ``recorded`` then holds those two.
+    """
+
+    scenario: Scenario
+    recorded: dict[str, Any] | None = None
+    head_only: bool = False
+
+
+def _result_head(p: Path, source: str, size: int) -> Document:
+    # a result JSON larger than the cap: read its two leading keys, and nothing else
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(MAX_RESULT_HEAD_BYTES).decode("utf-8", "ignore")
+    except OSError as err:
+        raise ScenarioError(f"cannot read the file: {err.strerror or err}", source=source) from None
+    decoder = json.JSONDecoder(object_pairs_hook=_json_pairs)
+    try:
+        start = _HEAD_START.match(head)
+        if start is None:
+            raise ValueError
+        version, end = decoder.raw_decode(head, start.end())
+        after = _HEAD_NEXT.match(head, end)
+        if after is None:
+            raise ValueError
+        parameters, _ = decoder.raw_decode(head, after.end())
+    except ValueError:
+        raise ScenarioError(
+            f"the file is too large ({size} bytes; at most {MAX_DOCUMENT_BYTES}, or a result"
+            " JSON of apfnav whose apfnav_version and parameters come first)",
+            source=source,
+        ) from None
+    doc = {"apfnav_version": version, "parameters": parameters}
+    return Document(parse_scenario(doc, source=source), doc, head_only=True)
+
+
+def load_document(path: str | Path) -> Document:
+    """Read a scenario file, or a result file apfnav wrote, for a run or a replay.
+
+    A result JSON of any size can be replayed: one larger than :data:`MAX_DOCUMENT_BYTES`
+    is read only up to the end of its ``parameters`` (at most :data:`MAX_RESULT_HEAD_BYTES`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Document
+        The scenario and, for a result, what it recorded.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`load_scenario`.
+    """
+    p = Path(path)
+    source = str(path)
+    try:
+        info = os.stat(p)
+    except OSError as err:
+        raise ScenarioError(f"cannot read the file: {err.strerror or err}", source=source) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ScenarioError("cannot read the file: it is a directory", source=source)
+    fmt = _format_of(p, source)
+    if fmt == "json" and stat.S_ISREG(info.st_mode) and info.st_size > MAX_DOCUMENT_BYTES:
+        return _result_head(p, source, info.st_size)
+    raw = _read_bounded(p, source)
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"not UTF-8 text (byte {err.start})", source=source) from None
+    data = parse_text(text, fmt, source=source)
+    scenario = parse_scenario(data, source=source)
+    return Document(scenario, dict(data) if is_result(data) else None)
+
+
+def _format_of(p: Path, source: str) -> str:
+    fmt = _FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise ScenarioError(
+            f"unknown format {p.suffix or '(no extension)'!r}; expected one of"
+            f" {', '.join(_FORMATS)}",
+            source=source,
+        )
+    return fmt
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file (``.toml``, ``.yaml``/``.yml`` or ``.json``).
 
@@ -180,23 +356,7 @@ def load_scenario(path: str | Path) -> Scenario:
     ScenarioError
         If the file cannot be read, is in none of the formats or is not a valid scenario.
     """
-    p = Path(path)
-    source = str(path)
-    if p.is_dir():
-        raise ScenarioError("cannot read the file: it is a directory", source=source)
-    fmt = _FORMATS.get(p.suffix.lower())
-    if fmt is None:
-        raise ScenarioError(
-            f"unknown format {p.suffix or '(no extension)'!r}; expected one of"
-            f" {', '.join(_FORMATS)}",
-            source=source,
-        )
-    raw = _read_bounded(p, source)
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise ScenarioError(f"not UTF-8 text (byte {err.start})", source=source) from None
-    return parse_scenario(parse_text(text, fmt, source=source), source=source)
+    return load_document(path).scenario
 
 
 def _read_bounded(p: Path, source: str) -> bytes:

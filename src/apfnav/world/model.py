@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import reprlib
 from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
@@ -46,6 +47,8 @@ __all__ = [
     "Robot",
     "Scenario",
     "ScenarioError",
+    "check_float32",
+    "is_result",
     "parse_scenario",
 ]
 
@@ -83,7 +86,36 @@ Positive = Annotated[
 ]
 NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0, le=LIMIT)]
 Position = tuple[Finite, Finite]
-Name = Annotated[str, Strict(), Field(min_length=1, max_length=200)]
+#: What a robot name may be: letters, digits, ``_``, ``.``, ``-`` and inner spaces, not
+#: ``goal`` (the leader's target). So a name never reads as an obstacle (``obstacles[0]``)
+#: or as the goal in ``target`` and ``violated``, and never breaks a printed line.
+ROBOT_NAME_PATTERN = r"^\w(?:[\w .-]*[\w.-])?$"
+#: Names a robot may not have.
+RESERVED_NAMES = frozenset({"goal"})
+
+
+def _robot_name(v: str) -> str:
+    if v in RESERVED_NAMES:
+        raise ValueError(f"{v!r} is reserved (it names the leader's target)")
+    if not re.fullmatch(ROBOT_NAME_PATTERN, v):
+        raise ValueError(
+            f"a robot name is letters, digits, '_', '.', '-' and inner spaces (got {_short(v)})"
+        )
+    return v
+
+
+def _printable_name(v: str) -> str:
+    if not v.isprintable():
+        raise ValueError(f"must be printable text, without control characters (got {_short(v)})")
+    return v
+
+
+Name = Annotated[
+    str, Strict(), Field(min_length=1, max_length=200), AfterValidator(_printable_name)
+]
+RobotName = Annotated[
+    str, Strict(), Field(min_length=1, max_length=200), AfterValidator(_robot_name)
+]
 
 
 class ScenarioError(ValueError):
@@ -151,11 +183,11 @@ class Goal(_Frozen):
 class Robot(_Frozen):
     """One robot of the team: the leader, or a follower of another robot."""
 
-    name: Name
+    name: RobotName
     role: Literal["leader", "follower"]
     start: Position
     k_a: Positive = 1.0
-    follows: Name | None = None
+    follows: RobotName | None = None
     min_distance: NonNegative = 0.0
     max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
 
@@ -309,7 +341,16 @@ def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
         reason = first["msg"]
         if "input" in first and first["type"] not in ("missing",):
             reason += f" (got {_short(first['input'])})"
+            given = first["input"]
+            if isinstance(given, str) and given.strip().lower().lstrip("+-.") in _INF_WORDS:
+                reason += (
+                    "; infinity is .inf in YAML and inf in TOML, and null (or leaving the key"
+                    " out) means infinite for influence_radius and max_step"
+                )
     return ScenarioError(reason, field=_field_path(loc), source=source)
+
+
+_INF_WORDS = frozenset({"inf", "infinity", "nan"})
 
 
 def _json_ready(value: Any) -> Any:
@@ -372,16 +413,23 @@ def _check_team(s: Scenario, source: str) -> None:
 
 
 def _check_chains(s: Scenario, fail: Any) -> None:
+    # every robot reaches the leader: each chain is walked once (linear in the team)
     index = {r.name: i for i, r in enumerate(s.robots)}
-    for i, r in enumerate(s.robots):
-        seen = {i}
-        cur = r
-        while cur.follows is not None:
-            j = index[cur.follows]
-            if j in seen:
+    reaches = [r.follows is None for r in s.robots]  # the leader reaches itself
+    for i in range(len(s.robots)):
+        path: list[int] = []
+        on_path: set[int] = set()
+        j = i
+        while not reaches[j]:
+            if j in on_path:
                 fail("followers form a cycle that reaches no leader", f"robots[{i}].follows")
-            seen.add(j)
-            cur = s.robots[j]
+            path.append(j)
+            on_path.add(j)
+            follows = s.robots[j].follows
+            assert follows is not None
+            j = index[follows]
+        for k in path:
+            reaches[k] = True
 
 
 #: Most robot–robot and robot–obstacle pairs a scenario may have (each is one force per step).
@@ -438,6 +486,87 @@ def _check_geometry(s: Scenario, source: str) -> None:
                 )
 
 
+#: Top-level keys of a result document (``Result.to_dict``, a batch line): the only keys a
+#: document with ``apfnav_version`` and ``parameters`` may have.
+RESULT_KEYS = (
+    "apfnav_version",
+    "parameters",
+    "scenario",
+    "method",
+    "side",
+    "iterations",
+    "dt",
+    "status",
+    "robots",
+    "leader_follower_distance",
+    "record",
+    "dtype",
+    "trajectory_stride",
+)
+
+
+def is_result(data: Any) -> bool:
+    """Whether a parsed document is a result written by apfnav (not a scenario).
+
+    Parameters
+    ----------
+    data : Any
+        A parsed document.
+
+    Returns
+    -------
+    bool
+        ``True`` for a mapping with both ``apfnav_version`` and ``parameters``.
+    """
+    return isinstance(data, Mapping) and "apfnav_version" in data and "parameters" in data
+
+
+#: Farthest a float32 run may take a position from the origin: its squared distances stay
+#: below 1e36, well inside float32's range (3.4e38).
+FLOAT32_REACH = 1e18
+
+
+def check_float32(s: Scenario, *, source: str = "<scenario>") -> None:
+    """Refuse a scenario whose float32 run could overflow (``dtype="float32"`` of a batch).
+
+    The bound is conservative: the farthest coordinate (with the largest radius) plus
+    ``iterations`` times the largest possible step must stay within :data:`FLOAT32_REACH`,
+    where a step is ``dt`` times the largest force (the largest ``k_a`` plus twice ``k_r /
+    epsilon**2`` per obstacle and robot), or ``max_step`` if that is smaller; that force
+    must stay below ``1e35``. Within these bounds no float32 position, force or distance of
+    the run is infinite or NaN.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario.
+    source : str, optional
+        Where it came from, for the message.
+
+    Raises
+    ------
+    ScenarioError
+        If the bound does not hold.
+    """
+    points = [s.goal.position, *(r.start for r in s.robots), *(o.position for o in s.obstacles)]
+    extent = max(abs(c) for p in points for c in p) + max(
+        (o.radius for o in s.obstacles), default=0.0
+    )
+    f = s.forces
+    push = 2.0 * (len(s.obstacles) + len(s.robots)) * f.k_r / f.epsilon**2
+    force = max(r.k_a for r in s.robots) + push
+    step = min(s.dt * force, max(r.max_step for r in s.robots))
+    reach = extent + s.iterations * step
+    if not (reach <= FLOAT32_REACH and force <= FLOAT32_REACH**2 / 10):
+        raise ScenarioError(
+            f"out of float32 range: forces could reach {force:.3g} and positions {reach:.3g}"
+            f" (at most {FLOAT32_REACH**2 / 10:g} and {FLOAT32_REACH:g}; force k_a + 2 n k_r /"
+            " epsilon**2, position extent + iterations x step); use dtype float64, or fewer"
+            " iterations, a larger epsilon, a smaller k_r or a max_step",
+            source=source,
+        )
+
+
 def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
     """Validate a document (already parsed from TOML, YAML or JSON) as a scenario.
 
@@ -466,7 +595,15 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(
             f"the document must be a table/mapping, not {type(data).__name__}", source=source
         )
-    if "apfnav_version" in data and "parameters" in data:
+    if is_result(data):
+        extra = sorted(str(k) for k in data if k not in RESULT_KEYS)
+        if extra:
+            raise ScenarioError(
+                f"a result document (it has apfnav_version and parameters) has no key"
+                f" {_short(extra[0])}; its keys are {', '.join(RESULT_KEYS)}",
+                field=_printable(extra[0]),
+                source=source,
+            )
         try:
             return parse_scenario(data["parameters"], source=source)
         except ScenarioError as err:

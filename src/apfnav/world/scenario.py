@@ -19,6 +19,8 @@ from apfnav.world.model import (
     Robot,
     Scenario,
     ScenarioError,
+    check_float32,
+    is_result,
     parse_scenario,
 )
 
@@ -34,6 +36,8 @@ __all__ = [
     "Robot",
     "Scenario",
     "ScenarioError",
+    "check_float32",
+    "is_result",
     "load_scenario",
     "parse_scenario",
     "parse_text",

@@ -1,0 +1,92 @@
+"""Signals as exceptions, so that every interrupted command cleans up and exits by its signal.
+
+:func:`exit_on_signals` (installed by the ``apfnav`` command) turns SIGTERM and SIGHUP into
+:class:`Interrupted`; SIGINT is Python's own ``KeyboardInterrupt``. Both derive from
+``BaseException``: ``except Exception`` does not swallow them, and the atomic writes of
+:mod:`apfnav.io.atomic` remove their temporary files on the way out. The command then exits with
+``128 + signal number`` (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+__all__ = ["Interrupted", "exit_code", "exit_on_signals", "signal_name"]
+
+#: Signals turned into :class:`Interrupted` by :func:`exit_on_signals`.
+CAUGHT = (signal.SIGTERM, signal.SIGHUP)
+
+
+class Interrupted(BaseException):
+    """A catchable signal arrived (SIGTERM or SIGHUP).
+
+    Parameters
+    ----------
+    signum : int
+        The signal number.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(signal_name(self.signum))
+
+
+def signal_name(signum: int) -> str:
+    """The name of a signal, for example ``"SIGTERM"``.
+
+    Parameters
+    ----------
+    signum : int
+        The signal number.
+
+    Returns
+    -------
+    str
+        Its name, or ``"signal N"`` if it has none.
+    """
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+def exit_code(err: BaseException) -> int:
+    """The exit code of a process ended by ``err``: ``128 + signal``.
+
+    Parameters
+    ----------
+    err : KeyboardInterrupt or Interrupted
+        The exception.
+
+    Returns
+    -------
+    int
+        130 for ``KeyboardInterrupt`` (SIGINT), ``128 + signum`` for :class:`Interrupted`.
+    """
+    if isinstance(err, Interrupted):
+        return 128 + err.signum
+    return 128 + signal.SIGINT
+
+
+def _raise(signum: int, frame: object) -> None:
+    raise Interrupted(signum)
+
+
+def exit_on_signals() -> bool:
+    """Make SIGTERM and SIGHUP raise :class:`Interrupted` (main thread only).
+
+    SIGINT keeps Python's default (``KeyboardInterrupt``); a signal that is ignored (for
+    example SIGHUP under ``nohup``) stays ignored.
+
+    Returns
+    -------
+    bool
+        ``True`` if the handlers are in place (``False`` outside the main thread).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    for signum in CAUGHT:
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            signal.signal(signum, _raise)
+    return True
