@@ -212,7 +212,9 @@ def test_perpendicular_paper_check_points_south_east() -> None:
     assert got[0] > 0.0 > got[1]
 
 
-coordinate = st.floats(-100.0, 100.0, allow_nan=False)
+# the laws' domain: a coordinate is 0 or at least 1e-12 in magnitude (as in a valid scenario),
+# so no difference of two positions is a vector too small to normalise (laws.VECTOR_MIN)
+coordinate = st.floats(-100.0, 100.0, allow_nan=False).filter(lambda x: x == 0 or abs(x) >= 1e-12)
 
 
 @settings(max_examples=60, derandomize=True, deadline=None)

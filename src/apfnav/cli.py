@@ -374,27 +374,35 @@ def _is_dir(path: str) -> bool:
         return False
 
 
-def _expand_scenario_args(args: Sequence[str], output: str | None = None) -> list[str]:
+def _expand_scenario_args(args: Sequence[str], output: str) -> list[str]:
     """Files and built-in names as given; a folder: its scenario files; a glob: its matches.
 
-    A file found in a folder or by a glob that is the output itself is left out, so that a
-    batch over a folder never reads its own output back as a scenario.
+    An output that a rerun would pick up as a scenario (a scenario suffix in a folder given,
+    or a match of a glob given) is refused, so that a batch never reads its own output.
     """
+    import fnmatch
     import glob
 
-    def listed(paths: list[str]) -> list[str]:
-        return [p for p in sorted(paths) if output is None or not same_file(p, output)]
-
     found: list[str] = []
+    out_suffix = Path(output).suffix.lower()
     for arg in args:
         if arg not in BUILTIN and _is_dir(arg):
             try:
                 names = [str(p) for p in Path(arg).iterdir()]
             except OSError as err:
                 raise InputError(f"{arg}: cannot list the folder: {err.strerror or err}") from None
-            found += listed([p for p in names if Path(p).suffix.lower() in _SCENARIO_SUFFIXES])
+            if out_suffix in _SCENARIO_SUFFIXES and same_file(Path(output).parent, arg):
+                raise InputError(
+                    f"{output}: a {out_suffix} file in the scenario folder {arg} would be read"
+                    " as a scenario by the next batch; write it elsewhere or name it .jsonl"
+                )
+            found += sorted(p for p in names if Path(p).suffix.lower() in _SCENARIO_SUFFIXES)
         elif glob.has_magic(arg) and not os.path.lexists(arg):
-            matches = listed(glob.glob(arg))
+            if fnmatch.fnmatch(os.path.normpath(output), os.path.normpath(arg)):
+                raise InputError(
+                    f"{output}: matches the scenario pattern {arg}; write it elsewhere"
+                )
+            matches = sorted(glob.glob(arg))
             if not matches:
                 raise InputError(f"{arg}: no scenario file matches")
             found += matches

@@ -607,7 +607,13 @@ stop_at_stall : optional
     check_memory(
         batch_bytes(batch, t_off, f_off, np.dtype(real).itemsize, threads),
         f"a batch of {len(batch)} scenarios with record={record!r}",
-        "use record='metrics' or 'every:K' with a larger K, or fewer scenarios per call",
+        "use fewer iterations, robots or scenarios per call"
+        + (
+            ""
+            if mode == _METRICS
+            else ", or record='metrics' or 'every:K' with a larger K (each running scenario"
+            " still needs its whole trajectory while it runs)"
+        ),
     )
     traj_out = np.empty(int(t_off[-1]), dtype=real)
     force_out = np.empty(int(f_off[-1]), dtype=real)

@@ -25,11 +25,14 @@ class OutputPathError(ValueError):
 def _identity(path: str | Path) -> tuple[int, int] | str:
     # an existing file by device and inode (hard links, symbolic links, ``..`` alike),
     # a missing one by its absolute, link-free path
-    try:
-        info = os.stat(path)
-    except OSError:
-        return os.path.realpath(path)
-    return (info.st_dev, info.st_ino)
+    # (a missing ``x`` in ``x/../a`` is created on writing: the file written is ``a``)
+    for candidate in (path, os.path.realpath(path)):
+        try:
+            info = os.stat(candidate)
+        except OSError:
+            continue
+        return (info.st_dev, info.st_ino)
+    return os.path.realpath(path)
 
 
 def same_file(a: str | Path, b: str | Path) -> bool:

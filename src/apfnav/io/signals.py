@@ -1,8 +1,8 @@
 """Signals as exceptions, so that every interrupted command cleans up and exits by its signal.
 
-:func:`exit_on_signals` (installed by the ``apfnav`` command) turns SIGTERM and SIGHUP into
-:class:`Interrupted`; SIGINT is Python's own ``KeyboardInterrupt``. Both derive from
-``BaseException``: ``except Exception`` does not swallow them, and the atomic writes of
+:func:`exit_on_signals` (installed by the ``apfnav`` command) turns SIGINT, SIGTERM and SIGHUP
+into :class:`Interrupted` (without it, SIGINT is Python's own ``KeyboardInterrupt``). Both derive
+from ``BaseException``: ``except Exception`` does not swallow them, and the atomic writes of
 :mod:`apfnav.io.atomic` remove their temporary files on the way out. The command then exits with
 ``128 + signal number`` (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP).
 """
@@ -15,11 +15,11 @@ import threading
 __all__ = ["Interrupted", "exit_code", "exit_on_signals", "signal_name"]
 
 #: Signals turned into :class:`Interrupted` by :func:`exit_on_signals`.
-CAUGHT = (signal.SIGTERM, signal.SIGHUP)
+CAUGHT = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class Interrupted(BaseException):
-    """A catchable signal arrived (SIGTERM or SIGHUP).
+    """A catchable signal arrived (SIGINT, SIGTERM or SIGHUP).
 
     Parameters
     ----------
@@ -74,10 +74,10 @@ def _raise(signum: int, frame: object) -> None:
 
 
 def exit_on_signals() -> bool:
-    """Make SIGTERM and SIGHUP raise :class:`Interrupted` (main thread only).
+    """Make SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (main thread only).
 
-    SIGINT keeps Python's default (``KeyboardInterrupt``); a signal that is ignored (for
-    example SIGHUP under ``nohup``) stays ignored.
+    A signal that is ignored (SIGHUP under ``nohup``, SIGINT in a background job of a
+    non-interactive shell) stays ignored.
 
     Returns
     -------

@@ -17,11 +17,19 @@ Conventions (see the interpretation of the paper, section 1):
   at exactly ``d == influence_radius`` it still acts.
 * ``side`` is ``+1`` for *right*, ``-1`` for *left* and ``0`` for the classic APF (no
   perpendicular force).
+
+Valid domain of the public functions (outside it they raise ``ValueError`` or ``TypeError``
+naming the argument): every coordinate finite; every vector they normalise (``v`` of
+:func:`unit`, ``target - q``, ``q - q_o``) zero or with its largest component between
+:data:`VECTOR_MIN` and :data:`VECTOR_MAX` in magnitude; gains, ``min_distance``,
+``safety_distance``, ``radius`` and ``epsilon`` finite and ``>= 0`` (``epsilon = 0`` is the
+law without its guard: infinite at the boundary); ``influence_radius > 0``, ``inf`` allowed.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 import numba
@@ -310,11 +318,54 @@ def side_code(side: str | None) -> int:
         raise ValueError(f"side must be 'right', 'left' or None, not {side!r}") from None
 
 
-def _vec(a: ArrayLike) -> NDArray[np.float64]:
-    arr = np.asarray(a, dtype=np.float64)
+#: Domain of the laws: a vector that is normalised (``v`` of :func:`unit`, a robot-target or
+#: robot-obstacle difference) is zero or has its largest component within
+#: ``[VECTOR_MIN, VECTOR_MAX]``; below it ``x**2 + y**2`` underflows (``unit`` would not be a
+#: unit vector), above it overflows. Valid scenarios stay far inside (1e-12 to 1e12).
+VECTOR_MIN = 1e-150
+VECTOR_MAX = 1e150
+
+
+def _vec(a: ArrayLike, name: str = "vector") -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be an array of numbers shaped (..., 2)") from None
     if arr.ndim == 0 or arr.shape[-1] != 2:
-        raise ValueError(f"expected an array shaped (..., 2), got shape {arr.shape}")
+        raise ValueError(f"{name}: expected an array shaped (..., 2), got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite (no NaN or infinity)")
     return arr
+
+
+def _normalisable(diff: NDArray[np.float64], name: str) -> None:
+    size = np.max(np.abs(diff), axis=-1)
+    bad = (size != 0.0) & ((size < VECTOR_MIN) | (size > VECTOR_MAX))
+    if bad.any():
+        raise ValueError(
+            f"{name}: a nonzero vector must have a component of magnitude between"
+            f" {VECTOR_MIN:g} and {VECTOR_MAX:g} (got {float(size[bad].flat[0]):.3g})"
+        )
+
+
+def _param(value: Any, name: str, *, positive: bool = False, inf: bool = False) -> float:
+    # a scalar parameter of a law: a real number >= 0 (> 0 if positive), finite unless inf
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number, not {type(value).__name__}")
+    v = float(value)
+    if math.isnan(v) or (math.isinf(v) and not inf) or v < 0.0 or (positive and v == 0.0):
+        bound = "> 0" if positive else ">= 0"
+        raise ValueError(
+            f"{name} must be {bound}{' (inf allowed)' if inf else ' and finite'}, not {v}"
+        )
+    return v
+
+
+def _radius(radius: ArrayLike) -> NDArray[np.float64]:
+    r = np.asarray(radius, dtype=np.float64)
+    if not (np.isfinite(r).all() and (r >= 0.0).all()):
+        raise ValueError("radius must be finite and >= 0")
+    return r
 
 
 def unit(v: ArrayLike) -> NDArray[np.float64]:
@@ -337,7 +388,9 @@ def unit(v: ArrayLike) -> NDArray[np.float64]:
     >>> unit([0.0, 0.0])
     array([0., 0.])
     """
-    return np.asarray(_unit_gu(_vec(v), 0.0))
+    arr = _vec(v, "v")
+    _normalisable(arr, "v")
+    return np.asarray(_unit_gu(arr, 0.0))
 
 
 def attraction(q: ArrayLike, target: ArrayLike, *, k_a: float = 1.0) -> NDArray[np.float64]:
@@ -365,7 +418,9 @@ def attraction(q: ArrayLike, target: ArrayLike, *, k_a: float = 1.0) -> NDArray[
     >>> attraction([5.0, 5.0], [5.0, 5.0])
     array([0., 0.])
     """
-    return np.asarray(_attraction_gu(_vec(q), _vec(target), float(k_a)))
+    q_, t_ = _vec(q, "q"), _vec(target, "target")
+    _normalisable(t_ - q_, "target - q")
+    return np.asarray(_attraction_gu(q_, t_, _param(k_a, "k_a")))
 
 
 def follower_attraction(
@@ -398,8 +453,10 @@ def follower_attraction(
     >>> follower_attraction([0.0, 0.0], [1.999, 0.0], k_a=1.0, min_distance=2.0)
     array([0., 0.])
     """
+    q_, l_ = _vec(q, "q"), _vec(leader, "leader")
+    _normalisable(l_ - q_, "leader - q")
     return np.asarray(
-        _follower_attraction_gu(_vec(q), _vec(leader), float(k_a), float(min_distance))
+        _follower_attraction_gu(q_, l_, _param(k_a, "k_a"), _param(min_distance, "min_distance"))
     )
 
 
@@ -449,15 +506,17 @@ def obstacle_force(
     >>> obstacle_force([0.0, 0.0], [50.0, 50.0], k_r=100.0, side="right")
     array([ 0.        , -0.02828347])
     """
+    q_, o_ = _vec(q, "q"), _vec(q_o, "q_o")
+    _normalisable(q_ - o_, "q - q_o")
     return np.asarray(
         _obstacle_force_gu(
-            _vec(q),
-            _vec(q_o),
-            np.asarray(radius, dtype=np.float64),
-            float(k_r),
-            float(safety_distance),
-            float(epsilon),
-            float(influence_radius),
+            q_,
+            o_,
+            _radius(radius),
+            _param(k_r, "k_r"),
+            _param(safety_distance, "safety_distance"),
+            _param(epsilon, "epsilon"),
+            _param(influence_radius, "influence_radius", positive=True, inf=True),
             side_code(side),
         )
     )
@@ -532,7 +591,7 @@ def perpendicular_direction(d_o: ArrayLike, *, side: str = "right") -> NDArray[n
     s = side_code(side)
     if s == 0:
         raise ValueError("side must be 'right' or 'left'")
-    return np.asarray(_perpendicular_gu(_vec(d_o), s))
+    return np.asarray(_perpendicular_gu(_vec(d_o, "d_o"), s))
 
 
 def perpendicular(
@@ -614,8 +673,8 @@ def attraction_potential(
     >>> float(attraction_potential([0.0, 0.0], [3.0, 4.0], k_a=2.0))
     10.0
     """
-    diff = _vec(target) - _vec(q)
-    return np.asarray(k_a * np.hypot(diff[..., 0], diff[..., 1]))
+    diff = _vec(target, "target") - _vec(q, "q")
+    return np.asarray(_param(k_a, "k_a") * np.hypot(diff[..., 0], diff[..., 1]))
 
 
 def repulsion_potential(
@@ -647,9 +706,10 @@ def repulsion_potential(
     >>> float(repulsion_potential([3.0, 4.0], [0.0, 0.0], k_r=100.0, epsilon=0.0))
     20.0
     """
-    diff = _vec(q) - _vec(q_o)
-    d = np.hypot(diff[..., 0], diff[..., 1]) - np.asarray(radius, dtype=np.float64)
-    return np.asarray(k_r / (d - safety_distance + epsilon))
+    diff = _vec(q, "q") - _vec(q_o, "q_o")
+    d = np.hypot(diff[..., 0], diff[..., 1]) - _radius(radius)
+    k_r, d_s = _param(k_r, "k_r"), _param(safety_distance, "safety_distance")
+    return np.asarray(k_r / (d - d_s + _param(epsilon, "epsilon")))
 
 
 def repulsion_magnitude(
@@ -682,9 +742,9 @@ def repulsion_magnitude(
     return np.asarray(
         _repulsion_magnitude_uf(
             np.asarray(d, dtype=np.float64),
-            float(k_r),
-            float(safety_distance),
-            float(epsilon),
-            float(influence_radius),
+            _param(k_r, "k_r"),
+            _param(safety_distance, "safety_distance"),
+            _param(epsilon, "epsilon"),
+            _param(influence_radius, "influence_radius", positive=True, inf=True),
         )
     )

@@ -96,17 +96,15 @@ RESERVED_NAMES = frozenset({"goal"})
 
 def _robot_name(v: str) -> str:
     if v in RESERVED_NAMES:
-        raise ValueError(f"{v!r} is reserved (it names the leader's target)")
+        raise ValueError("the name is reserved (it names the leader's target)")
     if not re.fullmatch(ROBOT_NAME_PATTERN, v):
-        raise ValueError(
-            f"a robot name is letters, digits, '_', '.', '-' and inner spaces (got {_short(v)})"
-        )
+        raise ValueError("a robot name is letters, digits, '_', '.', '-' and inner spaces")
     return v
 
 
 def _printable_name(v: str) -> str:
     if not v.isprintable():
-        raise ValueError(f"must be printable text, without control characters (got {_short(v)})")
+        raise ValueError("must be printable text, without control characters")
     return v
 
 
@@ -338,7 +336,7 @@ def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
     if first["type"] == "extra_forbidden":
         reason = _suggest(loc)
     else:
-        reason = first["msg"]
+        reason = first["msg"].removeprefix("Value error, ")
         if "input" in first and first["type"] not in ("missing",):
             reason += f" (got {_short(first['input'])})"
             given = first["input"]
