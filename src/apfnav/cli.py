@@ -285,9 +285,9 @@ def run_cmd(
     )
     from apfnav.engine.simulate import resolve, run_bytes, simulate
 
+    _check_outputs([json_out, plot_out], inputs=[scenario])
     if plot_out is not None and Path(plot_out).suffix.lower() != ".png":
         raise click.BadParameter(f"{plot_out!r} is not a .png file", param_hint="'--plot'")
-    _check_outputs([json_out, plot_out], inputs=[scenario])
     try:
         doc = resolve_document(scenario)
         s = resolve(

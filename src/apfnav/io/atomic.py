@@ -81,7 +81,11 @@ def target_of(path: str | Path) -> Path:
         may not exist yet).
     """
     p = Path(path)
-    return Path(os.path.realpath(p)) if p.is_symlink() else p
+    try:
+        link = p.is_symlink()
+    except OSError:  # a name too long, a folder that cannot be searched: not a link we see
+        return p
+    return Path(os.path.realpath(p)) if link else p
 
 
 def _write_through(info: os.stat_result | None) -> bool:

@@ -8,6 +8,7 @@ its outputs and inputs before it runs anything.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from collections.abc import Iterable, Sequence
@@ -59,12 +60,14 @@ def _check_one(path: str) -> None:
         raise OutputPathError(f"{path!r}: an empty output path")
     if path.endswith(("/", os.sep, "/.", "/..")) or Path(path).name in ("", ".", ".."):
         fail("names a folder, not a file")
-    target = target_of(path)
     try:
+        target = target_of(path)
         info: os.stat_result | None = os.stat(target)
     except (FileNotFoundError, NotADirectoryError):
-        info = None
+        target, info = Path(path), None
     except OSError as err:
+        if err.errno == errno.ENAMETOOLONG:
+            fail("cannot write the file: a name in the path is too long for the file system")
         fail(f"cannot write the file: {err.strerror or err}")
         return
     if info is not None:
@@ -93,7 +96,10 @@ def _check_one(path: str) -> None:
     longest = name_max(folder)
     for part in target.parts:
         if len(part.encode()) > longest:
-            fail(f"cannot write the file: a name of {len(part.encode())} bytes (at most {longest})")
+            fail(
+                "cannot write the file: a name in the path is too long for the file system"
+                f" ({len(part.encode())} bytes, at most {longest})"
+            )
 
 
 def check_outputs(outputs: Iterable[str | Path], inputs: Sequence[str | Path] = ()) -> None:
