@@ -1,0 +1,200 @@
+"""Every CLI command through a matrix of faults: no traceback, one line, the documented code.
+
+The faults are those of an adversarial user: out-of-range options, an unreadable scenario or
+folder, outputs in a read-only place, a run too large for the memory, and no writable cache
+for Numba. Permission faults are run as an unprivileged user (root ignores permissions), in a
+subprocess with its own writable ``NUMBA_CACHE_DIR`` unless the case is about that.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from apfnav.cli import main
+
+NOBODY = 65534
+SCENARIO = (Path(__file__).parents[1] / "src/apfnav/world/scenarios/paper-1.toml").read_text()
+
+
+def _huge_team(folder: Path) -> Path:
+    # 10,000 robots x 10^7 iterations: valid, and far beyond any machine's memory (3.2 TB)
+    robots = [{"name": "l", "role": "leader", "start": [0.0, 0.0]}] + [
+        {"name": f"f{i}", "role": "follower", "follows": "l", "start": [float(i + 1), 0.0]}
+        for i in range(9_999)
+    ]
+    path = folder / "huge.json"
+    path.write_text(
+        json.dumps(
+            {
+                "name": "huge",
+                "iterations": 10_000_000,
+                "goal": {"position": [-5.0, 5.0]},
+                "robots": robots,
+            }
+        )
+    )
+    return path
+
+
+#: (command line, with {d} the test's folder; the needle of the one stderr line)
+IN_PROCESS: list[tuple[list[str], str]] = [
+    (["run", "paper-1", "--iterations", "100000000"], "less than or equal to 10000000"),
+    (["batch", "paper-1", "--out", "{d}/o.jsonl", "--iterations", "100000000"], "10000000"),
+    (["batch", "paper-1", "--out", "{d}/o.jsonl", "--record", "every:" + "9" * 25], "every:K"),
+    (["batch", "paper-1", "--out", "{d}/o.jsonl", "--record", "every:0"], "every:K"),
+    (["batch", "paper-1", "--out", "{d}/o.jsonl", "--record", "sometimes"], "record must be"),
+    (["batch", "{d}/nothing-*.toml", "--out", "{d}/o.jsonl"], "no scenario file matches"),
+    (["run", "{d}/huge.json"], "of memory, more than the limit"),
+    (["run", "paper-1", "--iterations", "10000000", "--json", "{d}/huge.json.out.json"], ""),
+    (["batch", "{d}/huge.json", "--out", "{d}/o.jsonl", "--record", "full"], "of memory"),
+    (["batch", "{d}/huge.json", "--out", "{d}/o.jsonl"], "of memory"),
+    (["run", ""], "an empty scenario argument"),
+    (["reproduce", "--out", ""], "an empty output folder"),
+    (["reproduce", "--out", "{d}/afile"], "is a file"),
+    (["run", "paper-1", "--json", "{d}/afile/x.json"], "not a folder"),
+    (["batch", "paper-1", "--out", "{d}/afile/x.jsonl"], "not a folder"),
+]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"), IN_PROCESS, ids=lambda v: " ".join(v)[:60] if isinstance(v, list) else None
+)
+def test_fault_matrix_in_process(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], needle: str
+) -> None:
+    _huge_team(tmp_path)
+    (tmp_path / "afile").write_text("a file, not a folder")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    args = [a.replace("{d}", str(tmp_path)) for a in argv]
+    code = main(args)
+    out, err = capsys.readouterr()
+    if needle == "":  # within the limits on this machine: it may run; never a traceback
+        assert code in (0, 2) and "Traceback" not in err
+        return
+    assert code == 2, (out, err)
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+# --------------------------------------------------------------------------------------------
+# Permission faults, as an unprivileged user (a forked child of this process drops root)
+# --------------------------------------------------------------------------------------------
+def _in_child(fn: Callable[[], int], cwd: Path, env: dict[str, str | None]) -> tuple[int, str, str]:
+    """Run ``fn`` in a forked child, as an unprivileged user if we are root: code, out, err."""
+    out_r, out_w = os.pipe()
+    err_r, err_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child
+        code = 99
+        try:
+            os.close(out_r)
+            os.close(err_r)
+            sys.stdout = os.fdopen(out_w, "w")
+            sys.stderr = os.fdopen(err_w, "w")
+            for key, value in env.items():
+                if value is None:
+                    os.environ.pop(key, None)
+                else:
+                    os.environ[key] = value
+            if os.geteuid() == 0:
+                os.setgroups([])
+                os.setgid(NOBODY)
+                os.setuid(NOBODY)
+            os.chdir(cwd)
+            code = fn()
+        except BaseException:
+            import traceback
+
+            traceback.print_exc()
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+    os.close(out_w)
+    os.close(err_w)
+    with os.fdopen(out_r) as fo, os.fdopen(err_r) as fe:
+        out, err = fo.read(), fe.read()
+    _, status = os.waitpid(pid, 0)
+    return os.waitstatus_to_exitcode(status), out, err
+
+
+@pytest.fixture
+def place() -> Iterator[Path]:
+    """A folder the unprivileged user may use, with an unsearchable and a read-only folder.
+
+    In the system's temporary folder (pytest's own is private to this user).
+    """
+    tmp_path = Path(tempfile.mkdtemp(prefix="apfnav-faults-"))
+    tmp_path.chmod(0o777)
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    (locked / "s.toml").write_text(SCENARIO)
+    locked.chmod(0o000)
+    readonly = tmp_path / "readonly"
+    readonly.mkdir()
+    (readonly / "s.toml").write_text(SCENARIO)
+    readonly.chmod(0o555)
+    yield tmp_path
+    for sub in (locked, readonly):
+        sub.chmod(0o755)
+    shutil.rmtree(tmp_path)
+
+
+PERMISSION: list[tuple[list[str], str]] = [
+    (["run", "locked/s.toml"], "Permission denied"),
+    (["batch", "locked", "--out", "o.jsonl"], "Permission denied"),
+    (["batch", "locked/s.toml", "--out", "o.jsonl"], "Permission denied"),
+    (["run", "readonly/s.toml", "--json", "readonly/r.json"], "not writable"),
+    (["batch", "readonly", "--out", "readonly/r.jsonl"], "not writable"),
+    (["reproduce", "--out", "readonly/figures"], "not writable"),
+    (["reproduce", "--out", "locked/figures"], "cannot write"),
+]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"), PERMISSION, ids=lambda v: " ".join(v) if isinstance(v, list) else None
+)
+def test_fault_matrix_permissions(place: Path, argv: list[str], needle: str) -> None:
+    def denied() -> int:
+        return int(os.access(place / "locked", os.R_OK))
+
+    if _in_child(denied, place, {})[0] != 0:  # pragma: no cover
+        pytest.skip("this user cannot be denied a permission")
+    code, out, err = _in_child(lambda: main(argv), place, {})
+    assert "Traceback" not in err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], err
+    assert out == ""  # refused before running anything
+    assert not (place / "o.jsonl").exists()
+
+
+def test_no_writable_numba_cache_falls_back_with_a_warning(place: Path) -> None:
+    from apfnav.physics import _cache
+
+    def fallback() -> int:
+        import numba
+
+        folder = _cache.ensure_cache_dir()
+        assert folder is not None and folder == numba.config.CACHE_DIR
+        return 0
+
+    locked = str(place / "locked")
+    env: dict[str, str | None] = {"NUMBA_CACHE_DIR": None, "HOME": locked, "XDG_CACHE_HOME": locked}
+    code, _, err = _in_child(fallback, place, env)
+    if code != 0 and "AssertionError" in err and os.geteuid() != 0:  # pragma: no cover
+        pytest.skip("the package folder is writable by this user")
+    assert code == 0, err
+    warnings = err.strip().splitlines()
+    assert len(warnings) == 1 and warnings[0].startswith("apfnav: warning:")
+    assert "NUMBA_CACHE_DIR" in warnings[0]
