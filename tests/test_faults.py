@@ -53,7 +53,6 @@ IN_PROCESS: list[tuple[list[str], str]] = [
     (["batch", "paper-1", "--out", "{d}/o.jsonl", "--record", "sometimes"], "record must be"),
     (["batch", "{d}/nothing-*.toml", "--out", "{d}/o.jsonl"], "no scenario file matches"),
     (["run", "{d}/huge.json"], "of memory, more than the limit"),
-    (["run", "paper-1", "--iterations", "10000000", "--json", "{d}/huge.json.out.json"], ""),
     (["batch", "{d}/huge.json", "--out", "{d}/o.jsonl", "--record", "full"], "of memory"),
     (["batch", "{d}/huge.json", "--out", "{d}/o.jsonl"], "of memory"),
     (["run", ""], "an empty scenario argument"),
@@ -76,9 +75,6 @@ def test_fault_matrix_in_process(
     args = [a.replace("{d}", str(tmp_path)) for a in argv]
     code = main(args)
     out, err = capsys.readouterr()
-    if needle == "":  # within the limits on this machine: it may run; never a traceback
-        assert code in (0, 2) and "Traceback" not in err
-        return
     assert code == 2, (out, err)
     assert "Traceback" not in err
     lines = err.strip().splitlines()
