@@ -160,13 +160,13 @@ def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None
     version = version_note(doc.recorded)
     if version:
         notes.append(version)
-    if doc.head_only:
+    if doc.head_only and _written_by_save(arg):
         same = _same_text(arg, result.to_json())
         if not same:
             notes.append(
                 "the rerun differs from the recorded result (a large file: compared as text)"
             )
-    else:
+    elif not doc.head_only:
         diff = differences(doc.recorded, result)
         if diff:
             more = " and more" if len(diff) > 1 else ""
@@ -175,6 +175,15 @@ def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None
         if strict:
             raise InputError(f"{arg}: {note} (--strict)")
         _warn(f"{arg}: {note}")
+
+
+def _written_by_save(path: str) -> bool:
+    # Result.to_json's layout (a batch line is one line: it is not compared as text)
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(20) == b'{\n "apfnav_version"'
+    except OSError:
+        return False
 
 
 def _same_text(path: str, text: str) -> bool:
