@@ -181,7 +181,7 @@ def _written_by_save(path: str) -> bool:
     # Result.to_json's layout (a batch line is one line: it is not compared as text)
     try:
         with open(path, "rb") as fh:
-            return fh.read(20) == b'{\n "apfnav_version"'
+            return fh.read(32).startswith(b'{\n "apfnav_version": ')
     except OSError:
         return False
 

@@ -255,7 +255,7 @@ def batch_bytes(
         Bytes.
     """
     kept = (int(t_off[-1]) + int(f_off[-1])) * itemsize
-    table = batch.start.shape[0] * len(metrics.METRIC_NAMES) * 8
+    table = int(batch.start.shape[0]) * len(metrics.METRIC_NAMES) * 8
     largest = int(np.max((batch.iterations + 1) * batch.n_robots)) * 2
     per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
     n_threads: int = threads or int(numba.get_num_threads())
@@ -557,6 +557,16 @@ stop_at_stall : optional
     -------
     BatchResult
         Metrics for every robot, and the trajectories kept.
+
+    Raises
+    ------
+    TypeError
+        If ``scenarios`` is one scenario or not a sequence of them, or an argument has the
+        wrong type.
+    ValueError
+        If an argument is out of range, a scenario is outside the float32 range with
+        ``dtype="float32"`` (:func:`apfnav.world.model.check_float32`), or the batch would
+        need more memory than allowed (:class:`~apfnav.engine.memory.MemoryLimitError`).
 
     Examples
     --------

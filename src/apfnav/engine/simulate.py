@@ -226,6 +226,16 @@ def simulate(
     Result
         Trajectories, forces, metrics and status.
 
+    Raises
+    ------
+    TypeError
+        If ``scenario`` is not a :class:`~apfnav.Scenario` or an override has the wrong type
+        (NumPy integer and float scalars are accepted).
+    ValueError
+        If an override is out of range (a :class:`~apfnav.ScenarioError`), or the run would
+        need more memory than :func:`apfnav.engine.memory.memory_limit` allows
+        (:class:`~apfnav.engine.memory.MemoryLimitError`).
+
     Examples
     --------
     >>> from apfnav import builtin
