@@ -194,3 +194,20 @@ def test_no_writable_numba_cache_falls_back_with_a_warning(place: Path) -> None:
     warnings = err.strip().splitlines()
     assert len(warnings) == 1 and warnings[0].startswith("apfnav: warning:")
     assert "NUMBA_CACHE_DIR" in warnings[0]
+
+
+def test_a_reader_that_leaves_ends_the_command_with_141() -> None:
+    import subprocess
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "apfnav", "run", "paper-2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # as `| head -0` does
+    err = proc.stderr.read()
+    proc.stderr.close()
+    assert proc.wait(timeout=600) == 141
+    assert "Traceback" not in err and "Exception ignored" not in err

@@ -8,8 +8,8 @@ or must not be written (checked, every one, before anything runs), a run too lar
 memory limit, a replay that differs with ``--strict``. Bad input is reported on one line of
 standard error (naming the file, the field and the reason) with no traceback, and no output
 file is written. A signal ends a command with ``128 + signal`` (130 Ctrl-C, 143 SIGTERM, 129
-SIGHUP) and one line, its temporary files removed; 70 is an internal error (a bug), also one
-line.
+SIGHUP) and one line, its temporary files removed; 141 when the reader of the standard output
+left (``| head``); 70 is an internal error (a bug), also one line.
 """
 
 from __future__ import annotations
@@ -528,9 +528,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return exit_code(e)
     except BrokenPipeError:  # ``apfnav run ... | head``: the reader left
-        with contextlib.suppress(OSError):
+        with contextlib.suppress(OSError, ValueError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 128 + signal.SIGPIPE
+    except SystemExit as e:
+        # click's own handling of a closed pipe: it quiets the streams, then exits 1
+        if type(sys.stdout).__name__ == "_PacifyFlushWrapper":
+            return 128 + signal.SIGPIPE
+        raise
     except MemoryError:
         click.echo("apfnav: error: out of memory", err=True)
         return 2
