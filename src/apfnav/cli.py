@@ -531,7 +531,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with contextlib.suppress(OSError, ValueError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 128 + signal.SIGPIPE
-    except SystemExit as e:
+    except SystemExit:
         # click's own handling of a closed pipe: it quiets the streams, then exits 1
         if type(sys.stdout).__name__ == "_PacifyFlushWrapper":
             return 128 + signal.SIGPIPE
