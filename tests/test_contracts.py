@@ -46,7 +46,9 @@ def _scenario(**changes: Any) -> dict[str, Any]:
 # --------------------------------------------------------------------------------------------
 # YAML: 1.2 numbers, merge keys, size
 # --------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("text", ["0100", "0x10", "0o10", "1:40", "-012", "190:20:30"])
+@pytest.mark.parametrize(
+    "text", ["0100", "0x10", "0o10", "1:40", "-012", "190:20:30", "!!int 0100", "!!int 0x10"]
+)
 def test_yaml_1_1_number_forms_are_refused(text: str) -> None:
     with pytest.raises(ScenarioError, match="ambiguous"):
         parse_text(f"iterations: {text}\n", "yaml", source="s.yaml")
@@ -70,6 +72,12 @@ def test_yaml_1_1_number_forms_are_refused(text: str) -> None:
 def test_yaml_1_2_scalars(text: str, value: Any) -> None:
     got = parse_text(f"v: {text}\n", "yaml", source="s.yaml")["v"]
     assert got == value and type(got) is type(value)
+
+
+@pytest.mark.parametrize("text", ["!!bool yes", "!!bool on"])
+def test_yaml_1_1_booleans_are_refused_even_when_tagged(text: str) -> None:
+    with pytest.raises(ScenarioError, match="not a boolean"):
+        parse_text(f"v: {text}\n", "yaml", source="s.yaml")
 
 
 def test_yaml_epsilon_1e_3_runs_and_inf_gets_a_hint() -> None:

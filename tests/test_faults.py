@@ -140,6 +140,8 @@ def place() -> Iterator[Path]:
     readonly.mkdir()
     (readonly / "s.toml").write_text(SCENARIO)
     readonly.chmod(0o555)
+    (tmp_path / "kept.json").write_text("a read-only file\n")
+    (tmp_path / "kept.json").chmod(0o444)
     yield tmp_path
     for sub in (locked, readonly):
         sub.chmod(0o755)
@@ -154,6 +156,7 @@ PERMISSION: list[tuple[list[str], str]] = [
     (["batch", "readonly", "--out", "readonly/r.jsonl"], "not writable"),
     (["reproduce", "--out", "readonly/figures"], "not writable"),
     (["reproduce", "--out", "locked/figures"], "cannot write"),
+    (["run", "paper-1", "--json", "kept.json"], "not writable"),
 ]
 
 
@@ -173,6 +176,7 @@ def test_fault_matrix_permissions(place: Path, argv: list[str], needle: str) -> 
     assert len(lines) == 1 and needle in lines[0], err
     assert out == ""  # refused before running anything
     assert not (place / "o.jsonl").exists()
+    assert (place / "kept.json").read_text() == "a read-only file\n"
 
 
 def test_no_writable_numba_cache_falls_back_with_a_warning(place: Path) -> None:

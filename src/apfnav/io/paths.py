@@ -77,6 +77,8 @@ def _check_one(path: str) -> None:
             return  # written through (see apfnav.io.atomic)
         if not stat.S_ISREG(info.st_mode):
             fail("cannot write the file: not a regular file, character device or FIFO")
+        if not os.access(target, os.W_OK):  # as a shell's ``>`` would refuse it
+            fail("cannot write the file: it is not writable (permission denied)")
     folder = target.parent
     while True:
         try:
@@ -118,7 +120,8 @@ def check_outputs(outputs: Iterable[str | Path], inputs: Sequence[str | Path] = 
         The first output that is empty, names a folder (``dir/``, an existing folder), lies
         below a file, is in a folder that cannot be written, has a name too long for its
         file system, is given twice, or is the same file as an input (by device and inode,
-        so symbolic links, hard links and ``..`` are seen through).
+        so symbolic links, hard links and ``..`` are seen through), or an existing file this
+        process may not write (a shell's ``>`` would refuse it too).
 
     Examples
     --------

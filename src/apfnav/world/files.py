@@ -156,6 +156,29 @@ def _construct_ambiguous(loader: yaml.SafeLoader, node: yaml.Node) -> Any:
 
 _UniqueKeySafeLoader.add_constructor(_AMBIGUOUS_TAG, _construct_ambiguous)
 
+_DECIMAL = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.Node) -> Any:
+    # also for an explicit ``!!int``: decimal only (YAML 1.1 would read ``!!int 0100`` as 64)
+    if isinstance(node, yaml.ScalarNode) and not _DECIMAL.match(str(node.value)):
+        return _construct_ambiguous(loader, node)
+    return loader.construct_yaml_int(node)  # type: ignore[arg-type]
+
+
+def _construct_bool(loader: yaml.SafeLoader, node: yaml.Node) -> Any:
+    # also for an explicit ``!!bool``: true or false only (YAML 1.1 also takes yes, on, ...)
+    value = str(node.value)
+    if value.lower() not in ("true", "false"):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{_short(value)} is not a boolean; write true or false", node.start_mark
+        )
+    return value.lower() == "true"
+
+
+_UniqueKeySafeLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+_UniqueKeySafeLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
+
 
 def _count_nodes(text: str) -> None:
     # before composing anything: refuse a document of more than MAX_YAML_NODES nodes as
