@@ -25,8 +25,9 @@ MAX_RUN_BYTES = 16 * 2**30
 #: Bytes of result JSON per robot position (``[x, y]`` indented, and the follower distance),
 #: an upper estimate of what ``Result.to_json`` writes.
 JSON_BYTES_PER_POSITION = 96
-#: Bytes of memory per robot position while the result JSON is built (Python lists, then text).
-JSON_MEMORY_PER_POSITION = 320
+#: Bytes of memory per robot position while the result JSON is built (Python lists, then text;
+#: measured: about 500 per position for a one-robot run, peak resident size over 10**6).
+JSON_MEMORY_PER_POSITION = 512
 
 
 class MemoryLimitError(ValueError):
