@@ -58,6 +58,17 @@ def test_dev_null_stays_a_device(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = _run(["run", "paper-1", "--json", os.devnull], capsys)
     assert code == 0 and f"wrote {os.devnull}" in out
     assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    code, out, _ = _run(["batch", "paper-1", "--out", os.devnull], capsys)
+    assert code == 0 and out.startswith(f"1 scenarios -> {os.devnull}")
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+
+
+def test_a_symlink_loop_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    loop = tmp_path / "loop.json"
+    loop.symlink_to(loop)
+    code, out, err = _run(["run", "paper-1", "--json", str(loop)], capsys)
+    _one_line(code, err, "loop.json", "cannot write")
+    assert out == "" and loop.is_symlink()
 
 
 def test_a_fifo_is_written_through(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
