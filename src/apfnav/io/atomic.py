@@ -3,10 +3,11 @@
 What happens at the output path, by what is there:
 
 - nothing, or a regular file: the data go to a hidden temporary file beside it
-  (``.NAME.XXXXXXXX.tmp``), which is renamed onto the path once complete. A reader sees the
-  old file or the new one, never a part. An existing file keeps its permission bits (a 0600
-  file stays 0600) and, where the process may set them, its owner and group. A file with
-  other hard links is replaced under this name only; its other names keep the old contents.
+  (``.NAME.XXXXXXXX.tmp``, the name shortened if it would be too long), which is renamed
+  onto the path once complete. A reader sees the old file or the new one, never a part. An
+  existing file keeps its permission bits (a 0600 file stays 0600) and, where the process
+  may set them, its owner and group. A file with other hard links is replaced under this
+  name only; its other names keep the old contents.
 - a symbolic link: it is followed (as a shell's ``>`` does) and the file it points to is
   written atomically as above; the link itself stays a link.
 - a character device or a FIFO (``/dev/null``, a named pipe): written through, in place
@@ -93,7 +94,7 @@ def _write_through(info: os.stat_result | None) -> bool:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, *, suffix: str = ".tmp") -> Iterator[Path]:
     """Yield a path to write; on success its contents end up at ``path`` (module docstring).
 
     On any exception the temporary file is removed and ``path`` (if it existed) is untouched.
@@ -102,6 +103,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     ----------
     path : str or Path
         Final location.
+    suffix : str, optional
+        Suffix of the temporary file, for writers that choose the format by it (a GIF or MP4
+        writer wants ``.gif`` or ``.mp4``). Default ``.tmp``.
 
     Yields
     ------
@@ -129,9 +133,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     if info is not None and not stat.S_ISREG(info.st_mode):
         raise OSError(errno.EINVAL, "not a regular file, character device or FIFO", str(path))
     final.parent.mkdir(parents=True, exist_ok=True)
-    keep = max(1, name_max(final.parent) - _TMP_EXTRA)
+    keep = max(1, name_max(final.parent) - _TMP_EXTRA - len(suffix.encode()) + len(".tmp"))
     prefix = "." + final.name.encode()[:keep].decode("utf-8", "ignore") + "."
-    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=final.parent)
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=final.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     try:

@@ -32,19 +32,38 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "FIGURES",
-    "OUTPUTS",
     "RUNS",
     "Claim",
     "ClaimTable",
     "evaluate_claims",
+    "output_names",
     "paper_runs",
     "reproduce",
 ]
 
 #: Files written by :func:`reproduce`, figures first.
 FIGURES = ("fig2.png", "fig3.png", "fig4.png", "fig5.png", "fig6.png")
-#: Every file written by :func:`reproduce`.
-OUTPUTS = (*FIGURES, "claims.md", "claims.csv")
+
+
+def output_names(fmt: str = "png") -> tuple[str, ...]:
+    """Every file :func:`reproduce` writes with figures in ``fmt``, figures first.
+
+    Parameters
+    ----------
+    fmt : {"png", "svg", "pdf"}, optional
+        Format of the figures.
+
+    Returns
+    -------
+    tuple of str
+        File names, relative to the output folder.
+
+    Examples
+    --------
+    >>> output_names("svg")[0], output_names()[-1]
+    ('fig2.svg', 'claims.csv')
+    """
+    return (*(str(Path(n).with_suffix(f".{fmt}")) for n in FIGURES), "claims.md", "claims.csv")
 
 
 def paper_runs() -> dict[str, Result]:
@@ -84,7 +103,9 @@ def _figures(runs: Mapping[str, Result]) -> dict[str, Callable[[Axes], object]]:
     }
 
 
-def reproduce(out_dir: Path) -> ClaimTable:
+def reproduce(
+    out_dir: Path, *, fmt: str = "png", progress: Callable[[int], object] | None = None
+) -> ClaimTable:
     """Reproduce the paper into ``out_dir``: figures 2–6 and the claims table.
 
     Runs ``paper-1`` and ``paper-2`` with the classic APF and with the perpendicular force to
@@ -98,6 +119,10 @@ def reproduce(out_dir: Path) -> ClaimTable:
     ----------
     out_dir : Path
         Output folder (created if needed).
+    fmt : {"png", "svg", "pdf"}, optional
+        Format of the figures (``fig2.svg`` ... with ``"svg"``). Default ``"png"``.
+    progress : callable, optional
+        Called with 1 after each file is written (for a progress bar).
 
     Returns
     -------
@@ -112,8 +137,12 @@ def reproduce(out_dir: Path) -> ClaimTable:
     for name, draw in _figures(runs).items():
         fig = plotting.figure(figsize=(6.4, 5.4) if name in FIGURES[:3] else (6.4, 4.0))
         draw(fig.add_subplot())
-        plotting.save_figure(fig, out / name)
+        plotting.save_figure(fig, out / Path(name).with_suffix(f".{fmt}"))
+        if progress is not None:
+            progress(1)
     table = evaluate_claims(runs)
     atomic_write_text(out / "claims.md", table.to_markdown())
     atomic_write_text(out / "claims.csv", table.to_csv())
+    if progress is not None:
+        progress(2)
     return table
