@@ -232,7 +232,7 @@ def test_reproduce_with_a_folder_in_the_way_writes_nothing(
         (["--json", "dir/"], "names a folder"),
         (["--json", "same.png", "--plot", "same.png"], "the same file as the output"),
         (["--json", "x/./../same.json", "--plot", "same.json"], "the same file as the output"),
-        (["--plot", "figure.svg"], "not a .png"),
+        (["--plot", "figure.txt"], "is not a .png, .svg or .pdf file"),
     ],
 )
 def test_bad_output_paths_are_refused_before_running(
