@@ -60,6 +60,14 @@ IN_PROCESS: list[tuple[list[str], str]] = [
     (["reproduce", "--out", "{d}/afile"], "is a file"),
     (["run", "paper-1", "--json", "{d}/afile/x.json"], "not a folder"),
     (["batch", "paper-1", "--out", "{d}/afile/x.jsonl"], "not a folder"),
+    (["animate", "paper-1", "--out", "{d}/afile/x.gif"], "not a folder"),
+    (["animate", "paper-1", "--out", "{d}/a.gif", "--iterations", "100000000"], "10000000"),
+    (["animate", "{d}/huge.json", "--out", "{d}/a.gif"], "of memory"),
+    (["field", "paper-1", "--out", "{d}/afile/x.png"], "not a folder"),
+    (["field", "paper-1", "--out", ""], "an empty output path"),
+    (["field", "{d}/locked-nothing.toml", "--out", "{d}/f.png"], "No such file"),
+    (["report", "{d}/huge.json", "--out", "{d}/afile/r.html"], "not a folder"),
+    (["report", "{d}/huge.json", "--out", "{d}/huge.json"], "not an .html file"),
 ]
 
 
