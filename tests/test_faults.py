@@ -94,7 +94,17 @@ def test_fault_matrix_in_process(
 # Permission faults, as an unprivileged user (a forked child of this process drops root)
 # --------------------------------------------------------------------------------------------
 def _in_child(fn: Callable[[], int], cwd: Path, env: dict[str, str | None]) -> tuple[int, str, str]:
-    """Run ``fn`` in a forked child, as an unprivileged user if we are root: code, out, err."""
+    """Run ``fn`` in a forked child, as an unprivileged user if we are root: code, out, err.
+
+    What the commands import lazily is imported here first: the unprivileged child may not be
+    allowed to read the interpreter's own library folder.
+    """
+    import gzip  # noqa: F401 - matplotlib's animation writers want it
+
+    import apfnav.viz.animate
+    import apfnav.viz.field
+    import apfnav.viz.report  # noqa: F401
+
     out_r, out_w = os.pipe()
     err_r, err_w = os.pipe()
     pid = os.fork()
@@ -150,6 +160,8 @@ def place() -> Iterator[Path]:
     readonly.chmod(0o555)
     (tmp_path / "kept.json").write_text("a read-only file\n")
     (tmp_path / "kept.json").chmod(0o444)
+    (tmp_path / "kept.html").write_text("a read-only file\n")
+    (tmp_path / "kept.html").chmod(0o444)
     yield tmp_path
     for sub in (locked, readonly):
         sub.chmod(0o755)
@@ -165,6 +177,10 @@ PERMISSION: list[tuple[list[str], str]] = [
     (["reproduce", "--out", "readonly/figures"], "not writable"),
     (["reproduce", "--out", "locked/figures"], "cannot write"),
     (["run", "paper-1", "--json", "kept.json"], "not writable"),
+    (["animate", "locked/s.toml", "--out", "a.gif"], "Permission denied"),
+    (["field", "locked/s.toml", "--out", "f.png"], "Permission denied"),
+    (["field", "paper-1", "--out", "readonly/f.png"], "not writable"),
+    (["report", "readonly/s.toml", "--out", "kept.html"], "not writable"),
 ]
 
 
