@@ -733,6 +733,18 @@ def batch_cmd(
     click.echo(f"{len(result)} scenarios -> {out_path}: {summary}")
 
 
+def _exit_now(code: int) -> None:
+    """End the process at once with ``code``.
+
+    An interrupted compiled loop may still run in its worker thread, and the interpreter's
+    clean-up would then take seconds for nothing: every output is settled by now.
+    """
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+        sys.stderr.flush()
+    os._exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit code.
 
@@ -763,6 +775,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         click.echo(
             f"apfnav: interrupted ({name}); no output written by the interrupted step", err=True
         )
+        if argv is None:  # the apfnav command: end now (its temporary files are already gone)
+            _exit_now(exit_code(e))
         return exit_code(e)
     except BrokenPipeError:  # ``apfnav run ... | head``: the reader left
         with contextlib.suppress(OSError, ValueError):
