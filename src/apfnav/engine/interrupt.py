@@ -21,24 +21,33 @@ T = TypeVar("T")
 
 #: Seconds between two looks at pending signals while compiled work runs.
 POLL = 0.05
+#: Work of at most this many robot–obstacle interactions is run in the caller's thread: it
+#: ends within about a millisecond, sooner than a worker thread starts (which costs a
+#: paper-sized run several times its own time).
+QUICK = 100_000
 
 
-def interruptible(work: Callable[[], T]) -> T:
+def interruptible(work: Callable[[], T], *, size: int | None = None) -> T:
     """Run ``work()`` so that signals are handled while it runs; return its value.
 
-    Off the main thread (where no signal handler runs anyway) it is simply called.
+    Off the main thread (where no signal handler runs anyway), or when ``size`` says the
+    work is quick, it is simply called.
 
     Parameters
     ----------
     work : callable
         A function of no arguments (normally one that calls compiled code).
+    size : int, optional
+        Interactions the work computes; at most :data:`QUICK` runs it directly.
 
     Returns
     -------
     Any
         What ``work`` returned; an exception it raised is raised here.
     """
-    if threading.current_thread() is not threading.main_thread():
+    if threading.current_thread() is not threading.main_thread() or (
+        size is not None and size <= QUICK
+    ):
         return work()
     box: dict[str, object] = {}
 

@@ -22,6 +22,9 @@ __all__ = [
 
 #: Largest memory one run (or one batch) may plan to use, whatever the machine has.
 MAX_RUN_BYTES = 16 * 2**30
+#: A plan of at most this many bytes is never refused: the interpreter with NumPy and Numba
+#: alone holds ten times as much, so a machine that runs apfnav has it available.
+SMALL_RUN_BYTES = 16 * 2**20
 #: Bytes of result JSON per robot position (``[x, y]`` indented, and the follower distance),
 #: an upper estimate of what ``Result.to_json`` writes.
 JSON_BYTES_PER_POSITION = 96
@@ -109,6 +112,8 @@ def check_memory(needed: int, what: str, hint: str) -> None:
     MemoryLimitError
         If ``needed`` exceeds the limit.
     """
+    if needed <= SMALL_RUN_BYTES:
+        return  # no need to read the available memory (a tenth of what the process holds)
     limit = memory_limit()
     if needed > limit:
         raise MemoryLimitError(

@@ -316,7 +316,9 @@ def simulate(
         "run fewer iterations, or use apfnav.simulate_batch with record='metrics' or"
         " 'every:K', which keeps a part of the trajectory",
     )
-    return interruptible(lambda: _run(scenario))
+    n_r = len(scenario.robots)
+    size = scenario.iterations * n_r * (len(scenario.obstacles) + n_r)
+    return interruptible(lambda: _run(scenario), size=size)
 
 
 def run_bytes(scenario: Scenario) -> int:
