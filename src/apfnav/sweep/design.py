@@ -1,0 +1,320 @@
+"""The design: scenario ``i`` of a sweep, from the spec and ``i`` alone.
+
+Scenario ``i`` is design point ``p = i // len(methods)`` run with method
+``i % len(methods)``, so every method sees the same draws. A grid point's listed values come
+from ``p`` by mixed radix (the spec's last axis fastest, ``repeat`` innermost). Every random
+number of point ``p`` is drawn from a ``numpy.random.Generator`` seeded with
+``(seed, p // BLOCK)``: a block of points fixed by the spec, never by the chunk, so a chunk
+of any size, run anywhere, produces the same scenarios bit for bit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.engine.packing import ScenarioBatch
+from apfnav.engine.simulate import DETECTION_NAMES, detection_row
+from apfnav.physics.laws import side_code
+from apfnav.sweep.spec import Axis, Spec
+from apfnav.world.scenario import Scenario, parse_scenario
+
+__all__ = ["BLOCK", "Design", "design", "scenario"]
+
+#: Points per random block (part of the design: changing it changes every random draw).
+BLOCK = 1024
+#: Rounds of redrawing the discs that land too close to a start or the goal.
+_REDRAWS = 100
+#: Coordinates below this magnitude are set to 0 (the scenario schema's resolution).
+_RESOLUTION = 1e-12
+
+
+@dataclass(frozen=True)
+class Design:
+    """Scenarios ``lo .. hi - 1`` of a sweep as padded arrays (the form of ``from_arrays``).
+
+    Attributes
+    ----------
+    index : ndarray of int64, shape (B,)
+        Global scenario indices.
+    method : ndarray of int64, shape (B,)
+        Index into ``spec.methods``.
+    arrays : dict
+        Keyword arguments of :meth:`ScenarioBatch.from_arrays`, one row per scenario, plus
+        ``iterations`` ``(B,)`` and ``detection`` ``(B, 5)``.
+    columns : dict
+        The axis values of each scenario, by column name (``forces.k_r``,
+        ``robots[0].start.x``, ``obstacles.count``).
+    valid : ndarray of bool, shape (B,)
+        Scenarios the schema's geometry accepts (no start or goal inside an obstacle's
+        safety distance, no two interacting robots starting within it).
+    """
+
+    index: NDArray[np.int64]
+    method: NDArray[np.int64]
+    arrays: dict[str, NDArray[Any]]
+    columns: dict[str, NDArray[Any]]
+    valid: NDArray[np.bool_]
+
+    def batch(self) -> ScenarioBatch | None:
+        """The valid scenarios as a packed batch (``None`` if none is valid)."""
+        keep = self.valid
+        if not keep.any():
+            return None
+        a = {k: v[keep] for k, v in self.arrays.items()}
+        iterations, detection = a.pop("iterations"), a.pop("detection")
+        packed = ScenarioBatch.from_arrays(**a, iterations=int(iterations.max()))
+        return replace(packed, iterations=iterations.astype(np.int64), detection=detection)
+
+
+def _base_arrays(spec: Spec) -> dict[str, NDArray[Any]]:
+    s = spec.base
+    index = {r.name: i for i, r in enumerate(s.robots)}
+    robots, obstacles, f = s.robots, s.obstacles, s.forces
+    return {
+        "start": np.array([r.start for r in robots], dtype=np.float64),
+        "goal": np.array(s.goal.position, dtype=np.float64),
+        "obstacles": np.array([o.position for o in obstacles], dtype=np.float64).reshape(-1, 2),
+        "radius": np.array([o.radius for o in obstacles], dtype=np.float64),
+        "n_obstacles": np.array(len(obstacles), dtype=np.int64),
+        "target": np.array([-1 if r.follows is None else index[r.follows] for r in robots]),
+        "k_a": np.array([r.k_a for r in robots], dtype=np.float64),
+        "min_distance": np.array([r.min_distance for r in robots], dtype=np.float64),
+        "max_step": np.array([r.max_step for r in robots], dtype=np.float64),
+        "k_r": np.array(f.k_r),
+        "safety_distance": np.array(f.safety_distance),
+        "epsilon": np.array(f.epsilon),
+        "influence_radius": np.array(f.influence_radius),
+        "tolerance": np.array(s.goal.tolerance),
+        "dt": np.array(s.dt),
+        "iterations": np.array(s.iterations, dtype=np.int64),
+        "detection": detection_row(s.detection),
+    }
+
+
+#: Where a scalar field path lands in the arrays: (array, index within a row).
+_TARGET = {
+    "dt": "dt",
+    "iterations": "iterations",
+    "forces.k_r": "k_r",
+    "forces.safety_distance": "safety_distance",
+    "forces.epsilon": "epsilon",
+    "forces.influence_radius": "influence_radius",
+    "goal.tolerance": "tolerance",
+    "goal.position": "goal",
+    "robots[#].start": "start",
+    "robots[#].k_a": "k_a",
+    "robots[#].min_distance": "min_distance",
+    "robots[#].max_step": "max_step",
+    "obstacles[#].position": "obstacles",
+    "obstacles[#].radius": "radius",
+}
+
+
+def _pattern(axis: Axis) -> str:
+    return axis.path if axis.index is None else axis.path.replace(f"[{axis.index}]", "[#]")
+
+
+def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
+    """Every point of block ``k``: its arrays (one row per point) and axis columns."""
+    p = np.arange(k * BLOCK, min((k + 1) * BLOCK, spec.points), dtype=np.int64)
+    n = p.shape[0]
+    rng = None if spec.seed is None else np.random.default_rng([spec.seed, k])
+    a = {key: np.array(np.broadcast_to(v, (n, *v.shape))) for key, v in _base_arrays(spec).items()}
+    a["side"] = np.full(n, spec.base.side, dtype=object)
+    columns: dict[str, NDArray[Any]] = {}
+    # grid digits: the last axis fastest, ``repeat`` innermost
+    rest = p // spec.repeat
+    digits: dict[int, NDArray[np.int64]] = {}
+    for j in range(len(spec.axes) - 1, -1, -1):
+        digits[j] = rest % spec.axes[j].levels
+        rest = rest // spec.axes[j].levels
+    discs = None
+    for j, axis in enumerate(spec.axes):
+        choose = spec.design == "random" and axis.levels > 1
+        level = digits[j]
+        if choose:
+            assert rng is not None
+            level = rng.integers(0, axis.levels, size=n)
+        if axis.kind == "discs":
+            assert rng is not None and axis.low is not None and axis.high is not None
+            discs = axis
+            most = max(axis.count)
+            a["n_obstacles"] = np.asarray(axis.count, dtype=np.int64)[level]
+            a["obstacles"] = _scale(rng.random((n, most, 2)), axis.low, axis.high)
+            r0, r1 = axis.radius
+            a["radius"] = (
+                np.full((n, most), r0) if r0 == r1 else r0 + (r1 - r0) * rng.random((n, most))
+            )
+            columns["obstacles.count"] = a["n_obstacles"]
+            continue
+        values: NDArray[Any]
+        if axis.values is None:
+            assert rng is not None and axis.low is not None and axis.high is not None
+            values = _scale(rng.random((n, len(axis.low))), axis.low, axis.high)
+            if axis.kind != "vector":
+                values = values[:, 0]
+        elif axis.kind in ("vector", "float"):
+            values = np.asarray(axis.values, dtype=np.float64)[level]
+        elif axis.kind in ("int", "bool"):
+            values = np.asarray(axis.values)[level]
+        else:
+            values = np.asarray(axis.values, dtype=object)[level]
+        if axis.kind == "vector":
+            columns[f"{axis.path}.x"], columns[f"{axis.path}.y"] = values[:, 0], values[:, 1]
+        else:
+            columns[axis.path] = values
+        pattern = _pattern(axis)
+        if axis.kind == "side":
+            a["side"] = values
+        elif pattern.startswith("detection."):
+            a["detection"][:, DETECTION_NAMES.index(pattern.split(".")[1])] = values
+        elif axis.index is None:
+            a[_TARGET[pattern]][:] = values
+        else:
+            a[_TARGET[pattern]][:, axis.index] = values
+    if discs is not None:
+        assert spec.seed is not None and discs.low is not None and discs.high is not None
+        redraw = np.random.default_rng([spec.seed, k, 1])
+        for _ in range(_REDRAWS):
+            where = np.nonzero(_too_close(a, discs.clearance))
+            if where[0].shape[0] == 0:
+                break
+            a["obstacles"][where] = _scale(
+                redraw.random((where[0].shape[0], 2)), discs.low, discs.high
+            )
+    return a, columns
+
+
+def _scale(u: NDArray[np.float64], low: tuple[float, ...], high: tuple[float, ...]) -> Any:
+    lo, hi = np.asarray(low), np.asarray(high)
+    v = lo + (hi - lo) * u
+    return np.where(np.abs(v) < _RESOLUTION, 0.0, v)
+
+
+def design(spec: Spec, lo: int, hi: int) -> Design:
+    """Scenarios ``lo .. hi - 1`` of the sweep (any range: the same rows for any chunking).
+
+    Parameters
+    ----------
+    spec : Spec
+        The sweep.
+    lo, hi : int
+        Global scenario indices, ``0 <= lo < hi <= spec.total``.
+
+    Returns
+    -------
+    Design
+        Their arrays, axis values and validity.
+
+    Examples
+    --------
+    >>> from apfnav.sweep.spec import parse_spec
+    >>> spec = parse_spec({"base": "paper-1", "methods": ["classic", "perpendicular"],
+    ...                    "axes": {"forces.k_r": [1, 10, 100]}})
+    >>> d = design(spec, 1, 5)
+    >>> d.index.tolist(), d.method.tolist(), d.columns["forces.k_r"].tolist()
+    ([1, 2, 3, 4], [1, 0, 1, 0], [1.0, 10.0, 10.0, 100.0])
+    """
+    if not 0 <= lo < hi <= spec.total:
+        raise ValueError(f"scenarios {lo}..{hi} out of range for a sweep of {spec.total}")
+    n_m = len(spec.methods)
+    index = np.arange(lo, hi, dtype=np.int64)
+    point, method = index // n_m, index % n_m
+    first = int(point[0]) // BLOCK
+    blocks = [_block(spec, k) for k in range(first, int(point[-1]) // BLOCK + 1)]
+    at = point - first * BLOCK
+    a = {key: _concat([b[0][key] for b in blocks])[at] for key in blocks[0][0]}
+    columns = {key: _concat([b[1][key] for b in blocks])[at] for key in blocks[0][1]}
+    classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
+    right, left = float(side_code("right")), float(side_code("left"))
+    a["side"] = np.where(classic, 0.0, np.where(a["side"] == "left", left, right))
+    return Design(index, method, a, columns, _valid(a))
+
+
+def _concat(parts: list[NDArray[Any]]) -> NDArray[Any]:
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _too_close(a: dict[str, Any], clearance: float) -> NDArray[np.bool_]:
+    # obstacles (present ones) whose boundary is within d_s + clearance of a start or the goal
+    reach = a["radius"] + (a["safety_distance"] + clearance)[:, None]
+    present = np.arange(a["obstacles"].shape[1])[None, :] < a["n_obstacles"][:, None]
+    rel = a["obstacles"] - a["goal"][:, None, :]
+    near = np.hypot(rel[..., 0], rel[..., 1]) <= reach
+    for r in range(a["start"].shape[1]):
+        rel = a["obstacles"] - a["start"][:, r, None, :]
+        near |= np.hypot(rel[..., 0], rel[..., 1]) <= reach
+    return np.asarray(near & present)
+
+
+def _valid(a: dict[str, NDArray[Any]]) -> NDArray[np.bool_]:
+    bad = _too_close(a, 0.0).any(axis=1)
+    target, start, d_s = a["target"][0], a["start"], a["safety_distance"]
+    leader = int(np.flatnonzero(target == -1)[0])
+    for i in range(start.shape[1]):
+        others = {leader} if i != leader else set()
+        if target[i] >= 0:
+            others.add(int(target[i]))
+        for j in sorted(others):
+            rel = start[:, i] - start[:, j]
+            bad |= np.hypot(rel[:, 0], rel[:, 1]) <= d_s
+    return np.asarray(~bad)
+
+
+def scenario(spec: Spec, i: int) -> Scenario:
+    """Scenario ``i`` of the sweep as a validated :class:`~apfnav.Scenario`, to rerun alone.
+
+    Parameters
+    ----------
+    spec : Spec
+        The sweep.
+    i : int
+        Global scenario index.
+
+    Returns
+    -------
+    Scenario
+        The scenario (its ``method`` and ``side`` as run).
+
+    Raises
+    ------
+    ScenarioError
+        If the scenario is one the sweep marks ``invalid``.
+
+    Examples
+    --------
+    >>> from apfnav.sweep.spec import parse_spec
+    >>> spec = parse_spec({"base": "paper-1", "axes": {"forces.k_r": [1, 10, 100]}})
+    >>> scenario(spec, 2).forces.k_r
+    100.0
+    """
+    d = design(spec, i, i + 1)
+    a = {key: v[0] for key, v in d.arrays.items()}
+    data = spec.base.parameters()
+    data["name"] = f"{spec.name}[{i}]"
+    data["method"] = spec.methods[int(d.method[0])]
+    if a["side"] != 0.0:
+        data["side"] = "right" if a["side"] == side_code("right") else "left"
+    data["dt"], data["iterations"] = float(a["dt"]), int(a["iterations"])
+    data["goal"] = {"position": a["goal"].tolist(), "tolerance": float(a["tolerance"])}
+    for name in ("k_r", "safety_distance", "epsilon", "influence_radius"):
+        value = float(a[name])
+        data["forces"][name] = value if np.isfinite(value) else None
+    for r, robot in enumerate(data["robots"]):
+        robot["start"] = a["start"][r].tolist()
+        for name in ("k_a", "min_distance", "max_step"):
+            value = float(a[name][r])
+            robot[name] = value if np.isfinite(value) else None
+    n = int(a["n_obstacles"])
+    data["obstacles"] = [
+        {"position": a["obstacles"][m].tolist(), "radius": float(a["radius"][m])} for m in range(n)
+    ]
+    data["detection"] = {
+        name: (bool(v) if name == "stop_at_stall" else int(v) if name.endswith(("window", "period")) else float(v))
+        for name, v in zip(DETECTION_NAMES, a["detection"].tolist(), strict=True)
+    }
+    return parse_scenario(data, source=f"sweep {spec.name!r} scenario {i}")

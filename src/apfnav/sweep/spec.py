@@ -1,0 +1,508 @@
+"""The sweep spec: a base scenario, axes by scenario field path, a design, the methods.
+
+A spec file (TOML, YAML or JSON) reads::
+
+    base = "paper-1"              # a built-in name, or a scenario file (relative to the spec)
+    design = "grid"               # "grid" (every combination) or "random" (samples draws)
+    repeat = 4                    # grid: scenarios per combination (each its own draws)
+    samples = 1000                # random: scenarios
+    seed = 7                      # needed by any random draw
+    methods = ["perpendicular", "classic"]
+    record = "metrics"            # or "every:K", "full", as in simulate_batch
+
+    [axes]
+    "forces.k_r" = [1.0, 10.0, 100.0]
+    "robots[0].start" = {random = "uniform", low = [-5.0, -5.0], high = [5.0, 5.0]}
+    obstacles = {random = "discs", count = [4, 16, 64], low = [5.0, 5.0], high = [35.0, 35.0]}
+
+Every problem is a :class:`SweepError` naming the file, the field and the reason, checked
+before anything runs. The validated :class:`Spec` has a canonical JSON form (the base
+scenario's every parameter included, so the spec does not depend on files any more) and its
+hash, which a store records.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from apfnav.engine.batch import parse_record
+from apfnav.world.registry import BUILTIN, builtin
+from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, parse_text
+
+__all__ = ["Axis", "Spec", "SweepError", "load_spec", "parse_spec"]
+
+#: Largest sweep, in scenarios.
+MAX_SCENARIOS = 10**10
+#: Most obstacles a ``discs`` axis may draw per scenario.
+MAX_DISCS = 100_000
+_FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
+_KEYS = ("name", "base", "design", "samples", "repeat", "seed", "methods", "record", "axes")
+#: Field paths that an axis may set: (pattern, kind). ``#`` stands for an index.
+FIELDS: dict[str, str] = {
+    "dt": "float",
+    "iterations": "int",
+    "side": "side",
+    "forces.k_r": "float",
+    "forces.safety_distance": "float",
+    "forces.epsilon": "float",
+    "forces.influence_radius": "float",
+    "goal.position": "vector",
+    "goal.tolerance": "float",
+    "robots[#].start": "vector",
+    "robots[#].k_a": "float",
+    "robots[#].min_distance": "float",
+    "robots[#].max_step": "float",
+    "obstacles[#].position": "vector",
+    "obstacles[#].radius": "float",
+    "obstacles": "discs",
+    "detection.stall_window": "int",
+    "detection.stall_threshold": "float",
+    "detection.oscillation_period": "int",
+    "detection.oscillation_tolerance": "float",
+    "detection.stop_at_stall": "bool",
+}
+_INDEX = re.compile(r"\[(\d+)\]")
+
+
+class SweepError(ValueError):
+    """A sweep spec or store that cannot be used: where (file, field) and why.
+
+    Parameters
+    ----------
+    reason : str
+        What is wrong.
+    field : str, optional
+        Field path in the spec, for example ``axes."forces.k_r"[2]``.
+    source : str, optional
+        The spec file or the store.
+    """
+
+    def __init__(self, reason: str, *, field: str = "", source: str = "") -> None:
+        self.reason, self.field, self.source = reason, field, source
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = self.source or "<sweep>"
+        return f"{where}: {self.field}: {self.reason}" if self.field else f"{where}: {self.reason}"
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One validated axis.
+
+    Attributes
+    ----------
+    path : str
+        The scenario field path (``forces.k_r``, ``robots[0].start``, ``obstacles``).
+    kind : {"float", "int", "bool", "side", "vector", "discs"}
+        What the field holds.
+    index : int or None
+        The robot or obstacle index in the path.
+    values : tuple or None
+        The listed values (grid points, or choices of a random design).
+    low, high : tuple of float or None
+        Bounds of a ``uniform`` axis (one per component), or the corners of a ``discs`` box.
+    count : tuple of int
+        ``discs``: the numbers of discs (grid points, or choices).
+    radius : tuple of float
+        ``discs``: least and largest radius (equal: a fixed radius).
+    clearance : float
+        ``discs``: a disc is redrawn while its boundary is within the safety distance plus
+        this of a robot's start or the goal.
+    """
+
+    path: str
+    kind: str
+    index: int | None = None
+    values: tuple[Any, ...] | None = None
+    low: tuple[float, ...] | None = None
+    high: tuple[float, ...] | None = None
+    count: tuple[int, ...] = ()
+    radius: tuple[float, float] = (0.0, 0.0)
+    clearance: float = 0.0
+
+    @property
+    def random(self) -> bool:
+        """Whether the axis draws random numbers whatever the design."""
+        return self.values is None
+
+    @property
+    def levels(self) -> int:
+        """Its number of grid points (1 for a uniform axis, drawn at every point)."""
+        if self.kind == "discs":
+            return len(self.count)
+        return 1 if self.values is None else len(self.values)
+
+    def canonical(self) -> dict[str, Any]:
+        """The JSON-ready definition (floats as floats: ``1`` and ``1.0`` hash alike)."""
+        if self.kind == "discs":
+            return {
+                "random": "discs",
+                "count": list(self.count),
+                "low": list(self.low or ()),
+                "high": list(self.high or ()),
+                "radius": list(self.radius),
+                "clearance": self.clearance,
+            }
+        if self.values is None:
+            return {"random": "uniform", "low": list(self.low or ()), "high": list(self.high or ())}
+        return {"values": [list(v) if isinstance(v, tuple) else v for v in self.values]}
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated sweep (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        A label for reports.
+    base : Scenario
+        The scenario every point starts from.
+    design : {"grid", "random"}
+        Every combination of the listed values (``repeat`` times each), or ``samples``
+        draws with every listed axis a uniform choice.
+    samples, repeat : int
+        Scenarios of a random design; scenarios per grid combination.
+    seed : int or None
+        Seed of every random draw.
+    methods : tuple of str
+        Each point runs once per method (the same draws for each: paired comparisons).
+    record : str
+        What to keep besides the metrics, as in :func:`apfnav.simulate_batch`.
+    axes : tuple of Axis
+        In the spec's order (a grid's last axis varies fastest).
+    """
+
+    name: str
+    base: Scenario
+    design: Literal["grid", "random"]
+    samples: int
+    repeat: int
+    seed: int | None
+    methods: tuple[str, ...]
+    record: str
+    axes: tuple[Axis, ...]
+
+    @property
+    def points(self) -> int:
+        """Number of design points (scenarios per method)."""
+        if self.design == "random":
+            return self.samples
+        return math.prod(a.levels for a in self.axes) * self.repeat
+
+    @property
+    def total(self) -> int:
+        """Number of scenarios: points times methods."""
+        return self.points * len(self.methods)
+
+    def canonical(self) -> dict[str, Any]:
+        """The spec as JSON-ready data that :func:`parse_spec` reads back to an equal spec."""
+        return {
+            "name": self.name,
+            "base": self.base.parameters(),
+            "design": self.design,
+            "samples": self.samples,
+            "repeat": self.repeat,
+            "seed": self.seed,
+            "methods": list(self.methods),
+            "record": self.record,
+            "axes": {a.path: a.canonical() for a in self.axes},
+        }
+
+    def canonical_json(self) -> str:
+        """:meth:`canonical` as compact JSON (the axes keep their order; other keys sorted)."""
+        data = self.canonical()
+        axes = data.pop("axes")
+        head = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+        tail = json.dumps(axes, separators=(",", ":"), allow_nan=False)
+        return head[:-1] + ',"axes":' + tail + "}"
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of :meth:`canonical_json`: a store refuses any other spec."""
+        return hashlib.sha256(self.canonical_json().encode("utf-8")).hexdigest()
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and validate a sweep spec file (``.toml``, ``.yaml``/``.yml`` or ``.json``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; a base scenario file it names is found relative to it.
+
+    Returns
+    -------
+    Spec
+        The validated spec.
+
+    Raises
+    ------
+    SweepError
+        If the file cannot be read or is not a valid spec.
+    """
+    p = Path(path)
+    source = str(path)
+    fmt = _FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise SweepError(f"unknown format {p.suffix or '(no extension)'!r}", source=source)
+    try:
+        if not p.is_file():
+            raise SweepError("no such file" if not p.exists() else "not a file", source=source)
+        text = p.read_bytes()[: 2**24 + 1].decode("utf-8-sig")
+        data = parse_text(text, fmt, source=source)
+    except OSError as err:
+        raise SweepError(f"cannot read: {err.strerror or err}", source=source) from None
+    except UnicodeDecodeError:
+        raise SweepError("not UTF-8 text", source=source) from None
+    except ScenarioError as err:
+        raise SweepError(err.reason, source=source) from None
+    return parse_spec(data, source=source, folder=p.parent)
+
+
+def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None) -> Spec:
+    """Validate a parsed spec document (or :meth:`Spec.canonical` data).
+
+    Parameters
+    ----------
+    data : Any
+        The document, a mapping.
+    source : str, optional
+        Where it came from, for error messages.
+    folder : Path, optional
+        Where a base scenario file named by a relative path is looked for.
+
+    Returns
+    -------
+    Spec
+        The validated spec.
+
+    Raises
+    ------
+    SweepError
+        Naming the field: an unknown key or field path, an empty axis, a random axis
+        without a seed, a value the scenario schema refuses, ...
+
+    Examples
+    --------
+    >>> spec = parse_spec({"base": "paper-1", "axes": {"forces.k_r": [1, 10, 100]}})
+    >>> spec.total, spec.axes[0].values
+    (3, (1.0, 10.0, 100.0))
+    >>> parse_spec({"base": "paper-1", "axes": {"forces.kr": [1]}})
+    Traceback (most recent call last):
+    ...
+    apfnav.sweep.spec.SweepError: <sweep>: axes."forces.kr": unknown field path; did you mean 'forces.k_r'?
+    """
+
+    def fail(reason: str, field: str = "") -> SweepError:
+        return SweepError(reason, field=field, source=source)
+
+    if not isinstance(data, Mapping):
+        raise fail(f"the document must be a table/mapping, not {type(data).__name__}")
+    for key in data:
+        if key not in _KEYS:
+            close = difflib.get_close_matches(str(key), _KEYS, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise fail(f"unknown key; {hint}valid keys: {', '.join(_KEYS)}", str(key))
+    base = _base(data.get("base"), folder, fail)
+    design = data.get("design", "grid")
+    if design not in ("grid", "random"):
+        raise fail(f"must be 'grid' or 'random', not {design!r}", "design")
+    samples = _count(data, "samples", 0 if design == "grid" else None, fail)
+    repeat = _count(data, "repeat", 1, fail)
+    if design == "random" and samples < 1:
+        raise fail("a random design needs samples >= 1", "samples")
+    if design == "grid" and "samples" in data and data["samples"] not in (0, None):
+        raise fail("samples is for a random design; a grid repeats with 'repeat'", "samples")
+    seed = data.get("seed")
+    if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool) or seed < 0):
+        raise fail(f"must be an integer >= 0, not {seed!r}", "seed")
+    methods = data.get("methods", [base.method])
+    if isinstance(methods, str):
+        methods = [methods]
+    if not isinstance(methods, list) or not methods:
+        raise fail("must be a non-empty list of 'classic' and 'perpendicular'", "methods")
+    for i, m in enumerate(methods):
+        if m not in ("classic", "perpendicular") or methods.index(m) != i:
+            raise fail(f"must be 'classic' or 'perpendicular', once each, not {m!r}", f"methods[{i}]")
+    record = data.get("record", "metrics")
+    try:
+        parse_record(record if isinstance(record, str) else "")
+    except ValueError as err:
+        raise fail(str(err), "record") from None
+    raw_axes = data.get("axes", {})
+    if not isinstance(raw_axes, Mapping):
+        raise fail("must be a table of field path = values", "axes")
+    axes = tuple(_axis(str(path), raw, base, fail) for path, raw in raw_axes.items())
+    if "obstacles" in raw_axes and any(a.path.startswith("obstacles[") for a in axes):
+        raise fail("an 'obstacles' (discs) axis replaces every obstacle; drop obstacles[j] axes")
+    needs_seed = design == "random" or any(a.random for a in axes)
+    if needs_seed and seed is None:
+        what = "a random design" if design == "random" else f"axis {next(a for a in axes if a.random).path!r}"
+        raise fail(f"required: {what} draws random numbers", "seed")
+    name = data.get("name", base.name)
+    if not isinstance(name, str) or not name:
+        raise fail("must be a non-empty string", "name")
+    spec = Spec(name, base, design, samples, repeat, seed, tuple(methods), record, axes)
+    if not 1 <= spec.total <= MAX_SCENARIOS:
+        raise fail(f"the sweep has {spec.total} scenarios; 1 to {MAX_SCENARIOS} allowed", "axes")
+    return spec
+
+
+def _base(raw: Any, folder: Path | None, fail: Any) -> Scenario:
+    if raw is None:
+        raise fail("required: a built-in scenario name or a scenario file", "base")
+    try:
+        if isinstance(raw, Mapping):
+            return parse_scenario(raw, source="base")
+        if not isinstance(raw, str):
+            raise fail(f"must be a name, a file or a table, not {type(raw).__name__}", "base")
+        path = Path(raw) if folder is None or Path(raw).is_absolute() else folder / raw
+        if path.suffix.lower() in _FORMATS or path.exists():
+            return load_scenario(path)
+        if raw in BUILTIN:
+            return builtin(raw)
+        raise fail(f"no built-in scenario {raw!r} (built-in: {', '.join(BUILTIN)})", "base")
+    except ScenarioError as err:
+        raise fail(str(err), "base") from None
+
+
+def _count(data: Mapping[str, Any], key: str, default: int | None, fail: Any) -> int:
+    v = data.get(key, default)
+    if v is None and default is None:
+        raise fail("required by a random design", key)
+    if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= MAX_SCENARIOS:
+        raise fail(f"must be an integer in [0, {MAX_SCENARIOS}], not {v!r}", key)
+    return v
+
+
+def _pattern(path: str) -> tuple[str, int | None]:
+    index = [int(m) for m in _INDEX.findall(path)]
+    return _INDEX.sub("[#]", path), (index[0] if len(index) == 1 else None)
+
+
+def _axis(path: str, raw: Any, base: Scenario, fail: Any) -> Axis:
+    field = f'axes."{path}"'
+    pattern, index = _pattern(path)
+    kind = FIELDS.get(pattern)
+    if kind is None or ("#" in pattern and index is None):
+        close = difflib.get_close_matches(pattern, list(FIELDS), n=1, cutoff=0.6)
+        hint = f"did you mean {close[0].replace('#', str(index or 0))!r}?" if close else ""
+        raise fail(f"unknown field path; {hint or 'sweepable: ' + ', '.join(FIELDS)}", field)
+    if index is not None:
+        have = len(base.robots if pattern.startswith("robots") else base.obstacles)
+        if index >= have:
+            raise fail(f"out of range: the base scenario has {have} of them", field)
+    if kind == "discs":
+        return _discs(raw, field, fail)
+    if isinstance(raw, Mapping):
+        if raw.get("random") != "uniform" or set(raw) != {"random", "low", "high"}:
+            raise fail("a random axis is {random = 'uniform', low = ..., high = ...}", field)
+        if kind not in ("float", "vector"):
+            raise fail(f"a {kind} field takes a list of values, not a uniform draw", field)
+        low = _value(raw["low"], kind, f"{field}.low", fail)
+        high = _value(raw["high"], kind, f"{field}.high", fail)
+        lo, hi = (low, high) if kind == "vector" else ((low,), (high,))
+        if any(a > b for a, b in zip(lo, hi, strict=True)):
+            raise fail("low must not exceed high", f"{field}.low")
+        for end, v in (("low", low), ("high", high)):
+            _check_value(base, path, v, f"{field}.{end}", fail)
+        return Axis(path, kind, index, None, tuple(lo), tuple(hi))
+    if not isinstance(raw, list):
+        raise fail("must be a list of values or {random = 'uniform', low, high}", field)
+    if not raw:
+        raise fail("empty axis: give at least one value", field)
+    values = tuple(_value(v, kind, f"{field}[{i}]", fail) for i, v in enumerate(raw))
+    for i, v in enumerate(values):
+        _check_value(base, path, v, f"{field}[{i}]", fail)
+    return Axis(path, kind, index, values)
+
+
+def _number(v: Any, field: str, fail: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise fail(f"must be a number, not {v!r}", field)
+    if not math.isfinite(float(v)):
+        raise fail(f"must be finite, not {v!r} (leave a field out of the axes for infinite)", field)
+    return float(v)
+
+
+def _value(v: Any, kind: str, field: str, fail: Any) -> Any:
+    if kind == "float":
+        return _number(v, field, fail)
+    if kind == "vector":
+        if not isinstance(v, list | tuple) or len(v) != 2:
+            raise fail(f"must be a pair [x, y], not {v!r}", field)
+        return (_number(v[0], f"{field}[0]", fail), _number(v[1], f"{field}[1]", fail))
+    if kind == "int":
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise fail(f"must be an integer, not {v!r}", field)
+        return v
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise fail(f"must be true or false, not {v!r}", field)
+        return v
+    if v not in ("right", "left"):
+        raise fail(f"must be 'right' or 'left', not {v!r}", field)
+    return v
+
+
+def _check_value(base: Scenario, path: str, value: Any, field: str, fail: Any) -> None:
+    # the scenario schema decides: the base with this one value set must be valid
+    data = base.parameters()
+    parts = [int(p) if p.isdigit() else p for p in re.split(r"[.\[\]]+", path) if p]
+    node = data
+    for part in parts[:-1]:
+        node = node[part]
+    node[parts[-1]] = list(value) if isinstance(value, tuple) else value
+    try:
+        parse_scenario(data, source="base")
+    except ScenarioError as err:
+        if err.field == path or err.field.startswith(path + "["):
+            raise fail(err.reason, field) from None
+        # a geometric clash of this value with the base (a start on an obstacle) is for
+        # the scenario to report, not the spec: such points are kept as status "invalid"
+
+
+def _discs(raw: Any, field: str, fail: Any) -> Axis:
+    keys = {"random", "count", "low", "high", "radius", "clearance"}
+    if not isinstance(raw, Mapping) or raw.get("random") != "discs":
+        raise fail("obstacles takes {random = 'discs', count, low, high[, radius, clearance]}", field)
+    for key in raw:
+        if key not in keys:
+            raise fail(f"unknown key; valid keys: {', '.join(sorted(keys))}", f"{field}.{key}")
+    for key in ("count", "low", "high"):
+        if key not in raw:
+            raise fail("required", f"{field}.{key}")
+    count = raw["count"] if isinstance(raw["count"], list) else [raw["count"]]
+    if not count:
+        raise fail("empty axis: give at least one count", f"{field}.count")
+    for i, c in enumerate(count):
+        if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c <= MAX_DISCS:
+            raise fail(f"must be an integer in [0, {MAX_DISCS}], not {c!r}", f"{field}.count[{i}]")
+    low = _value(raw["low"], "vector", f"{field}.low", fail)
+    high = _value(raw["high"], "vector", f"{field}.high", fail)
+    if low[0] > high[0] or low[1] > high[1]:
+        raise fail("low must not exceed high", f"{field}.low")
+    r = raw.get("radius", 0.0)
+    radius = (
+        (_number(r, f"{field}.radius", fail),) * 2
+        if not isinstance(r, list)
+        else tuple(_number(v, f"{field}.radius[{i}]", fail) for i, v in enumerate(r))
+    )
+    if len(radius) != 2 or not 0.0 <= radius[0] <= radius[1]:
+        raise fail("must be r >= 0 or [least, largest] with 0 <= least <= largest", f"{field}.radius")
+    clearance = _number(raw.get("clearance", 0.0), f"{field}.clearance", fail)
+    if clearance < 0.0:
+        raise fail("must be >= 0", f"{field}.clearance")
+    return Axis(
+        "obstacles", "discs", None, None, low, high, tuple(count), (radius[0], radius[1]), clearance
+    )
