@@ -404,6 +404,8 @@ def _axis(path: str, raw: Any, base: Scenario, fail: Any) -> Axis:
             raise fail(f"out of range: the base scenario has {have} of them", field)
     if kind == "discs":
         return _discs(raw, field, fail)
+    if isinstance(raw, Mapping) and set(raw) == {"values"}:
+        raw = raw["values"]  # the canonical form of a list
     if isinstance(raw, Mapping):
         if raw.get("random") != "uniform" or set(raw) != {"random", "low", "high"}:
             raise fail("a random axis is {random = 'uniform', low = ..., high = ...}", field)

@@ -1,0 +1,135 @@
+"""The rows of a chunk: generate its scenarios, run them with ``simulate_batch``, tabulate.
+
+:func:`compute` is what a Dask worker runs: a pure function of the spec's canonical JSON and
+the chunk's scenario range. Nothing large is shipped to the worker, and the rows are the
+same wherever and in whatever chunks they are computed.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.analysis.result import STATUSES, run_status_codes, status_codes
+from apfnav.engine.batch import parse_record, simulate_batch
+from apfnav.physics.metrics import METRIC_NAMES
+from apfnav.sweep.design import design
+from apfnav.sweep.spec import Spec, parse_spec
+
+__all__ = ["INTEGER_METRICS", "compute", "table"]
+
+#: Metrics stored as integers (``-1``: never / none, as in the metrics table).
+INTEGER_METRICS = frozenset(
+    {
+        "reached_at",
+        "at_target",
+        "first_violation",
+        "violated_obstacle",
+        "stalled_at",
+        "n_violations",
+        "stall_kind",
+        "oscillation_period",
+    }
+)
+
+
+@functools.lru_cache(maxsize=8)
+def _spec(canonical: str) -> Spec:
+    import json
+
+    return parse_spec(json.loads(canonical), source="<sweep spec>")
+
+
+def compute(canonical: str, lo: int, hi: int, threads: int | None = None) -> Any:
+    """Rows of scenarios ``lo .. hi - 1`` of the sweep whose canonical JSON is ``canonical``.
+
+    Parameters
+    ----------
+    canonical : str
+        :meth:`Spec.canonical_json` of the sweep.
+    lo, hi : int
+        Scenario range.
+    threads : int, optional
+        Numba threads for the batch (results do not depend on it).
+
+    Returns
+    -------
+    pyarrow.Table
+        One row per scenario, in index order.
+    """
+    return table(_spec(canonical), lo, hi, threads=threads)
+
+
+def table(spec: Spec, lo: int, hi: int, *, threads: int | None = None) -> Any:
+    """Rows of scenarios ``lo .. hi - 1`` of ``spec`` (see :func:`compute`).
+
+    Parameters
+    ----------
+    spec : Spec
+        The sweep.
+    lo, hi : int
+        Scenario range.
+    threads : int, optional
+        Numba threads.
+
+    Returns
+    -------
+    pyarrow.Table
+        The rows.
+    """
+    import pyarrow as pa
+
+    d = design(spec, lo, hi)
+    n = hi - lo
+    names = spec.base.robot_names
+    n_r = len(names)
+    batch = d.batch()
+    table = np.full((n, n_r, len(METRIC_NAMES)), np.nan)
+    iterations = np.full(n, -1, dtype=np.int64)
+    codes = np.full((n, n_r), -1, dtype=np.int8)
+    run = np.full(n, len(STATUSES), dtype=np.int8)  # "invalid" until run
+    mode = parse_record(spec.record)[0]
+    kept: list[list[Any]] = [[None] * n for _ in names]
+    if batch is not None:
+        result = simulate_batch(batch, record=spec.record, threads=threads)
+        ok = np.flatnonzero(d.valid)
+        table[ok] = result.metrics.reshape(len(ok), n_r, len(METRIC_NAMES))
+        iterations[ok] = result.iterations_run
+        codes[ok] = status_codes(table[ok])
+        run[ok] = run_status_codes(codes[ok], spec.base.leader_index)
+        if mode != 2:
+            for b, row in enumerate(ok.tolist()):
+                traj = result.trajectory(b)
+                for r in range(n_r):
+                    kept[r][row] = np.asarray(traj[:, r, :], dtype=np.float64).reshape(-1)
+    labels = np.asarray([*STATUSES, "invalid"], dtype=object)
+    side = np.where(d.arrays["side"] == 0.0, None, np.where(d.arrays["side"] > 0, "right", "left"))
+    missing = ~d.valid
+    columns: dict[str, Any] = {
+        "index": pa.array(d.index),
+        "point": pa.array(d.index // len(spec.methods)),
+        "method": pa.array(np.asarray(spec.methods, dtype=object)[d.method], pa.string()),
+        "side": pa.array(side.tolist(), pa.string()),
+    }
+    for key, values in d.columns.items():
+        columns[key] = pa.array(values.tolist() if values.dtype == object else values)
+    columns["status"] = pa.array(labels[run], pa.string())
+    columns["iterations_run"] = pa.array(iterations, mask=missing)
+    for r, name in enumerate(names):
+        columns[f"{name}.status"] = pa.array(labels[codes[:, r]], pa.string())
+        for m, metric in enumerate(METRIC_NAMES):
+            columns[f"{name}.{metric}"] = _metric(table[:, r, m], metric, missing)
+        if mode != 2:
+            columns[f"{name}.trajectory"] = pa.array(kept[r], pa.list_(pa.float64()))
+    return pa.table(columns)
+
+
+def _metric(values: NDArray[np.float64], metric: str, missing: NDArray[np.bool_]) -> Any:
+    import pyarrow as pa
+
+    if metric in INTEGER_METRICS:
+        return pa.array(np.where(missing, 0, values).astype(np.int64), mask=missing)
+    return pa.array(values, mask=missing)

@@ -1,0 +1,245 @@
+"""The result store: a Parquet dataset, one file per finished chunk, and a manifest.
+
+Layout of a store folder::
+
+    manifest.json              the spec (canonical JSON and its SHA-256), apfnav's version,
+                               the number of scenarios, the chunk size and number of chunks
+    chunks/chunk-000000.parquet
+    chunks/chunk-000001.parquet ...
+
+A chunk file is written to a temporary name and renamed into place, so it is either complete
+or absent: a killed run loses at most the chunks in flight. A chunk computed twice (a worker
+lost after finishing it) is renamed onto the same name with the same rows, so no row is ever
+duplicated. ``load`` reads every finished chunk back, in scenario order.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from apfnav._version import __version__
+from apfnav.io.atomic import atomic_path, atomic_write_text
+from apfnav.sweep.spec import Spec, SweepError, parse_spec
+
+__all__ = ["FORMAT", "Store", "load"]
+
+#: The ``format`` of a store's manifest.
+FORMAT = "apfnav-sweep"
+FORMAT_VERSION = 1
+_CHUNK = re.compile(r"chunk-(\d{6,})\.parquet")
+
+
+@dataclass(frozen=True)
+class Store:
+    """An opened store.
+
+    Attributes
+    ----------
+    path : Path
+        Its folder.
+    spec : Spec
+        The sweep it holds.
+    chunk : int
+        Scenarios per chunk (the last one may hold fewer).
+    """
+
+    path: Path
+    spec: Spec
+    chunk: int
+
+    @property
+    def chunks(self) -> int:
+        """Number of chunks of the sweep."""
+        return -(-self.spec.total // self.chunk)
+
+    def bounds(self, c: int) -> tuple[int, int]:
+        """Scenario indices ``lo, hi`` of chunk ``c``."""
+        return c * self.chunk, min((c + 1) * self.chunk, self.spec.total)
+
+    def file(self, c: int) -> Path:
+        """The Parquet file of chunk ``c``."""
+        return self.path / "chunks" / f"chunk-{c:06d}.parquet"
+
+    def done(self) -> set[int]:
+        """The chunks whose file is in place."""
+        folder = self.path / "chunks"
+        if not folder.is_dir():
+            return set()
+        found = (_CHUNK.fullmatch(p.name) for p in folder.iterdir())
+        return {int(m.group(1)) for m in found if m is not None and int(m.group(1)) < self.chunks}
+
+    def scenarios_done(self) -> int:
+        """Scenarios in the finished chunks."""
+        return sum(hi - lo for lo, hi in map(self.bounds, self.done()))
+
+    def write(self, c: int, table: Any) -> Path:
+        """Write chunk ``c`` (a ``pyarrow.Table``) atomically.
+
+        Parameters
+        ----------
+        c : int
+            Chunk index.
+        table : pyarrow.Table
+            Its rows.
+
+        Returns
+        -------
+        Path
+            The file.
+        """
+        import pyarrow.parquet as pq
+
+        lo, hi = self.bounds(c)
+        if table.num_rows != hi - lo:
+            raise ValueError(f"chunk {c} must hold {hi - lo} rows, not {table.num_rows}")
+        with atomic_path(self.file(c)) as tmp:
+            pq.write_table(table, tmp)
+        return self.file(c)
+
+
+def _manifest(spec: Spec, chunk: int) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "apfnav_version": __version__,
+        "spec_sha256": spec.digest,
+        "scenarios": spec.total,
+        "chunk": chunk,
+        "chunks": -(-spec.total // chunk),
+        "spec": json.loads(spec.canonical_json()),
+    }
+
+
+def open_store(path: str | Path) -> Store:
+    """Open an existing store.
+
+    Parameters
+    ----------
+    path : str or Path
+        Its folder.
+
+    Returns
+    -------
+    Store
+        The store.
+
+    Raises
+    ------
+    SweepError
+        If ``path`` is not a store (no folder, no manifest, not an apfnav sweep manifest).
+    """
+    folder = Path(path)
+    source = str(path)
+    if not folder.is_dir():
+        reason = "no such folder" if not folder.exists() else "not a folder"
+        raise SweepError(f"not a sweep store: {reason}", source=source)
+    try:
+        data = json.loads((folder / "manifest.json").read_text("utf-8"))
+    except FileNotFoundError:
+        raise SweepError("not a sweep store: it has no manifest.json", source=source) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise SweepError(f"not a sweep store: unreadable manifest.json ({err})", source=source) from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise SweepError(f"not a sweep store: manifest.json is not an {FORMAT} manifest", source=source)
+    if data.get("format_version") != FORMAT_VERSION:
+        raise SweepError(
+            f"store format {data.get('format_version')!r}; this apfnav reads {FORMAT_VERSION}",
+            field="format_version",
+            source=f"{source}/manifest.json",
+        )
+    spec = parse_spec(data.get("spec"), source=f"{source}/manifest.json")
+    chunk = data.get("chunk")
+    if not isinstance(chunk, int) or chunk < 1 or spec.digest != data.get("spec_sha256"):
+        raise SweepError("not a sweep store: manifest.json is inconsistent", source=source)
+    return Store(folder, spec, chunk)
+
+
+def create_or_open(path: str | Path, spec: Spec, chunk: int | None) -> Store:
+    """The store for ``spec`` at ``path``: a new one, or the existing one if it holds ``spec``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The store folder (created if missing or empty).
+    spec : Spec
+        The sweep.
+    chunk : int, optional
+        Scenarios per chunk; for an existing store, ``None`` or its own size.
+
+    Returns
+    -------
+    Store
+        The store.
+
+    Raises
+    ------
+    SweepError
+        If ``path`` holds a different sweep, another chunk size, or is a file or a folder that
+        is not a store.
+    """
+    folder = Path(path)
+    if folder.is_dir() and (folder / "manifest.json").exists():
+        store = open_store(folder)
+        if store.spec.digest != spec.digest:
+            raise SweepError(
+                f"the store holds a different sweep (spec sha256 {store.spec.digest[:12]}…,"
+                f" this spec {spec.digest[:12]}…); use a new --out",
+                source=str(path),
+            )
+        if chunk is not None and chunk != store.chunk:
+            raise SweepError(
+                f"the store was made with chunks of {store.chunk}; rerun with --chunk"
+                f" {store.chunk} or leave --chunk out",
+                field="chunk",
+                source=str(path),
+            )
+        return store
+    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+        kind = "a file" if not folder.is_dir() else "a folder that is not a sweep store"
+        raise SweepError(f"not a sweep store: it is {kind} (no manifest.json)", source=str(path))
+    size = chunk if chunk is not None else 16384
+    if size < 1:
+        raise SweepError("must be at least 1", field="chunk", source=str(path))
+    atomic_write_text(folder / "manifest.json", json.dumps(_manifest(spec, size), indent=1) + "\n")
+    return Store(folder, spec, size)
+
+
+def load(path: str | Path, *, complete: bool = False) -> Any:
+    """The rows of a store, in scenario order, as a ``pyarrow.Table``.
+
+    One row per scenario: ``index``, ``point``, ``method``, ``side``, the axis columns,
+    ``status`` (the run's, or ``invalid``), ``iterations_run`` and each robot's status and
+    metrics as ``NAME.status``, ``NAME.reached_at``, ... (see the README's Sweeps section).
+    ``table.to_pandas()`` gives a DataFrame where pandas is installed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The store.
+    complete : bool, optional
+        Refuse a store with chunks still missing (default: return what is finished).
+
+    Returns
+    -------
+    pyarrow.Table
+        The rows.
+
+    Raises
+    ------
+    SweepError
+        If ``path`` is not a store, or (``complete``) the sweep is not finished.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    store = open_store(path)
+    done = sorted(store.done())
+    if complete and len(done) < store.chunks:
+        raise SweepError(f"{len(done)} of {store.chunks} chunks done", source=str(path))
+    if not done:
+        return pa.table({"index": pa.array([], pa.int64())})
+    return pa.concat_tables([pq.read_table(store.file(c)) for c in done])
