@@ -18,7 +18,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "apfnav"
 
 #: The layers, innermost first. A module may import its own layer and the ones before it.
-LAYERS = ("io", "physics", "world", "analysis", "engine", "viz", "paper", "bench", "cli")
+LAYERS = ("io", "physics", "world", "analysis", "engine", "viz", "paper", "bench", "sweep", "cli")
 
 #: Upward imports that are allowed, each with its reason: (importing module, imported layer).
 ALLOWED_UP = {

@@ -64,7 +64,7 @@ class Design:
         keep = self.valid
         if not keep.any():
             return None
-        a = {k: v[keep] for k, v in self.arrays.items()}
+        a: dict[str, Any] = {k: v[keep] for k, v in self.arrays.items()}
         iterations, detection = a.pop("iterations"), a.pop("detection")
         packed = ScenarioBatch.from_arrays(**a, iterations=int(iterations.max()))
         return replace(packed, iterations=iterations.astype(np.int64), detection=detection)
@@ -314,7 +314,13 @@ def scenario(spec: Spec, i: int) -> Scenario:
         {"position": a["obstacles"][m].tolist(), "radius": float(a["radius"][m])} for m in range(n)
     ]
     data["detection"] = {
-        name: (bool(v) if name == "stop_at_stall" else int(v) if name.endswith(("window", "period")) else float(v))
+        name: (
+            bool(v)
+            if name == "stop_at_stall"
+            else int(v)
+            if name.endswith(("window", "period"))
+            else float(v)
+        )
         for name, v in zip(DETECTION_NAMES, a["detection"].tolist(), strict=True)
     }
     return parse_scenario(data, source=f"sweep {spec.name!r} scenario {i}")

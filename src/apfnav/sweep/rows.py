@@ -106,13 +106,14 @@ def table(spec: Spec, lo: int, hi: int, *, threads: int | None = None) -> Any:
                 for r in range(n_r):
                     kept[r][row] = np.asarray(traj[:, r, :], dtype=np.float64).reshape(-1)
     labels = np.asarray([*STATUSES, "invalid"], dtype=object)
-    side = np.where(d.arrays["side"] == 0.0, None, np.where(d.arrays["side"] > 0, "right", "left"))
+    codes_side = d.arrays["side"]
+    side = [None if c == 0.0 else "right" if c > 0 else "left" for c in codes_side.tolist()]
     missing = ~d.valid
     columns: dict[str, Any] = {
         "index": pa.array(d.index),
         "point": pa.array(d.index // len(spec.methods)),
         "method": pa.array(np.asarray(spec.methods, dtype=object)[d.method], pa.string()),
-        "side": pa.array(side.tolist(), pa.string()),
+        "side": pa.array(side, pa.string()),
     }
     for key, values in d.columns.items():
         columns[key] = pa.array(values.tolist() if values.dtype == object else values)

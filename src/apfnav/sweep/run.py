@@ -113,7 +113,7 @@ def run(
     elif missing:
         if workers is not None and threads is None:
             threads = max(1, (os.cpu_count() or 1) // workers)
-        with _client(workers, scheduler, client) as dask:
+        with _DaskClient(workers, scheduler, client) as dask:
             _on_dask(dask, opened, missing, threads, progress, ran)
     return RunSummary(opened, tuple(ran), tuple(sorted(done)))
 
@@ -159,7 +159,7 @@ def _on_dask(
             future.cancel()
 
 
-class _client:
+class _DaskClient:
     """The Dask client to use, as a context: a new local cluster, a remote one, or given."""
 
     def __init__(self, workers: int | None, scheduler: str | None, client: Any) -> None:

@@ -142,9 +142,13 @@ def open_store(path: str | Path) -> Store:
     except FileNotFoundError:
         raise SweepError("not a sweep store: it has no manifest.json", source=source) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise SweepError(f"not a sweep store: unreadable manifest.json ({err})", source=source) from None
+        raise SweepError(
+            f"not a sweep store: unreadable manifest.json ({err})", source=source
+        ) from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise SweepError(f"not a sweep store: manifest.json is not an {FORMAT} manifest", source=source)
+        raise SweepError(
+            f"not a sweep store: manifest.json is not an {FORMAT} manifest", source=source
+        )
     if data.get("format_version") != FORMAT_VERSION:
         raise SweepError(
             f"store format {data.get('format_version')!r}; this apfnav reads {FORMAT_VERSION}",
