@@ -344,7 +344,9 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
     raw_axes = data.get("axes", {})
     if not isinstance(raw_axes, Mapping):
         raise fail("must be a table of field path = values", "axes")
-    axes = tuple(_axis(str(path), raw, base, fail) for path, raw in raw_axes.items())
+    # a listed value is checked on the base (without its obstacles if discs replace them)
+    check = base.with_overrides(obstacles=[]) if "obstacles" in raw_axes else base
+    axes = tuple(_axis(str(path), raw, base, check, fail) for path, raw in raw_axes.items())
     if "obstacles" in raw_axes and any(a.path.startswith("obstacles[") for a in axes):
         raise fail("an 'obstacles' (discs) axis replaces every obstacle; drop obstacles[j] axes")
     needs_seed = design == "random" or any(a.random for a in axes)
@@ -396,7 +398,7 @@ def _pattern(path: str) -> tuple[str, int | None]:
     return _INDEX.sub("[#]", path), (index[0] if len(index) == 1 else None)
 
 
-def _axis(path: str, raw: Any, base: Scenario, fail: Any) -> Axis:
+def _axis(path: str, raw: Any, base: Scenario, check: Scenario, fail: Any) -> Axis:
     field = f'axes."{path}"'
     pattern, index = _pattern(path)
     kind = FIELDS.get(pattern)
@@ -423,7 +425,7 @@ def _axis(path: str, raw: Any, base: Scenario, fail: Any) -> Axis:
         if any(a > b for a, b in zip(lo, hi, strict=True)):
             raise fail("low must not exceed high", f"{field}.low")
         for end, v in (("low", low), ("high", high)):
-            _check_value(base, path, v, f"{field}.{end}", fail)
+            _check_value(check, path, v, f"{field}.{end}", fail)
         return Axis(path, kind, index, None, tuple(lo), tuple(hi))
     if not isinstance(raw, list):
         raise fail("must be a list of values or {random = 'uniform', low, high}", field)
@@ -431,7 +433,7 @@ def _axis(path: str, raw: Any, base: Scenario, fail: Any) -> Axis:
         raise fail("empty axis: give at least one value", field)
     values = tuple(_value(v, kind, f"{field}[{i}]", fail) for i, v in enumerate(raw))
     for i, v in enumerate(values):
-        _check_value(base, path, v, f"{field}[{i}]", fail)
+        _check_value(check, path, v, f"{field}[{i}]", fail)
     return Axis(path, kind, index, values)
 
 
@@ -476,8 +478,7 @@ def _check_value(base: Scenario, path: str, value: Any, field: str, fail: Any) -
     except ScenarioError as err:
         if err.field == path or err.field.startswith(path + "["):
             raise fail(err.reason, field) from None
-        # a geometric clash of this value with the base (a start on an obstacle) is for
-        # the scenario to report, not the spec: such points are kept as status "invalid"
+        # a clash of two axes' values (or of a random draw) is a point of status "invalid"
 
 
 def _discs(raw: Any, field: str, fail: Any) -> Axis:
