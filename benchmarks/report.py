@@ -124,6 +124,31 @@ def report(data: dict[str, Any]) -> str:
             ],
         ),
         "",
+        "## Parameter sweep: in-process against a 2-worker Dask cluster",
+        "",
+        "`apfnav.sweep.run` of a metrics-only random sweep (`benchmarks/sweep.py`: paper"
+        " scenario 2, a random leader start, three gains, both methods) into a fresh Parquet"
+        " store, here (every Numba thread) and on a `LocalCluster` of 2 worker processes of one"
+        " thread each; `generate + engine` is the same scenarios generated and run by"
+        " `simulate_batch` without a store. The ratio is Dask's wall time over in-process"
+        " (cluster start-up apart). Both stores hold the same rows (`same rows`).",
+        "",
+        _table(
+            [data["param_sweep"]],
+            [
+                ("scenarios", "scenarios", ""),
+                ("chunk", "chunk", ""),
+                ("seed", "seed", ""),
+                ("engine_per_s", "generate + engine scenarios/s", ".3g"),
+                ("in_process_per_s", "in-process scenarios/s", ".3g"),
+                ("dask_per_s", "Dask scenarios/s", ".3g"),
+                ("dask_over_in_process", "Dask / in-process", ".2f"),
+                ("cluster_start_s", "cluster start s", ".1f"),
+                ("dask_with_start_over_in_process", "with start", ".2f"),
+                ("same_rows", "same rows", ""),
+            ],
+        ),
+        "",
         "## Spatial index: grid against all pairs (finite influence radius)",
         "",
         "Obstacles at a fixed density (0.05 per unit area), so the field grows with M; B = 20"

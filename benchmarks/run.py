@@ -31,6 +31,7 @@ from apfnav.physics import kernel
 from benchmarks.baselines import numpy_run, padded, python_run
 from benchmarks.cases import grid_case, random_case
 from benchmarks.report import plots, report
+from benchmarks.sweep import measure as sweep_measure
 
 Row = dict[str, Any]
 
@@ -271,6 +272,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="a smaller, faster run")
     parser.add_argument("--no-cold", action="store_true", help="skip the empty-cache start")
+    parser.add_argument(
+        "--sweep-scenarios",
+        type=int,
+        default=None,
+        help="scenarios of the parameter-sweep benchmark (default 10**6; --quick: 10**5)",
+    )
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -282,7 +289,9 @@ def main(argv: list[str] | None = None) -> int:
         ("sweeps", lambda: sweeps(max(2, args.repeats // 2), args.quick)),
         ("memory", lambda: memory(args.quick)),
         ("startup", lambda: startup(args.repeats, not (args.quick or args.no_cold))),
+        ("param_sweep", lambda: sweep_measure(sweep_size)),
     ]
+    sweep_size = args.sweep_scenarios or (100_000 if args.quick else 1_000_000)
     for name, step in steps:
         t = time.perf_counter()
         data[name] = step()
