@@ -80,9 +80,18 @@ def test_console_blocks_show_the_real_output(
 
 
 def test_the_schema_block_is_a_valid_scenario() -> None:
-    (schema,) = blocks("toml")
+    schema, _sweep = blocks("toml")  # the scenario schema, then a sweep spec
     scenario = parse_scenario(parse_text(schema, "toml", source="README"), source="README")
     assert scenario.name == "paper-2"
     assert [r.role for r in scenario.robots] == ["leader", "follower"]
     assert scenario.robots[1].min_distance == 2.0
     assert scenario.forces.influence_radius == float("inf")
+
+
+def test_the_sweep_block_is_a_valid_sweep_spec() -> None:
+    from apfnav.sweep import parse_spec
+
+    _, text = blocks("toml")
+    spec = parse_spec(parse_text(text, "toml", source="README"), source="README")
+    assert spec.total == 3 * 2 * 4 * 2  # k_r levels x disc counts x repeat x methods
+    assert [a.path for a in spec.axes] == ["forces.k_r", "robots[0].start", "obstacles"]
