@@ -135,3 +135,20 @@ def test_an_interrupted_client_resumes_only_the_missing_chunks(
     assert set(summary.ran) == set(range(120)) - done
     assert set(summary.skipped) == done
     assert sweep.load(store).equals(reference)
+
+
+def test_an_unreachable_scheduler_is_one_line_and_no_store(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from apfnav.cli import main
+
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps(SPEC), "utf-8")
+    store = tmp_path / "store"
+    assert main(["sweep", str(spec), "--out", str(store), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("apfnav: error: tcp://127.0.0.1:9: cannot reach the Dask scheduler")
+    assert not store.exists()
+    assert (
+        main(["sweep", str(spec), "--out", str(store), "--workers", "2", "--scheduler", "x"]) == 2
+    )

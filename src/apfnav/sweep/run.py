@@ -102,7 +102,7 @@ def run(
         raise SweepError("give at most one of workers, scheduler and client")
     if workers is not None and workers < 1:
         raise SweepError("must be at least 1", field="workers")
-    opened = create_or_open(store, spec, chunk)
+    opened = create_or_open(store, spec, chunk, write=ways == 0)  # refused before connecting
     done = opened.done()
     missing = [c for c in range(opened.chunks) if c not in done]
     ran: list[int] = []
@@ -110,11 +110,13 @@ def run(
         for c in missing:
             _store(opened, c, compute(spec.canonical_json(), *opened.bounds(c), threads), progress)
             ran.append(c)
-    elif missing:
+    elif ways:
         if workers is not None and threads is None:
             threads = max(1, (os.cpu_count() or 1) // workers)
         with _DaskClient(workers, scheduler, client) as dask:
-            _on_dask(dask, opened, missing, threads, progress, ran)
+            opened = create_or_open(store, spec, chunk)  # connected: now the store is made
+            if missing:
+                _on_dask(dask, opened, missing, threads, progress, ran)
     return RunSummary(opened, tuple(ran), tuple(sorted(done)))
 
 
@@ -174,10 +176,11 @@ class _DaskClient:
 
         if self.scheduler is not None:
             try:
-                self.client = Client(self.scheduler, timeout="20s")
+                self.client = Client(self.scheduler, timeout="10s")
             except (OSError, TimeoutError, ValueError) as err:
+                reason = " ".join(str(err).split())
                 raise SweepError(
-                    f"cannot reach the Dask scheduler: {err}", field="scheduler"
+                    f"cannot reach the Dask scheduler ({reason})", source=self.scheduler
                 ) from None
             return self.client
         self.cluster = LocalCluster(

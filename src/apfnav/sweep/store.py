@@ -162,7 +162,7 @@ def open_store(path: str | Path) -> Store:
     return Store(folder, spec, chunk)
 
 
-def create_or_open(path: str | Path, spec: Spec, chunk: int | None) -> Store:
+def create_or_open(path: str | Path, spec: Spec, chunk: int | None, *, write: bool = True) -> Store:
     """The store for ``spec`` at ``path``: a new one, or the existing one if it holds ``spec``.
 
     Parameters
@@ -173,6 +173,8 @@ def create_or_open(path: str | Path, spec: Spec, chunk: int | None) -> Store:
         The sweep.
     chunk : int, optional
         Scenarios per chunk; for an existing store, ``None`` or its own size.
+    write : bool, optional
+        Write the manifest of a new store (default); ``False`` only checks that it could.
 
     Returns
     -------
@@ -208,7 +210,9 @@ def create_or_open(path: str | Path, spec: Spec, chunk: int | None) -> Store:
     size = chunk if chunk is not None else 16384
     if size < 1:
         raise SweepError("must be at least 1", field="chunk", source=str(path))
-    atomic_write_text(folder / "manifest.json", json.dumps(_manifest(spec, size), indent=1) + "\n")
+    if write:
+        text = json.dumps(_manifest(spec, size), indent=1) + "\n"
+        atomic_write_text(folder / "manifest.json", text)
     return Store(folder, spec, size)
 
 
