@@ -10,6 +10,7 @@ written twice to the same file with the same rows.
 from __future__ import annotations
 
 import os
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,9 @@ from apfnav.sweep.spec import Spec, SweepError, load_spec
 from apfnav.sweep.store import Store, create_or_open
 
 __all__ = ["RunSummary", "run"]
+
+#: Least number of chunks handed to a Dask cluster at a time (4 per worker if more).
+_IN_FLIGHT = 16
 
 
 @dataclass(frozen=True)
@@ -138,24 +142,30 @@ def _on_dask(
 
     canonical = store.spec.canonical_json()
     tag = store.spec.digest[:16]
-    futures = {
-        dask.submit(
-            compute,
-            canonical,
-            *store.bounds(c),
-            threads,
-            key=f"apfnav-sweep-{tag}-{c}",
-            retries=3,
-            pure=False,
-        ): c
-        for c in missing
-    }
+    queue = deque(missing)
+    # a bounded number of chunks in flight: millions of chunks never become millions of tasks
+    limit = max(_IN_FLIGHT, 4 * len(dask.scheduler_info().get("workers", {})))
+
+    def submit(c: int) -> Any:
+        key = f"apfnav-sweep-{tag}-{c}"
+        return dask.submit(compute, canonical, *store.bounds(c), threads, key=key, retries=3)
+
+    futures: dict[Any, int] = {}
+    while queue and len(futures) < limit:
+        c = queue.popleft()
+        futures[submit(c)] = c
+    pending = as_completed(list(futures))
     try:
-        for future in as_completed(futures):
+        for future in pending:
             c = futures.pop(future)
             _store(store, c, future.result(), progress)
             ran.append(c)
             future.release()
+            if queue:
+                c = queue.popleft()
+                new = submit(c)
+                futures[new] = c
+                pending.add(new)
     finally:
         for future in futures:
             future.cancel()
