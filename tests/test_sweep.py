@@ -193,6 +193,20 @@ def test_a_start_drawn_inside_an_obstacle_is_invalid_not_run() -> None:
         sweep.scenario(spec, bad[0]["index"])
 
 
+def test_a_toml_spec_names_its_base_file_relative_to_itself(tmp_path: Path) -> None:
+    (tmp_path / "specs").mkdir()
+    (tmp_path / "specs" / "tiny.json").write_text(json.dumps(BASE), "utf-8")
+    (tmp_path / "specs" / "study.toml").write_text(
+        'base = "tiny.json"\nmethods = "classic"\n[axes]\n"forces.k_r" = [1, 10.0]\n', "utf-8"
+    )
+    spec = sweep.load_spec(tmp_path / "specs" / "study.toml")
+    assert spec.base == apfnav.parse_scenario(BASE) and spec.methods == ("classic",)
+    assert spec.axes[0].values == (1.0, 10.0)  # 1 and 1.0: one value, one hash
+    assert spec.digest == sweep.parse_spec({**spec_data(), "base": BASE, "seed": None,
+        "repeat": 1, "methods": ["classic"], "axes": {"forces.k_r": [1.0, 10]}}).digest  # fmt: skip
+    assert apfnav.sweep.load is sweep.load  # the facade names the subpackage
+
+
 # --- bad input: exit 2, one line naming the field ------------------------------------------
 
 

@@ -52,6 +52,6 @@ __all__ = [
 
 def __getattr__(name: str) -> ModuleType:
     """The old flat module paths as attributes (``apfnav.laws``), loaded on first use."""
-    if name in _compat.MOVED:
+    if name in _compat.MOVED or name == "sweep":  # sweep: loaded on first use, like the rest
         return importlib.import_module(f"apfnav.{name}")
     raise AttributeError(f"module 'apfnav' has no attribute {name!r}")

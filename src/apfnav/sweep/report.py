@@ -204,7 +204,9 @@ def plot_curves(curves: dict[str, Curve], axis: str, metric: str, ax: Axes | Non
     return lines
 
 
-def plot_heatmap(c: Curve, axes: tuple[str, str], title: str, ax: Axes | None = None) -> Any:
+def plot_heatmap(
+    c: Curve, axes: tuple[str, str], title: str, ax: Axes | None = None, *, rate: bool = True
+) -> Any:
     """A heat map of a two-axis curve, the value and its interval written in each cell.
 
     Parameters
@@ -217,6 +219,8 @@ def plot_heatmap(c: Curve, axes: tuple[str, str], title: str, ax: Axes | None = 
         The title.
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure if ``None``.
+    rate : bool, optional
+        A rate: the colour scale spans 0 to 1 (default), so that maps compare.
 
     Returns
     -------
@@ -229,7 +233,8 @@ def plot_heatmap(c: Curve, axes: tuple[str, str], title: str, ax: Axes | None = 
     if ax is None:
         fig = figure(figsize=(6.4, 5.2))
         ax = fig.add_subplot()
-    image = ax.imshow(c.value, origin="lower", aspect="auto", cmap="viridis")
+    limits = {"vmin": 0.0, "vmax": 1.0} if rate else {}
+    image = ax.imshow(c.value, origin="lower", aspect="auto", cmap="viridis", **limits)
     rows, cols = c.labels
     ax.set_yticks(range(len(rows)), [_fmt(v) for v in rows])
     ax.set_xticks(range(len(cols)), [_fmt(v) for v in cols])
@@ -329,7 +334,7 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
         for m in opened.spec.methods:
             c = curve([data[pair[0]][methods == m], data[pair[1]][methods == m]],
                       y[methods == m], rate=rate)  # fmt: skip
-            image = plot_heatmap(c, pair, f"{label}, {m}")
+            image = plot_heatmap(c, pair, f"{label}, {m}", rate=rate)
             name = f"{_slug(metric)}-{_slug(pair[0])}-{_slug(pair[1])}-{m}.png"
             written.append(save_figure(image.figure, folder / name))
     written.append(atomic_write_text(folder / "report.md", "\n".join(lines) + "\n"))
