@@ -233,8 +233,8 @@ def plot_heatmap(
     if ax is None:
         fig = figure(figsize=(6.4, 5.2))
         ax = fig.add_subplot()
-    limits = {"vmin": 0.0, "vmax": 1.0} if rate else {}
-    image = ax.imshow(c.value, origin="lower", aspect="auto", cmap="viridis", **limits)
+    low, high = (0.0, 1.0) if rate else (None, None)
+    image = ax.imshow(c.value, origin="lower", aspect="auto", cmap="viridis", vmin=low, vmax=high)
     rows, cols = c.labels
     ax.set_yticks(range(len(rows)), [_fmt(v) for v in rows])
     ax.set_xticks(range(len(cols)), [_fmt(v) for v in cols])

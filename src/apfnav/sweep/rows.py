@@ -18,6 +18,7 @@ from apfnav.engine.batch import parse_record, simulate_batch
 from apfnav.physics.metrics import METRIC_NAMES
 from apfnav.sweep.design import design
 from apfnav.sweep.spec import Spec, parse_spec
+from apfnav.sweep.store import encode
 
 __all__ = ["INTEGER_METRICS", "compute", "table"]
 
@@ -43,8 +44,11 @@ def _spec(canonical: str) -> Spec:
     return parse_spec(json.loads(canonical), source="<sweep spec>")
 
 
-def compute(canonical: str, lo: int, hi: int, threads: int | None = None) -> Any:
+def compute(canonical: str, lo: int, hi: int, threads: int | None = None) -> bytes:
     """Rows of scenarios ``lo .. hi - 1`` of the sweep whose canonical JSON is ``canonical``.
+
+    Encoded as a Parquet file where they are computed (on a worker: in parallel), so the
+    client only writes bytes.
 
     Parameters
     ----------
@@ -57,10 +61,10 @@ def compute(canonical: str, lo: int, hi: int, threads: int | None = None) -> Any
 
     Returns
     -------
-    pyarrow.Table
-        One row per scenario, in index order.
+    bytes
+        The Parquet file of one row per scenario, in index order (:func:`table`).
     """
-    return table(_spec(canonical), lo, hi, threads=threads)
+    return encode(table(_spec(canonical), lo, hi, threads=threads))
 
 
 def table(spec: Spec, lo: int, hi: int, *, threads: int | None = None) -> Any:

@@ -2,9 +2,9 @@
 
 Dask distributed is the engine for the last two: each missing chunk is one task, a call of
 :func:`apfnav.sweep.rows.compute` with the spec's canonical JSON and the chunk's range, so a
-worker generates its scenarios from the seed; the client writes each finished chunk into the
-store as it arrives. Dask reschedules the tasks of a lost worker; a chunk finished twice is
-written twice to the same file with the same rows.
+worker generates its scenarios from the seed and encodes its rows as a Parquet file; the
+client writes each finished chunk into the store as it arrives. Dask reschedules the tasks of
+a lost worker; a chunk finished twice is written twice to the same file with the same rows.
 """
 
 from __future__ import annotations
@@ -124,10 +124,11 @@ def run(
     return RunSummary(opened, tuple(ran), tuple(sorted(done)))
 
 
-def _store(store: Store, c: int, table: Any, progress: Callable[[int], object] | None) -> None:
-    store.write(c, table)
+def _store(store: Store, c: int, data: bytes, progress: Callable[[int], object] | None) -> None:
+    store.write(c, data)
     if progress is not None:
-        progress(table.num_rows)
+        lo, hi = store.bounds(c)
+        progress(hi - lo)
 
 
 def _on_dask(

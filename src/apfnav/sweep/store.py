@@ -22,10 +22,10 @@ from pathlib import Path
 from typing import Any
 
 from apfnav._version import __version__
-from apfnav.io.atomic import atomic_path, atomic_write_text
+from apfnav.io.atomic import atomic_write_bytes, atomic_write_text
 from apfnav.sweep.spec import Spec, SweepError, parse_spec
 
-__all__ = ["FORMAT", "Store", "load"]
+__all__ = ["FORMAT", "Store", "encode", "load"]
 
 #: The ``format`` of a store's manifest.
 FORMAT = "apfnav-sweep"
@@ -76,29 +76,50 @@ class Store:
         """Scenarios in the finished chunks."""
         return sum(hi - lo for lo, hi in map(self.bounds, self.done()))
 
-    def write(self, c: int, table: Any) -> Path:
-        """Write chunk ``c`` (a ``pyarrow.Table``) atomically.
+    def write(self, c: int, data: bytes) -> Path:
+        """Write chunk ``c`` (its Parquet file's bytes, :func:`encode`) atomically.
 
         Parameters
         ----------
         c : int
             Chunk index.
-        table : pyarrow.Table
-            Its rows.
+        data : bytes
+            The Parquet file of its rows.
 
         Returns
         -------
         Path
             The file.
         """
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
         lo, hi = self.bounds(c)
-        if table.num_rows != hi - lo:
-            raise ValueError(f"chunk {c} must hold {hi - lo} rows, not {table.num_rows}")
-        with atomic_path(self.file(c)) as tmp:
-            pq.write_table(table, tmp)
-        return self.file(c)
+        rows = pq.read_metadata(pa.BufferReader(data)).num_rows
+        if rows != hi - lo:
+            raise ValueError(f"chunk {c} must hold {hi - lo} rows, not {rows}")
+        return atomic_write_bytes(self.file(c), data)
+
+
+def encode(table: Any) -> bytes:
+    """A ``pyarrow.Table`` as the bytes of a Parquet file (what a worker sends back).
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The rows.
+
+    Returns
+    -------
+    bytes
+        The file.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    return bytes(sink.getvalue())
 
 
 def _manifest(spec: Spec, chunk: int) -> dict[str, Any]:
