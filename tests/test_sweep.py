@@ -24,7 +24,8 @@ from apfnav import sweep
 from apfnav.cli import main
 from apfnav.physics.metrics import METRIC_NAMES
 from apfnav.sweep import rows as sweep_rows
-from apfnav.sweep.report import curve, plot_curves, report, wilson
+from apfnav.sweep.report import curve, plot_curves
+from apfnav.viz.report import build_report, wilson
 
 #: A small scenario: one leader, one follower, 40 iterations.
 BASE: dict[str, Any] = {
@@ -337,15 +338,6 @@ def test_a_killed_run_leaves_only_whole_chunks_and_resumes(tmp_path: Path) -> No
 # --- the report ----------------------------------------------------------------------------
 
 
-def test_wilson_matches_the_formula() -> None:
-    lo, hi = wilson([7], [20])
-    p, n, z = 0.35, 20, 1.959963984540054
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    assert lo[0] == pytest.approx(centre - half, rel=1e-12)
-    assert hi[0] == pytest.approx(centre + half, rel=1e-12)
-
-
 def test_the_report_draws_the_rates_of_the_store(tmp_path: Path) -> None:
     spec = write_spec(tmp_path, spec_data())
     sweep.run(spec, tmp_path / "store", chunk=64)
@@ -366,10 +358,26 @@ def test_the_report_draws_the_rates_of_the_store(tmp_path: Path) -> None:
     lines = plot_curves({"perpendicular": c}, "forces.k_r", "success rate")
     assert lines[0].get_ydata().tolist() == c.value.tolist()
     md = (tmp_path / "r" / "report.md").read_text("utf-8")
-    lo, hi = wilson([round(rate * 30)], [30])
-    assert f"| 300 | perpendicular | 30 | {rate:.4g} | [{lo[0]:.4g}, {hi[0]:.4g}] |" in md
+    lo, hi = wilson(round(rate * 30), 30)
+    assert f"| 300 | perpendicular | 30 | {rate:.4g} | [{lo:.4g}, {hi:.4g}] |" in md
+    assert (c.low[2], c.high[2]) == (lo, hi)
+    # the folder feeds the HTML report: its summary table and its figures
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text("utf-8"))
+    statuses = [r["status"] for r in t if r["method"] == "classic"]
+    assert summary[1] == {
+        "suite": "sweep tiny",
+        "method": "classic",
+        "cases": 90,
+        "success_rate": statuses.count("reached") / 90,
+        "collision_rate": statuses.count("collided") / 90,
+        "stall_rate": statuses.count("stalled") / 90,
+        "timeout_rate": statuses.count("max_iterations") / 90,
+        "invalid": 0,
+    }
+    html = build_report([tmp_path / "r"])
+    assert [row[1].text for row in html.tables[0].rows] == ["perpendicular", "classic"]
+    assert "r/success-vs-forces_k_r.png" in [f.title for f in html.figures]
     assert main(["sweep", "report", str(tmp_path / "store"), "--out", str(tmp_path / "m"),
                  "--metric", "leader.path_length"]) == 0  # fmt: skip
-    assert report(tmp_path / "store", tmp_path / "m", metric="leader.path_length")
     assert main(["sweep", "report", str(tmp_path / "store"), "--out", str(tmp_path / "x"),
                  "--metric", "leader.speed"]) == 2  # fmt: skip

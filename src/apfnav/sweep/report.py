@@ -1,14 +1,15 @@
 """Read a sweep store back as figures: a rate or a metric over one axis or two.
 
 The success rate (status ``reached``) of each group of scenarios comes with its Wilson score
-interval (95%); a metric's mean with a normal 95% interval. One axis: a line per method with
-its interval as a band; two axes: a heat map per method. ``invalid`` scenarios (a start or
+interval (95%, :func:`apfnav.viz.report.wilson`); a metric's mean with a normal 95%
+interval. One axis: a line per method with its interval as a band; two axes: a heat map per method. ``invalid`` scenarios (a start or
 the goal inside an obstacle) are left out. Every figure's numbers are also in ``report.md``.
 matplotlib is imported inside the drawing functions only.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from dataclasses import dataclass
@@ -21,51 +22,18 @@ from numpy.typing import NDArray
 from apfnav.io.atomic import atomic_write_text
 from apfnav.sweep.spec import Spec, SweepError
 from apfnav.sweep.store import load, open_store
+from apfnav.viz.report import wilson
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-__all__ = ["Curve", "axis_columns", "curve", "report", "wilson"]
+__all__ = ["Curve", "axis_columns", "curve", "report", "summary_rows"]
 
 #: An axis with more distinct values than this is put in equal-width bins.
 MAX_LEVELS = 24
 #: Bins of a continuous axis.
 BINS = 10
-_Z = 1.959963984540054  # the 97.5% quantile of the normal distribution
-
-
-def wilson(
-    successes: Any, n: Any, z: float = _Z
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Wilson score interval of a binomial proportion (95% by default).
-
-    Parameters
-    ----------
-    successes, n : array_like of int
-        Successes and trials per group (``n = 0`` gives the interval ``[0, 1]``).
-    z : float, optional
-        Normal quantile of the confidence level.
-
-    Returns
-    -------
-    tuple of ndarray
-        Lower and upper bounds.
-
-    Examples
-    --------
-    >>> lo, hi = wilson([0, 5, 10], [10, 10, 10])
-    >>> np.round(lo, 4).tolist(), np.round(hi, 4).tolist()
-    ([0.0, 0.2366, 0.7225], [0.2775, 0.7634, 1.0])
-    """
-    k = np.asarray(successes, dtype=np.float64)
-    m = np.asarray(n, dtype=np.float64)
-    safe = np.maximum(m, 1.0)
-    p = k / safe
-    centre = (p + z * z / (2 * safe)) / (1 + z * z / safe)
-    half = z * np.sqrt(p * (1 - p) / safe + z * z / (4 * safe * safe)) / (1 + z * z / safe)
-    lo = np.where(m > 0, np.clip(centre - half, 0.0, 1.0), 0.0)
-    hi = np.where(m > 0, np.clip(centre + half, 0.0, 1.0), 1.0)
-    return lo, hi
+_Z = 1.96  # the normal quantile of a 95% interval, as in apfnav.viz.report.wilson
 
 
 def axis_columns(spec: Spec) -> list[str]:
@@ -153,7 +121,8 @@ def curve(columns: list[NDArray[Any]], y: NDArray[np.float64], *, rate: bool) ->
     total = np.bincount(flat, weights=yk, minlength=size)
     mean = np.divide(total, n, out=np.full(size, np.nan), where=n > 0)
     if rate:
-        low, high = wilson(total, n)
+        bounds = [wilson(int(k), int(m)) for k, m in zip(total.tolist(), n.tolist(), strict=True)]
+        low, high = (np.array([b[i] for b in bounds]) for i in (0, 1))
     else:
         squares = np.bincount(flat, weights=yk * yk, minlength=size)
         var = np.divide(squares, n, out=np.zeros(size), where=n > 0) - np.nan_to_num(mean) ** 2
@@ -274,7 +243,7 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
     Returns
     -------
     list of Path
-        The files written: PNG figures and ``report.md``.
+        The files written: PNG figures, ``report.md`` and ``summary.json``.
 
     Raises
     ------
@@ -338,7 +307,46 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
             name = f"{_slug(metric)}-{_slug(pair[0])}-{_slug(pair[1])}-{m}.png"
             written.append(save_figure(image.figure, folder / name))
     written.append(atomic_write_text(folder / "report.md", "\n".join(lines) + "\n"))
+    summary = json.dumps(summary_rows(opened.spec, status, methods), indent=1) + "\n"
+    written.append(atomic_write_text(folder / "summary.json", summary))
     return written
+
+
+def summary_rows(spec: Spec, status: NDArray[Any], methods: NDArray[Any]) -> list[dict[str, Any]]:
+    """The outcome rates per method, as rows of a benchmark ``summary.json``.
+
+    Parameters
+    ----------
+    spec : Spec
+        The sweep (its name is the rows' ``suite``).
+    status, methods : ndarray of str
+        Every scenario's status and method.
+
+    Returns
+    -------
+    list of dict
+        One row per method: ``suite``, ``method``, ``cases`` (the valid scenarios),
+        ``success_rate``, ``collision_rate``, ``stall_rate``, ``timeout_rate`` and
+        ``invalid`` (scenarios left out).
+    """
+    rows = []
+    for m in spec.methods:
+        mine = status[methods == m]
+        valid = mine[mine != "invalid"]
+        n = max(len(valid), 1)
+        rows.append(
+            {
+                "suite": f"sweep {spec.name}",
+                "method": m,
+                "cases": len(valid),
+                "success_rate": float(np.sum(valid == "reached")) / n,
+                "collision_rate": float(np.sum(valid == "collided")) / n,
+                "stall_rate": float(np.sum(valid == "stalled")) / n,
+                "timeout_rate": float(np.sum(valid == "max_iterations")) / n,
+                "invalid": len(mine) - len(valid),
+            }
+        )
+    return rows
 
 
 def _column(table: Any, name: str) -> NDArray[Any]:
