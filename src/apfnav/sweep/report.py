@@ -2,9 +2,11 @@
 
 The success rate (status ``reached``) of each group of scenarios comes with its Wilson score
 interval (95%, :func:`apfnav.viz.report.wilson`); a metric's mean with a normal 95%
-interval. One axis: a line per method with its interval as a band; two axes: a heat map per method. ``invalid`` scenarios (a start or
-the goal inside an obstacle) are left out. Every figure's numbers are also in ``report.md``.
-matplotlib is imported inside the drawing functions only.
+interval. One axis: a line per method with its interval as a band; two axes: a heat map per
+method. ``invalid`` scenarios (a start or the goal inside an obstacle) are left out. Every
+figure's numbers are also in ``report.md``, and ``summary.json`` holds the rates per method in
+the form of a benchmark summary, so that ``apfnav report DIR`` puts the folder (its table and
+figures) into the HTML report. matplotlib is imported inside the drawing functions only.
 """
 
 from __future__ import annotations
