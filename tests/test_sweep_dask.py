@@ -110,7 +110,7 @@ def test_an_interrupted_client_resumes_only_the_missing_chunks(
     store = tmp_path / "store"
     cmd = [sys.executable, "-m", "apfnav", "sweep", str(spec), "--out", str(store)]
     proc = subprocess.Popen(
-        [*cmd, "--workers", "2", "--chunk", "100"],
+        [*cmd, "--workers", "2", "--chunk", "50"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -129,10 +129,10 @@ def test_an_interrupted_client_resumes_only_the_missing_chunks(
     assert proc.returncode == 130
     assert "interrupted" in err and "rerun the same command to resume" in err
     done = sweep.open_store(store).done()
-    assert 5 <= len(done) < 120
+    assert 5 <= len(done) < 240
     assert not list((store / "chunks").glob(".*"))  # no temporary file left behind
     summary = sweep.run(spec, store)  # resumed in-process: the rows do not depend on it
-    assert set(summary.ran) == set(range(120)) - done
+    assert set(summary.ran) == set(range(240)) - done
     assert set(summary.skipped) == done
     assert sweep.load(store).equals(reference)
 
