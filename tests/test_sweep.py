@@ -24,7 +24,7 @@ from apfnav import sweep
 from apfnav.cli import main
 from apfnav.physics.metrics import METRIC_NAMES
 from apfnav.sweep import rows as sweep_rows
-from apfnav.sweep.report import curve, plot_curves
+from apfnav.sweep.report import axis_columns, curve, plot_curves
 from apfnav.viz.report import build_report, wilson
 
 #: A small scenario: one leader, one follower, 40 iterations.
@@ -154,6 +154,55 @@ def test_a_row_equals_running_its_scenario_alone() -> None:
             for m, name in enumerate(METRIC_NAMES):
                 assert row[f"{robot.name}.{name}"] == result.metrics[r, m], (i, name)
     assert statuses == set(kinds)
+
+
+def test_every_kind_of_field_lands_where_the_scenario_has_it() -> None:
+    axes = {
+        "iterations": [20, 35],
+        "detection.stop_at_stall": [True, False],
+        "detection.stall_window": [5, 10],
+        "dt": [0.5, 1.0],
+        "robots[1].min_distance": [1.0, 3.0],
+        "goal.position": [[20.0, 20.0], [25.0, 5.0]],
+        "obstacles[0].radius": [0.5, 2.0],
+        "forces.influence_radius": [5.0, 50.0],
+        "robots[0].max_step": [0.7, 5.0],
+    }
+    spec = sweep.parse_spec({"base": BASE, "methods": ["classic", "perpendicular"], "axes": axes})
+    table = rows(sweep_rows.table(spec, 0, spec.total))
+    assert spec.total == 1024 and len({r["iterations_run"] for r in table}) > 2  # early stops
+    columns = axis_columns(spec)  # goal.position as .x and .y
+    combos = {tuple(r[c] for c in columns) for r in table if r["method"] == "classic"}
+    assert len(columns) == 10 and len(combos) == 512  # each of the 2**9 once per method
+    for i in range(0, spec.total, 9):
+        s = sweep.scenario(spec, i)
+        row = table[i]
+        assert [
+            s.iterations,
+            s.detection.stop_at_stall,
+            s.detection.stall_window,
+            s.dt,
+            s.robots[1].min_distance,
+            s.goal.position,
+            s.obstacles[0].radius,
+            s.forces.influence_radius,
+            s.robots[0].max_step,
+        ] == [
+            row["iterations"],
+            row["detection.stop_at_stall"],
+            row["detection.stall_window"],
+            row["dt"],
+            row["robots[1].min_distance"],
+            (row["goal.position.x"], row["goal.position.y"]),
+            row["obstacles[0].radius"],
+            row["forces.influence_radius"],
+            row["robots[0].max_step"],
+        ]
+        result = apfnav.simulate(s)
+        assert (row["status"], row["iterations_run"]) == (result.status, result.iterations)
+        for r, robot in enumerate(result.robots):
+            for m, name in enumerate(METRIC_NAMES):
+                assert row[f"{robot.name}.{name}"] == result.metrics[r, m], (i, name)
 
 
 def test_every_chunking_gives_the_same_rows() -> None:
