@@ -17,13 +17,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
-from apfnav.engine.simulate import DETECTION_NAMES, detection_row
 from apfnav.physics.laws import side_code
 from apfnav.sweep.spec import Axis, Spec
-from apfnav.world.scenario import Scenario, parse_scenario
+from apfnav.world.scenario import Detection, Scenario, parse_scenario
 
 __all__ = ["BLOCK", "Design", "design", "scenario"]
 
+#: The detection settings, in the order of a design's ``detection`` column.
+DETECTION = tuple(Detection.model_fields)
 #: Points per random block (part of the design: changing it changes every random draw).
 BLOCK = 1024
 #: Rounds of redrawing the discs that land too close to a start or the goal.
@@ -67,7 +68,28 @@ class Design:
         a: dict[str, Any] = {k: v[keep] for k, v in self.arrays.items()}
         iterations, detection = a.pop("iterations"), a.pop("detection")
         packed = ScenarioBatch.from_arrays(**a, iterations=int(iterations.max()))
-        return replace(packed, iterations=iterations.astype(np.int64), detection=detection)
+        return _per_scenario(packed, iterations.astype(np.int64), detection)
+
+
+def _per_scenario(
+    packed: ScenarioBatch, iterations: NDArray[np.int64], detection: NDArray[np.float64]
+) -> ScenarioBatch:
+    """Set each scenario's iterations and detection, which ``from_arrays`` takes for all.
+
+    The one place that knows a packed batch beyond ``from_arrays``: a table of each
+    scenario's scalars (fields named as :class:`~apfnav.world.scenario.Detection`'s), or
+    the ``iterations`` and ``detection`` arrays.
+    """
+    scalars = getattr(packed, "scalars", None)
+    if scalars is not None:
+        scalars["iterations"] = iterations
+        for j, name in enumerate(DETECTION):
+            scalars[name] = detection[:, j]
+        return packed
+    from apfnav.engine.simulate import DETECTION_NAMES
+
+    rows = detection[:, [DETECTION.index(name) for name in DETECTION_NAMES]]
+    return replace(packed, iterations=iterations, detection=np.ascontiguousarray(rows))
 
 
 def _base_arrays(spec: Spec) -> dict[str, NDArray[Any]]:
@@ -91,7 +113,7 @@ def _base_arrays(spec: Spec) -> dict[str, NDArray[Any]]:
         "tolerance": np.array(s.goal.tolerance),
         "dt": np.array(s.dt),
         "iterations": np.array(s.iterations, dtype=np.int64),
-        "detection": detection_row(s.detection),
+        "detection": np.array([float(getattr(s.detection, name)) for name in DETECTION]),
     }
 
 
@@ -171,7 +193,7 @@ def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArr
         if axis.kind == "side":
             a["side"] = values
         elif pattern.startswith("detection."):
-            a["detection"][:, DETECTION_NAMES.index(pattern.split(".")[1])] = values
+            a["detection"][:, DETECTION.index(pattern.split(".")[1])] = values
         elif axis.index is None:
             a[_TARGET[pattern]][:] = values
         else:
@@ -321,6 +343,6 @@ def scenario(spec: Spec, i: int) -> Scenario:
             if name.endswith(("window", "period"))
             else float(v)
         )
-        for name, v in zip(DETECTION_NAMES, a["detection"].tolist(), strict=True)
+        for name, v in zip(DETECTION, a["detection"].tolist(), strict=True)
     }
     return parse_scenario(data, source=f"sweep {spec.name!r} scenario {i}")
