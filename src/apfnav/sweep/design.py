@@ -10,7 +10,7 @@ of any size, run anywhere, produces the same scenarios bit for bit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -76,20 +76,14 @@ def _per_scenario(
 ) -> ScenarioBatch:
     """Set each scenario's iterations and detection, which ``from_arrays`` takes for all.
 
-    The one place that knows a packed batch beyond ``from_arrays``: a table of each
-    scenario's scalars (fields named as :class:`~apfnav.world.scenario.Detection`'s), or
-    the ``iterations`` and ``detection`` arrays.
+    The one place that knows a packed batch beyond ``from_arrays``: its table of each
+    scenario's scalars, whose detection fields are named as
+    :class:`~apfnav.world.scenario.Detection`'s.
     """
-    scalars = getattr(packed, "scalars", None)
-    if scalars is not None:
-        scalars["iterations"] = iterations
-        for j, name in enumerate(DETECTION):
-            scalars[name] = detection[:, j]
-        return packed
-    from apfnav.engine.simulate import DETECTION_NAMES
-
-    rows = detection[:, [DETECTION.index(name) for name in DETECTION_NAMES]]
-    return replace(packed, iterations=iterations, detection=np.ascontiguousarray(rows))
+    packed.scalars["iterations"] = iterations
+    for j, name in enumerate(DETECTION):
+        packed.scalars[name] = detection[:, j]
+    return packed
 
 
 def _base_arrays(spec: Spec) -> dict[str, NDArray[Any]]:
