@@ -817,14 +817,15 @@ def sweep_run_cmd(
                     progress=bar.update,
                 )
             )
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Interrupted) as err:
         done = sweep.open_store(store).done() if Path(store, "manifest.json").exists() else set()
+        name = signal_name(err.signum) if isinstance(err, Interrupted) else "SIGINT"
         click.echo(
-            f"apfnav: interrupted: {len(done)} chunks stored in {store};"
+            f"apfnav: interrupted ({name}): {len(done)} chunks stored in {store};"
             " rerun the same command to resume",
             err=True,
         )
-        raise click.exceptions.Exit(130) from None
+        raise click.exceptions.Exit(exit_code(err)) from None
     s = summary.store
     click.echo(
         f"{store}: {len(s.done())}/{s.chunks} chunks, {s.scenarios_done()}/"
