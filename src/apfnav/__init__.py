@@ -93,7 +93,7 @@ def __getattr__(name: str) -> Any:
         if name == "simulate":  # the old module path ``apfnav.simulate`` is that module
             sys.modules.setdefault("apfnav.simulate", importlib.import_module(home))
         return value
-    if name in _compat.MOVED:
+    if name in _compat.MOVED or name == "sweep":  # sweep: loaded on first use, like the rest
         module: ModuleType = importlib.import_module(f"apfnav.{name}")
         return module
     raise AttributeError(f"module 'apfnav' has no attribute {name!r}")

@@ -20,7 +20,7 @@ from apfnav.world.scenario import Scenario
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-__all__ = ["STATUSES", "Result", "RobotResult", "Status"]
+__all__ = ["STATUSES", "Result", "RobotResult", "Status", "run_status_codes", "status_codes"]
 
 Status = Literal["reached", "stalled", "collided", "max_iterations"]
 #: Every end status, in order of precedence (a collision outranks everything; an oscillation
@@ -32,16 +32,73 @@ def _opt_int(v: float) -> int | None:
     return None if v < 0 else int(v)
 
 
-# columns of the metrics table read by Result.robots
-_REACHED_AT, _AT_TARGET, _MIN_CLEARANCE = (
-    column(n) for n in ("reached_at", "at_target", "min_clearance")
-)
-_FIRST_VIOLATION, _VIOLATED, _PATH_LENGTH = (
-    column(n) for n in ("first_violation", "violated_obstacle", "path_length")
-)
-_FINAL_DISTANCE, _STALLED_AT, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
-    column(n) for n in ("final_distance", "stalled_at", "min_robot_distance", "stall_kind")
-)
+def status_codes(table: NDArray[np.float64]) -> NDArray[np.int8]:
+    """Each robot's end status from its metrics rows, as an index into :data:`STATUSES`.
+
+    The one place the precedence of a robot's status is decided: a violation first
+    (``collided``), then a final stall (``stalled``), then being at the target at the end
+    (``reached``), else ``max_iterations``. :attr:`RobotResult.status` is this code.
+
+    Parameters
+    ----------
+    table : ndarray, shape (..., len(METRIC_NAMES))
+        Metrics rows of :func:`apfnav.physics.metrics.compute`.
+
+    Returns
+    -------
+    ndarray of int8, shape (...)
+        0 collided, 1 stalled, 2 reached, 3 max_iterations.
+
+    Examples
+    --------
+    >>> from apfnav.physics.metrics import METRIC_NAMES, column
+    >>> rows = np.full((2, len(METRIC_NAMES)), -1.0)
+    >>> rows[0, column("at_target")] = 1.0
+    >>> rows[1, column("stalled_at")] = 40.0
+    >>> [STATUSES[c] for c in status_codes(rows)]
+    ['reached', 'stalled']
+    """
+    t = np.asarray(table, dtype=np.float64)
+    return np.select(
+        [
+            t[..., column("first_violation")] >= 0,
+            t[..., column("stalled_at")] >= 0,
+            t[..., column("at_target")] == 1.0,
+        ],
+        [0, 1, 2],
+        3,
+    ).astype(np.int8)
+
+
+def run_status_codes(codes: NDArray[np.int8], leader: int | NDArray[np.int64]) -> NDArray[np.int8]:
+    """The run's status from its robots' codes (:func:`status_codes`), as :attr:`Result.status`.
+
+    ``collided`` if any robot collided, else ``stalled`` if any robot ends stalled, else the
+    leader's status.
+
+    Parameters
+    ----------
+    codes : ndarray of int8, shape (B, R)
+        Every robot's code, one row per run.
+    leader : int or ndarray of int, shape (B,)
+        Index of the leader in each row.
+
+    Returns
+    -------
+    ndarray of int8, shape (B,)
+        The run's code, an index into :data:`STATUSES`.
+
+    Examples
+    --------
+    >>> [STATUSES[c] for c in run_status_codes(np.array([[2, 1], [2, 3]], np.int8), 0)]
+    ['stalled', 'reached']
+    """
+    c = np.asarray(codes, dtype=np.int8)
+    worst = c.min(axis=-1)
+    own = np.take_along_axis(
+        c, np.broadcast_to(np.asarray(leader, dtype=np.int64), c.shape[:-1])[..., None], axis=-1
+    )[..., 0]
+    return np.where(worst <= 1, worst, own).astype(np.int8)
 
 
 @dataclass(frozen=True)
@@ -193,37 +250,27 @@ class Result:
     def robots(self) -> list[RobotResult]:
         """One :class:`RobotResult` per robot, in scenario order."""
         out = []
-        scenario = self.scenario
-        names = [r.name for r in scenario.robots]
+        names = self.scenario.robot_names
         complete = self.iterations > 0 and self.trajectory.shape[0] == self.iterations + 1
         follow = self.leader_follower_distance if complete else {}
-        rows = self.metrics.tolist()  # Python floats, read once
-        for i, robot in enumerate(scenario.robots):
-            row = rows[i]
-            path_length = row[_PATH_LENGTH]
+        for i, robot in enumerate(self.scenario.robots):
+            row = self.metrics[i]
+            path_length = float(row[column("path_length")])
             path_ratio = settled_at = None
             if robot.follows is None:
-                straight = math.dist(scenario.goal.position, robot.start)
+                straight = math.dist(self.scenario.goal.position, robot.start)
                 path_ratio = path_length / straight if straight > 0.0 else None
             elif complete:
                 settled_at = settling_iteration(
-                    follow[robot.name], robot.min_distance, scenario.dt * robot.k_a
+                    follow[robot.name], robot.min_distance, self.scenario.dt * robot.k_a
                 )
-            violation = _opt_int(row[_FIRST_VIOLATION])
-            v = int(row[_VIOLATED])
+            violation = _opt_int(row[column("first_violation")])
+            v = int(row[column("violated_obstacle")])
             violated = (
                 None if violation is None else (f"obstacles[{v}]" if v >= 0 else names[-2 - v])
             )
-            stalled_at = _opt_int(row[_STALLED_AT])
-            status: Status
-            if violation is not None:
-                status = "collided"
-            elif stalled_at is not None:
-                status = "stalled"
-            elif row[_AT_TARGET] == 1.0:
-                status = "reached"
-            else:
-                status = "max_iterations"
+            stalled_at = _opt_int(row[column("stalled_at")])
+            status = STATUSES[int(status_codes(row))]
             events = (
                 [(k, w) for r, k, w in self.violations.tolist() if r == i]
                 if self.violations is not None
@@ -236,18 +283,18 @@ class Result:
                     target="goal" if robot.follows is None else robot.follows,
                     trajectory=self.trajectory[:, i, :],
                     status=status,
-                    reached_at=_opt_int(row[_REACHED_AT]),
-                    min_clearance=row[_MIN_CLEARANCE],
+                    reached_at=_opt_int(row[column("reached_at")]),
+                    min_clearance=float(row[column("min_clearance")]),
                     first_violation=violation,
                     violated=violated,
                     path_length=path_length,
-                    final_distance=row[_FINAL_DISTANCE],
+                    final_distance=float(row[column("final_distance")]),
                     stalled_at=stalled_at,
-                    min_robot_distance=row[_MIN_ROBOT_DISTANCE],
+                    min_robot_distance=float(row[column("min_robot_distance")]),
                     violations=[
                         (k, f"obstacles[{w}]" if w >= 0 else names[-2 - w]) for k, w in events
                     ],
-                    stall_kind=STALL_KINDS[int(row[_STALL_KIND])],
+                    stall_kind=STALL_KINDS[int(row[column("stall_kind")])],
                     path_ratio=path_ratio,
                     settled_at=settled_at,
                 )
