@@ -641,12 +641,15 @@ stop_at_stall : optional
         threads = 1
     if threads is not None:
         numba.set_num_threads(int(threads))
+    # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
+    quick = batch.interactions if len(batch) <= _SUB_CHUNK else None
     old_chunksize = numba.set_parallel_chunksize(1)  # hand out sub-chunks dynamically
     try:
         for b0 in range(0, len(batch), chunk):
             b1 = min(b0 + chunk, len(batch))
             interruptible(
-                functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out))
+                functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
+                size=quick,
             )
             if progress is not None:
                 progress(b1 - b0)
