@@ -364,6 +364,104 @@ def batch_cmd(
     click.echo(f"{len(result)} scenarios -> {out_path}: {summary}")
 
 
+def _names(value: str | None, known: Sequence[str], what: str, hint: str) -> list[str] | None:
+    # a comma-separated list of known names; an unknown one is bad input, with a hint
+    if value is None:
+        return None
+    names = [v.strip() for v in value.split(",") if v.strip()]
+    if not names:
+        raise click.BadParameter(f"no {what} given", param_hint=hint)
+    for name in names:
+        if name not in known:
+            close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+            close_hint = f"did you mean {close[0]!r}? " if close else ""
+            raise click.BadParameter(
+                f"no {what} {name!r}; {close_hint}{what}s: {', '.join(known)}",
+                param_hint=hint,
+            )
+    return names
+
+
+@cli.command("bench")
+@click.argument("suites", nargs=-1, required=True)
+@click.option(
+    "--methods",
+    default=None,
+    metavar="M1,M2,...",
+    help="Comma-separated methods (default: every registered method).",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    default="out/bench",
+    show_default=True,
+    help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures.",
+)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option(
+    "--worlds",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="Folder of BARN world files for the barn suites"
+    " (default: ../shared/benchmarks/barn from the repository).",
+)
+@click.option(
+    "--limit",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Run only the first K cases of each suite.",
+)
+def bench_cmd(
+    suites: tuple[str, ...],
+    methods: str | None,
+    out_dir: str,
+    seed: int,
+    worlds: str | None,
+    limit: int | None,
+) -> None:
+    """Run benchmark SUITES with every method and write what they measured.
+
+    Suites: sarog, near-sarog, gnron, clutter, traps, peers, barn, barn-team. Exits 0 when
+    the runs completed, whatever the success rates.
+    """
+    from tqdm import tqdm
+
+    from apfnav.bench import METHODS, SUITES, build_suite, run
+
+    for name in suites:
+        _names(name, list(SUITES), "suite", "'SUITE'")
+    chosen = _names(methods, list(METHODS), "method", "'--methods'")
+    _check_writable(str(Path(out_dir) / "summary.json"))
+    try:  # every suite is built once here, so that a bad world file fails before any run
+        total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
+    except ScenarioError as err:
+        raise InputError(str(err)) from None
+    total *= len(chosen or METHODS)
+    quiet = not sys.stderr.isatty()
+    with tqdm(total=total, desc="bench", unit="run", file=sys.stderr, disable=quiet) as bar:
+        try:
+            result = run(
+                list(suites),
+                methods=chosen,
+                out=out_dir,
+                seed=seed,
+                worlds=worlds,
+                limit=limit,
+                progress=bar.update,
+            )
+        except OSError as err:
+            raise InputError(f"{out_dir}: cannot write: {err.strerror or err}") from None
+    for row in result.summary:
+        click.echo(
+            f"{row['suite']:<11} {row['method']:<22} cases={row['cases']:<4}"
+            f" success={100 * row['success_rate']:5.1f}%"
+            f" collided={100 * row['collision_rate']:5.1f}%"
+            f" stuck={100 * row['stuck_rate']:5.1f}%"
+        )
+    click.echo(f"wrote {len(result.files)} files to {out_dir}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line and return its exit code.
 

@@ -1,0 +1,281 @@
+"""The BARN worlds as apfnav scenarios, and the challenge's score.
+
+The BARN world files (one JSON document per world: ``world``, ``obstacles``,
+``obstacle_radius``, ``start``, ``goal``, ``goal_tolerance``, ``optimal_path_length``,
+``time_limit_s``, ``max_speed``) describe the cylinders of each world of the BARN navigation
+challenge (Perille et al., "Benchmarking Metric Ground Navigation", 2020) and its protocol: a
+run succeeds when the robot gets within the goal tolerance (1 m) with no collision within the
+time limit (100 s). :func:`load_world` converts one world:
+
+* each cylinder is a disc obstacle of the file's radius (0.075 m);
+* the robot is a Jackal-sized disc, circumscribed radius :data:`ROBOT_RADIUS` (0.335 m),
+  folded into the safety distance (apfnav's robots are points: a collision is the centre
+  coming within ``obstacle radius + safety distance``) until robots have a radius of their own;
+* the top speed 2 m/s is the attraction's gain (``k_a = 2``: a free robot moves at 2 m/s)
+  and a speed limit (``max_step = 2 m/s × dt``); the time limit gives ``iterations = 100 s /
+  dt``.
+
+The gains (:data:`PARAMETERS`) were chosen on worlds 0–149 only and are used unchanged on
+any other folder of world files: see the README's "Benchmarks" section.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from apfnav.bench.cases import Case
+from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
+
+__all__ = [
+    "PARAMETERS",
+    "ROBOT_RADIUS",
+    "cases",
+    "default_worlds",
+    "load_world",
+    "score",
+    "world_files",
+]
+
+#: Circumscribed radius of the challenge's robot (a Clearpath Jackal, about 0.51 × 0.43 m).
+ROBOT_RADIUS = 0.335
+#: Time step, gains and detection of the BARN scenarios (chosen on worlds 0–149 only).
+PARAMETERS: dict[str, float] = {
+    "dt": 0.02,  # s: 4 cm per step at 2 m/s
+    "k_r": 0.01,
+    "epsilon": 1e-3,
+    "influence_reach": 1.0,  # m beyond the safety distance: influence radius = 0.335 + 1.0
+    "stall_window_s": 1.0,  # a standstill: less than stall_threshold m over this window
+    "stall_threshold": 0.02,  # m
+}
+#: The follower of ``barn-team``: this far behind the leader (m), and its ``min_distance``.
+FOLLOWER_OFFSET = 1.0
+_KEYS = {
+    "world": int,
+    "obstacles": list,
+    "obstacle_radius": float,
+    "start": list,
+    "goal": list,
+    "goal_tolerance": float,
+    "optimal_path_length": float,
+    "time_limit_s": float,
+    "max_speed": float,
+}
+
+
+def default_worlds() -> Path:
+    """The default folder of BARN world files: ``../shared/benchmarks/barn`` from the repository.
+
+    Returns
+    -------
+    Path
+        The folder, resolved from the root of the source tree (it may not exist).
+    """
+    root = Path(__file__).resolve().parents[3]
+    return (root / ".." / "shared" / "benchmarks" / "barn").resolve()
+
+
+def world_files(folder: str | Path | None = None) -> list[Path]:
+    """The world files of a folder (its ``*.json``, or those of its ``worlds/``), sorted.
+
+    Parameters
+    ----------
+    folder : str or Path, optional
+        Default :func:`default_worlds`.
+
+    Returns
+    -------
+    list of Path
+        The files, sorted by name.
+
+    Raises
+    ------
+    ScenarioError
+        If the folder does not exist or holds no world file.
+    """
+    path = default_worlds() if folder is None else Path(folder)
+    if not path.is_dir():
+        raise ScenarioError(
+            "no such folder of BARN world files (give --worlds DIR)", source=str(path)
+        )
+    files = sorted(path.glob("*.json"))
+    if not files and (path / "worlds").is_dir():
+        files = sorted((path / "worlds").glob("*.json"))
+    if not files:
+        raise ScenarioError("the folder holds no BARN world file (*.json)", source=str(path))
+    return files
+
+
+def _read(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError) as err:
+        raise ScenarioError(f"cannot read the world file: {err}", source=str(path)) from None
+    except json.JSONDecodeError as err:
+        raise ScenarioError(f"not JSON: {err.msg} (line {err.lineno})", source=str(path)) from None
+    if not isinstance(data, dict):
+        raise ScenarioError("a world file is a JSON object", source=str(path))
+    for key, kind in _KEYS.items():
+        if key not in data:
+            raise ScenarioError("missing key", field=key, source=str(path))
+        value = data[key]
+        ok = isinstance(value, kind) or (kind is float and isinstance(value, int))
+        if not ok or isinstance(value, bool):
+            raise ScenarioError(f"must be {kind.__name__}", field=key, source=str(path))
+    if not data["optimal_path_length"] > 0:
+        raise ScenarioError("must be positive", field="optimal_path_length", source=str(path))
+    return data
+
+
+def load_world(
+    path: str | Path, *, team: bool = False, parameters: dict[str, float] | None = None
+) -> Scenario:
+    """Convert one BARN world file to a scenario (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The world file.
+    team : bool, optional
+        Add a follower :data:`FOLLOWER_OFFSET` behind the leader (``barn-team``).
+    parameters : dict, optional
+        Replace some of :data:`PARAMETERS` (to study them; the benchmark uses the defaults).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario, method ``perpendicular``, side ``right`` (a benchmark
+        method sets its own).
+
+    Raises
+    ------
+    ScenarioError
+        If the file is unreadable or not a valid world, naming the file and the field.
+    """
+    path = Path(path)
+    w = _read(path)
+    p = PARAMETERS | (parameters or {})
+    dt = p["dt"]
+    iterations = round(w["time_limit_s"] / dt)
+    speed = float(w["max_speed"])
+    sx, sy = w["start"]
+    gx, gy = w["goal"]
+    heading = math.atan2(gy - sy, gx - sx)  # the follower sits behind, away from the goal
+    robot = {"k_a": speed, "max_step": speed * dt}
+    robots: list[dict[str, Any]] = [
+        {"name": "leader", "role": "leader", "start": [sx, sy], **robot}
+    ]
+    if team:
+        fx = round(sx - FOLLOWER_OFFSET * math.cos(heading), 12)
+        fy = round(sy - FOLLOWER_OFFSET * math.sin(heading), 12)
+        robots.append(
+            {
+                "name": "follower",
+                "role": "follower",
+                "follows": "leader",
+                "start": [fx, fy],
+                "min_distance": FOLLOWER_OFFSET,
+                **robot,
+            }
+        )
+    data = {
+        "name": f"barn/{path.stem}" + ("-team" if team else ""),
+        "version": 1,
+        "description": f"BARN world {w['world']}, Jackal radius in the safety distance",
+        "iterations": iterations,
+        "dt": dt,
+        "forces": {
+            "k_r": p["k_r"],
+            "safety_distance": ROBOT_RADIUS,
+            "epsilon": p["epsilon"],
+            "influence_radius": ROBOT_RADIUS + p["influence_reach"],
+        },
+        "goal": {"position": [gx, gy], "tolerance": w["goal_tolerance"]},
+        "robots": robots,
+        "obstacles": [
+            {"position": list(o), "radius": float(w["obstacle_radius"])} for o in w["obstacles"]
+        ],
+        "detection": {
+            "stall_window": max(1, round(p["stall_window_s"] / dt)),
+            "stall_threshold": p["stall_threshold"],
+        },
+    }
+    return parse_scenario(data, source=str(path))
+
+
+def optimal_path_length(path: str | Path) -> float:
+    """The world's reference path length, in metres (from its file).
+
+    Parameters
+    ----------
+    path : str or Path
+        The world file.
+
+    Returns
+    -------
+    float
+        ``optimal_path_length``.
+    """
+    return float(_read(Path(path))["optimal_path_length"])
+
+
+def score(success: bool, time_s: float | None, optimal_path_length: float) -> float:
+    """The BARN challenge's score of one run.
+
+    ``success * optimal_time / clip(actual_time, 2 * optimal_time, 8 * optimal_time)``,
+    with ``optimal_time = optimal_path_length / 2`` (seconds at 2 m/s): at most 0.5 (a run
+    in twice the optimal time or less), 0.125 at eight times the optimal time or more, 0 for
+    a failed run.
+
+    Parameters
+    ----------
+    success : bool
+        Whether the run succeeded (at the goal, no collision, within the limit).
+    time_s : float or None
+        Time to the goal, seconds (ignored when the run failed).
+    optimal_path_length : float
+        The world's reference path length, metres.
+
+    Returns
+    -------
+    float
+        The score.
+
+    Examples
+    --------
+    >>> score(True, 10.0, 10.0)  # optimal time 5 s: 5 / clip(10, 10, 40)
+    0.5
+    >>> score(True, 20.0, 10.0), score(True, 100.0, 10.0), score(False, 10.0, 10.0)
+    (0.25, 0.125, 0.0)
+    """
+    if not success or time_s is None:
+        return 0.0
+    optimal = optimal_path_length / 2.0
+    return optimal / min(max(time_s, 2.0 * optimal), 8.0 * optimal)
+
+
+def cases(folder: str | Path | None, *, seed: int = 0, team: bool = False) -> list[Case]:
+    """One case per world file of a folder.
+
+    Parameters
+    ----------
+    folder : str or Path or None
+        The world files' folder (default :func:`default_worlds`).
+    seed : int, optional
+        The benchmark seed, recorded in each case.
+    team : bool, optional
+        Leader and follower (``barn-team``).
+
+    Returns
+    -------
+    list of Case
+        In file-name order; ``case`` is the file's stem (``world_000``).
+    """
+    suite = "barn-team" if team else "barn"
+    out = []
+    for path in world_files(folder):
+        s = load_world(path, team=team)
+        out.append(Case(suite, path.stem, seed, s, optimal_path_length(path), team=team))
+    return out

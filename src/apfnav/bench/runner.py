@@ -1,0 +1,286 @@
+"""Run suites with methods through the batch engine and write what they measured."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.bench import barn, report
+from apfnav.bench.cases import Case
+from apfnav.bench.methods import METHODS, configure
+from apfnav.bench.suites import SUITES, build_suite
+from apfnav.engine.batch import BatchResult, simulate_batch
+
+__all__ = ["BenchResult", "Run", "run"]
+
+#: Rows kept per trajectory (about): enough to draw a path and to measure net progress.
+_KEPT_ROWS = 250
+
+
+@dataclass(frozen=True)
+class Run:
+    """One case run with one method: its record and its kept path.
+
+    Attributes
+    ----------
+    case : Case
+        The case.
+    method : str
+        The method.
+    record : dict
+        The JSONL record (see the README's "Benchmarks" section).
+    path : ndarray, shape (rows, R, 2)
+        Kept positions: every ``stride``-th, the last one included.
+    """
+
+    case: Case
+    method: str
+    record: dict[str, Any]
+    path: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """What :func:`run` measured.
+
+    Attributes
+    ----------
+    runs : dict
+        Suite name -> its runs, cases in order, every method per case.
+    summary : list of dict
+        One row per (suite, method), see :func:`apfnav.bench.report.summarise`.
+    files : list of Path
+        The files written (empty without ``out``).
+    """
+
+    runs: dict[str, list[Run]]
+    summary: list[dict[str, Any]]
+    files: list[Path]
+
+
+def stride(iterations: int) -> int:
+    """The largest divisor of ``iterations`` at most ``iterations // 250`` (at least 1).
+
+    So that the kept rows include the last position and the start of the progress window.
+
+    Examples
+    --------
+    >>> stride(2000), stride(600), stride(100)
+    (8, 2, 1)
+    """
+    top = max(1, iterations // _KEPT_ROWS)
+    return max(k for k in range(1, top + 1) if iterations % k == 0)
+
+
+def _net_progress(case: Case, path: NDArray[np.float64], step: int, n: int) -> list[float]:
+    # each robot's net progress toward its target over the last PROGRESS_WINDOW of the run
+    s = case.scenario
+    window = max(step, int(n * report.PROGRESS_WINDOW) // step * step)
+    last = n // step
+    first = max(0, last - window // step)
+    names = s.robot_names
+    goal = np.asarray(s.goal.position)
+    out = []
+    for i, robot in enumerate(s.robots):
+        if robot.follows is None:
+            t0 = t1 = goal
+        else:
+            j = names.index(robot.follows)
+            t0, t1 = path[first, j], path[last, j]
+        out.append(float(np.hypot(*(path[first, i] - t0)) - np.hypot(*(path[last, i] - t1))))
+    return out
+
+
+def _record(case: Case, method: str, out: BatchResult, b: int, step: int) -> Run:
+    summary = out.summary(b)
+    s = case.scenario
+    robots = summary["robots"]
+    leader = robots[s.leader_index]
+    n = int(out.iterations_run[b])
+    path = np.asarray(out.trajectory(b), dtype=np.float64)
+    status = summary["status"]
+    success = status == "reached" and (
+        not case.team or all(r["status"] == "reached" for r in robots)
+    )
+    progress = _net_progress(case, path, step, n)
+    straight = math.dist(s.goal.position, s.leader.start)
+    # the leader's progress while it is away from the goal, else its followers'
+    away = [i for i, r in enumerate(robots) if r["status"] != "reached"]
+    if s.leader_index in away:
+        away = [s.leader_index]
+    stuck = status == "stalled" or (
+        status == "max_iterations"
+        and all(progress[i] < report.PROGRESS_FRACTION * straight for i in away)
+    )
+    clearances = [r["min_clearance"] for r in robots if r["min_clearance"] is not None]
+    kinds = [r["stall_kind"] for r in robots if r["stall_kind"] is not None]
+    reached_at = leader["reached_at"] if success else None
+    time_s = None if reached_at is None else reached_at * s.dt
+    record = {
+        "suite": case.suite,
+        "case": case.case,
+        "method": method,
+        "seed": case.seed,
+        "case_seed": case.case_seed,
+        "status": status,
+        "success": success,
+        "stall_kind": kinds[0] if status == "stalled" and kinds else None,
+        "stuck": stuck,
+        "reached_at": reached_at,
+        "time_s": time_s,
+        "path_length": leader["path_length"],
+        "path_ratio": leader["path_ratio"],
+        "min_clearance": min(clearances) if clearances else None,
+        "collided": status == "collided",
+        "final_distance": leader["final_distance"],
+        "net_progress": min(progress),
+        "iterations": n,
+        "dt": s.dt,
+        "barn_score": None
+        if case.optimal_path_length is None
+        else barn.score(success, time_s, case.optimal_path_length),
+    }
+    return Run(case, method, record, path)
+
+
+def _check(suites: Sequence[str], methods: Sequence[str]) -> None:
+    for name in suites:
+        if name not in SUITES:
+            raise KeyError(f"no suite {name!r}; suites: {', '.join(SUITES)}")
+    for name in methods:
+        if name not in METHODS:
+            raise KeyError(f"no method {name!r}; methods: {', '.join(METHODS)}")
+
+
+def run(
+    suites: Sequence[str],
+    *,
+    methods: Sequence[str] | None = None,
+    out: str | Path | None = None,
+    seed: int = 0,
+    worlds: str | Path | None = None,
+    limit: int | None = None,
+    progress: Callable[[int], object] | None = None,
+    threads: int | None = None,
+) -> BenchResult:
+    """Run every case of every suite with every method; optionally write the outputs.
+
+    Each (suite, method) is one :func:`apfnav.simulate_batch` call. With ``out`` the folder
+    receives ``SUITE.jsonl`` per suite, ``summary.json``, ``summary.csv``, ``summary.md``,
+    ``SUITE-success.png`` (success rate per method with 95% Wilson intervals) and
+    ``SUITE-worst.png`` (the worst runs, paths over the obstacles), each written atomically.
+
+    Parameters
+    ----------
+    suites : sequence of str
+        Names from :data:`apfnav.bench.suites.SUITES`.
+    methods : sequence of str, optional
+        Names from :data:`apfnav.bench.methods.METHODS` (default: all of them).
+    out : str or Path, optional
+        Output folder; nothing is written without it.
+    seed : int, optional
+        Benchmark seed (default 0).
+    worlds : str or Path, optional
+        Folder of BARN world files for ``barn`` and ``barn-team``.
+    limit : int, optional
+        Run only the first ``limit`` cases of each suite.
+    progress : callable, optional
+        Called with the number of runs finished after each batch (as ``tqdm.update``).
+    threads : int, optional
+        Threads of the batch engine (default: Numba's).
+
+    Returns
+    -------
+    BenchResult
+        Runs, summary rows and the files written.
+
+    Raises
+    ------
+    KeyError
+        An unknown suite or method.
+    apfnav.ScenarioError
+        A BARN world file that does not load.
+
+    Examples
+    --------
+    >>> res = run(["peers"], methods=["classic", "perpendicular-right"])
+    >>> [(r["method"], r["success_rate"]) for r in res.summary]
+    [('classic', 0.0), ('perpendicular-right', 0.5)]
+    """
+    names = list(METHODS) if methods is None else list(methods)
+    _check(suites, names)
+    built = {s: build_suite(s, seed=seed, worlds=worlds, limit=limit) for s in suites}
+    runs: dict[str, list[Run]] = {}
+    rows = []
+    for suite, cases in built.items():
+        by_method: dict[str, list[Run]] = {}
+        for method in names:
+            t0 = time.perf_counter()
+            scenarios = [configure(method, c) for c in cases]
+            step = stride(math.gcd(*(s.iterations for s in scenarios)))
+            result = simulate_batch(scenarios, record=f"every:{step}", threads=threads)
+            by_method[method] = [_record(c, method, result, b, step) for b, c in enumerate(cases)]
+            wall = time.perf_counter() - t0
+            rows.append(report.summarise([r.record for r in by_method[method]], wall))
+            if progress is not None:
+                progress(len(cases))
+        runs[suite] = [by_method[m][i] for i in range(len(cases)) for m in names]
+    files = [] if out is None else _write(Path(out), runs, rows)
+    return BenchResult(runs=runs, summary=rows, files=files)
+
+
+def _write(folder: Path, runs: dict[str, list[Run]], rows: list[dict[str, Any]]) -> list[Path]:
+    from apfnav.viz import benchfig
+
+    files = []
+    for suite, suite_runs in runs.items():
+        files.append(report.write_jsonl(folder / f"{suite}.jsonl", [r.record for r in suite_runs]))
+    files += report.write_summaries(folder, rows)
+    for suite, suite_runs in runs.items():
+        suite_rows = [r for r in rows if r["suite"] == suite]
+        files.append(benchfig.save_success_figure(suite_rows, folder / f"{suite}-success.png"))
+        worst = worst_runs(suite_runs)
+        if worst:
+            files.append(benchfig.save_gallery(worst, folder / f"{suite}-worst.png"))
+    return files
+
+
+def worst_runs(runs: Sequence[Run], count: int = 6) -> list[Run]:
+    """The worst failures of a suite, at most one per case: collisions first, then the
+    runs that end farthest from the goal relative to where they started.
+
+    Parameters
+    ----------
+    runs : sequence of Run
+        The suite's runs.
+    count : int, optional
+        How many (default 6).
+
+    Returns
+    -------
+    list of Run
+        The worst failed runs, worst first (empty when every run succeeded).
+    """
+
+    def badness(r: Run) -> tuple[bool, float]:
+        s = r.case.scenario
+        straight = math.dist(s.goal.position, s.leader.start) or 1.0
+        return (r.record["collided"], r.record["final_distance"] / straight)
+
+    failed = sorted((r for r in runs if not r.record["success"]), key=badness, reverse=True)
+    out: list[Run] = []
+    seen: set[str] = set()
+    for r in failed:
+        if r.case.case not in seen:
+            out.append(r)
+            seen.add(r.case.case)
+        if len(out) == count:
+            break
+    return out

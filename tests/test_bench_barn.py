@@ -1,0 +1,113 @@
+"""The BARN adapter: world files to scenarios, the challenge's score, bad world files."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import pytest
+
+from apfnav import ScenarioError, simulate
+from apfnav.bench import barn
+
+DATA = Path(__file__).parent / "data" / "barn"  # two BARN world files (see LICENSE-BARN)
+
+
+def _raw(path: Path) -> dict:
+    return json.loads(path.read_text("utf-8"))
+
+
+def _all_worlds() -> list[Path]:
+    # every world file at hand: the test copies, and the full folder where there is one
+    folders = [os.environ.get("APFNAV_BARN_WORLDS"), barn.default_worlds()]
+    for folder in folders:
+        if folder and Path(folder).is_dir():
+            return barn.world_files(folder)
+    return barn.world_files(DATA)
+
+
+@pytest.mark.parametrize("path", _all_worlds(), ids=lambda p: p.stem)
+def test_adapter_reproduces_obstacles_start_and_goal(path: Path) -> None:
+    w = _raw(path)
+    s = barn.load_world(path)
+    assert len(s.obstacles) == len(w["obstacles"])
+    assert [list(o.position) for o in s.obstacles] == w["obstacles"]
+    assert {o.radius for o in s.obstacles} == {w["obstacle_radius"]} == {0.075}
+    assert list(s.leader.start) == w["start"] and list(s.goal.position) == w["goal"]
+    assert s.goal.tolerance == w["goal_tolerance"] == 1.0
+    assert s.iterations * s.dt == pytest.approx(w["time_limit_s"])
+    assert s.leader.max_step == pytest.approx(w["max_speed"] * s.dt)
+    assert s.leader.k_a == w["max_speed"]
+    assert s.forces.safety_distance == barn.ROBOT_RADIUS
+
+
+def test_team_world_has_a_follower_one_metre_behind() -> None:
+    s = barn.load_world(DATA / "world_000.json", team=True)
+    leader, follower = s.robots
+    assert follower.follows == "leader" and follower.min_distance == barn.FOLLOWER_OFFSET
+    assert math.dist(leader.start, follower.start) == pytest.approx(1.0)
+    # behind: farther from the goal than the leader, on the start-goal line
+    assert follower.start == pytest.approx((-2.25, 2.0))
+
+
+def test_the_free_robot_moves_at_the_top_speed() -> None:
+    s = barn.load_world(DATA / "world_000.json")
+    free = s.with_overrides(obstacles=[], iterations=10, method="classic")
+    r = simulate(free)
+    step = math.dist(r.trajectory[1, 0], r.trajectory[0, 0])
+    assert step == pytest.approx(2.0 * s.dt)  # 2 m/s
+
+
+def test_score_against_hand_computed_values() -> None:
+    # optimal time = 13.592298 / 2 = 6.796149 s
+    ot = 13.592298 / 2
+    assert barn.score(True, 10.0, 13.592298) == pytest.approx(ot / (2 * ot))  # clipped up
+    assert barn.score(True, 20.0, 13.592298) == pytest.approx(6.796149 / 20.0)
+    assert barn.score(True, 60.0, 13.592298) == pytest.approx(6.796149 / (8 * 6.796149))
+    assert barn.score(False, 20.0, 13.592298) == 0.0
+    assert barn.score(True, None, 13.592298) == 0.0
+    assert barn.score(True, 30.0, 5.0) == pytest.approx(2.5 / 20.0)  # clipped down at 8 OT
+
+
+def test_cases_carry_the_reference_path_and_the_file_name() -> None:
+    cases = barn.cases(DATA)
+    assert [c.case for c in cases] == ["world_000", "world_149"]
+    assert [c.optimal_path_length for c in cases] == [13.592298, 12.399637]
+    assert not cases[0].team and barn.cases(DATA, team=True)[0].team
+
+
+def test_a_folder_with_a_worlds_subfolder_is_accepted(tmp_path: Path) -> None:
+    (tmp_path / "worlds").mkdir()
+    (tmp_path / "worlds" / "world_000.json").write_text((DATA / "world_000.json").read_text())
+    assert [p.name for p in barn.world_files(tmp_path)] == ["world_000.json"]
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        (lambda w: w.pop("goal"), "goal"),
+        (lambda w: w.update(obstacle_radius="wide"), "obstacle_radius"),
+        (lambda w: w.update(optimal_path_length=0.0), "optimal_path_length"),
+        (lambda w: w.update(start=[-2.25, 0.1]), "robots[0].start"),
+    ],
+)
+def test_a_bad_world_file_names_the_file_and_the_field(tmp_path: Path, change, field) -> None:
+    w = _raw(DATA / "world_000.json")
+    change(w)
+    path = tmp_path / "world_bad.json"
+    path.write_text(json.dumps(w))
+    with pytest.raises(ScenarioError) as err:
+        barn.load_world(path)
+    assert err.value.source == str(path) and err.value.field == field
+
+
+def test_missing_folders_and_files(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="no such folder"):
+        barn.world_files(tmp_path / "nope")
+    with pytest.raises(ScenarioError, match="holds no BARN world file"):
+        barn.world_files(tmp_path)
+    (tmp_path / "world_x.json").write_text("{not json")
+    with pytest.raises(ScenarioError, match="not JSON"):
+        barn.cases(tmp_path)
