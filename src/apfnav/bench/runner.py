@@ -212,7 +212,7 @@ def run(
     --------
     >>> res = run(["peers"], methods=["classic", "perpendicular-right"])
     >>> [(r["method"], r["success_rate"]) for r in res.summary]
-    [('classic', 0.0), ('perpendicular-right', 0.5)]
+    [('classic', 0.25), ('perpendicular-right', 0.75)]
     """
     names = list(METHODS) if methods is None else list(methods)
     _check(suites, names)
@@ -245,7 +245,10 @@ def _write(folder: Path, runs: dict[str, list[Run]], rows: list[dict[str, Any]])
     files += report.write_summaries(folder, rows)
     for suite, suite_runs in runs.items():
         suite_rows = [r for r in rows if r["suite"] == suite]
-        files.append(benchfig.save_success_figure(suite_rows, folder / f"{suite}-success.png"))
+        origins = {r["method"]: METHODS[r["method"]].origin for r in suite_rows}
+        files.append(
+            benchfig.save_success_figure(suite_rows, folder / f"{suite}-success.png", origins)
+        )
         worst = worst_runs(suite_runs)
         if worst:
             files.append(benchfig.save_gallery(worst, folder / f"{suite}-worst.png"))

@@ -6,7 +6,7 @@ rows; a run's scenario and kept path), so that they need nothing above this laye
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -45,7 +45,9 @@ class GalleryRun(Protocol):
     def path(self) -> NDArray[np.float64]: ...
 
 
-def plot_success(rows: Sequence[dict[str, Any]], ax: Axes) -> BarContainer:
+def plot_success(
+    rows: Sequence[dict[str, Any]], ax: Axes, origins: Mapping[str, str] | None = None
+) -> BarContainer:
     """Bars of the success rate per method, with the 95% Wilson interval as error bars.
 
     Parameters
@@ -55,6 +57,9 @@ def plot_success(rows: Sequence[dict[str, Any]], ax: Axes) -> BarContainer:
         ``success_high``, ``cases``).
     ax : Axes
         Where to draw.
+    origins : dict, optional
+        Method -> ``"paper"``, ``"baseline"`` or ``"apfnav"``: the bar's colour (blue, grey,
+        green); all blue without it.
 
     Returns
     -------
@@ -65,9 +70,8 @@ def plot_success(rows: Sequence[dict[str, Any]], ax: Axes) -> BarContainer:
     rate = np.array([100 * r["success_rate"] for r in rows])
     low = rate - np.array([100 * r["success_low"] for r in rows])
     high = np.array([100 * r["success_high"] for r in rows]) - rate
-    bars = ax.bar(
-        names, rate, yerr=np.vstack([low, high]), capsize=4, color="#4c72b0", edgecolor="k"
-    )
+    colours = [_BAR[(origins or {}).get(name, "paper")] for name in names]
+    bars = ax.bar(names, rate, yerr=np.vstack([low, high]), capsize=4, color=colours, edgecolor="k")
     for bar, value in zip(bars, rate, strict=True):
         ax.annotate(
             f"{value:.0f}%",
@@ -88,7 +92,9 @@ def plot_success(rows: Sequence[dict[str, Any]], ax: Axes) -> BarContainer:
     return bars
 
 
-def save_success_figure(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
+def save_success_figure(
+    rows: Sequence[dict[str, Any]], path: str | Path, origins: Mapping[str, str] | None = None
+) -> Path:
     """Write the success-rate figure of one suite (PNG, atomically).
 
     Parameters
@@ -97,6 +103,8 @@ def save_success_figure(rows: Sequence[dict[str, Any]], path: str | Path) -> Pat
         Summary rows of the suite.
     path : str or Path
         Output file.
+    origins : dict, optional
+        Method -> origin, for the bars' colours (see :func:`plot_success`).
 
     Returns
     -------
@@ -104,7 +112,7 @@ def save_success_figure(rows: Sequence[dict[str, Any]], path: str | Path) -> Pat
         The file written.
     """
     fig = figure(figsize=(1.2 * len(rows) + 3.0, 4.2))
-    plot_success(rows, fig.add_subplot())
+    plot_success(rows, fig.add_subplot(), origins)
     return save_figure(fig, path)
 
 
