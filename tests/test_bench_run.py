@@ -237,6 +237,26 @@ def test_cli_bench_bad_input_is_one_line_and_writes_nothing(
     assert not out.exists()
 
 
+def test_cli_bench_names_a_bad_world_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    world = json.loads((DATA / "barn" / "world_000.json").read_text("utf-8"))
+    del world["optimal_path_length"]
+    (tmp_path / "world_007.json").write_text(json.dumps(world))
+    out = tmp_path / "b"
+    assert main(["bench", "barn", "--worlds", str(tmp_path), "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "world_007.json: optimal_path_length: missing key" in line
+    assert not out.exists()
+
+
+def test_default_worlds_are_beside_the_repository() -> None:
+    from apfnav.bench.barn import default_worlds
+
+    root = Path(__file__).resolve().parents[1]
+    assert default_worlds() == (root / ".." / "shared" / "benchmarks" / "barn").resolve()
+
+
 def test_cli_bench_on_a_folder_of_world_files(tmp_path: Path) -> None:
     out = tmp_path / "b"
     worlds = str(DATA / "barn")

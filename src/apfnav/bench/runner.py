@@ -121,7 +121,7 @@ def _record(case: Case, method: str, out: BatchResult, b: int, step: int) -> Run
     )
     clearances = [r["min_clearance"] for r in robots if r["min_clearance"] is not None]
     kinds = [r["stall_kind"] for r in robots if r["stall_kind"] is not None]
-    reached_at = leader["reached_at"] if success else None
+    reached_at = leader["reached_at"]  # the first iteration at the goal, as in a result
     time_s = None if reached_at is None else reached_at * s.dt
     record = {
         "suite": case.suite,
