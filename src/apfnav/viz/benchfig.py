@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.viz.plotting import figure, save_figure
+from apfnav.viz.canvas import figure, save_figure
 from apfnav.world.scenario import Scenario
 
 if TYPE_CHECKING:
