@@ -135,3 +135,51 @@ register(
         lambda case: case.scenario.with_overrides(method="perpendicular", side="left"),
     )
 )
+
+
+def _tangential(case: Case) -> Scenario:
+    s = case.scenario
+    baseline = {"law": "tangential", "tangential_gain": 0.5 * s.leader.k_a}
+    return s.with_overrides(method="perpendicular", side="right", baseline=baseline)
+
+
+def _khatib(case: Case) -> Scenario:
+    s = case.scenario
+    baseline = {"law": "khatib", "quadratic_radius": 2.0 * s.goal.tolerance}
+    return s.with_overrides(method="classic", baseline=baseline)
+
+
+def _random_escape(case: Case) -> Scenario:
+    s = case.scenario
+    steps = 2 * s.detection.stall_window
+    baseline = {"random_steps": steps, "seed": case.case_seed}
+    return s.with_overrides(method="classic", baseline=baseline)
+
+
+register(
+    Method(
+        "tangential",
+        "classic APF plus a tangential (vortex) field turning right, gain k_a / 2, fading to 0"
+        " at the influence radius (De Luca & Oriolo 1994)",
+        "baseline",
+        _tangential,
+    )
+)
+register(
+    Method(
+        "khatib",
+        "Khatib's FIRAS repulsion (eta = k_r, rho0 = influence radius) with the conic/quadratic"
+        " attraction, quadratic within twice the goal tolerance (Khatib 1986)",
+        "baseline",
+        _khatib,
+    )
+)
+register(
+    Method(
+        "random-escape",
+        "classic APF; on a standstill, 2 x stall_window steps in random directions seeded per"
+        " case (Barraquand & Latombe 1991)",
+        "baseline",
+        _random_escape,
+    )
+)

@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.result import Result
 from apfnav.physics import kernel, metrics, structs
+from apfnav.physics.kernel import LAW_CODES
 from apfnav.physics.laws import side_code
 from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
 from apfnav.world.scenario import Scenario
@@ -108,6 +109,11 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
                     "oscillation_tolerance": det.oscillation_tolerance,
                     "stop_at_stall": det.stop_at_stall,
                     "iterations": scenario.iterations,
+                    "law": LAW_CODES[scenario.baseline.law],
+                    "k_t": scenario.baseline.tangential_gain,
+                    "d_star": scenario.baseline.quadratic_radius,
+                    "random_steps": scenario.baseline.random_steps,
+                    "seed": scenario.baseline.seed,
                 }
             ],
         ),

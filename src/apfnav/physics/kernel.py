@@ -58,12 +58,19 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.baselines import (
+    _conic_quadratic_xy,
+    _firas_xy,
+    _random_unit_xy,
+    _tangential_xy,
+)
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
 from apfnav.physics.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
 from apfnav.physics.metrics import team_settled
 from apfnav.physics.structs import Obstacles
 
 __all__ = [
+    "LAW_CODES",
     "robot_force",
     "run",
     "step",
@@ -85,6 +92,34 @@ Record = Any  # one record of such a table
 # --------------------------------------------------------------------------------------------
 # The obstacle sum
 # --------------------------------------------------------------------------------------------
+#: Codes of the obstacle law (``scalars.law``): the paper's ``F_r + F_p`` (eqs 7, 11), the
+#: classic repulsion plus a tangential field, Khatib's FIRAS (:mod:`apfnav.physics.baselines`).
+LAW_CODES = {"paper": 0, "tangential": 1, "khatib": 2}
+
+
+@_inline
+def _law_xy(
+    rx: float,
+    ry: float,
+    radius: float,
+    k_r: float,
+    d_s: float,
+    eps: float,
+    infl: float,
+    side: int,
+    law: int,
+    k_t: float,
+) -> tuple[float, float]:
+    """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen)."""
+    if law == 0:
+        return _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, side)
+    if law == 1:
+        fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, 0)
+        tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
+        return fx + tx, fy + ty
+    return _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+
+
 @_inline
 def _obstacle_sum(
     qx: float,
@@ -100,6 +135,8 @@ def _obstacle_sum(
     eps = _lit(scalars.epsilon, qx)
     infl = _lit(scalars.influence_radius, qx)
     side = scalars.side
+    law = scalars.law
+    k_t = _lit(scalars.k_t, qx)
     zero = _lit(0.0, qx)  # a zero of the run's precision
     x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
     y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
@@ -126,8 +163,8 @@ def _obstacle_sum(
         span = (b - start + LANES - 1) // LANES * LANES
         for t in range(span):  # the law over obstacles: vectorised
             p = start + t
-            fx, fy = _obstacle_force_xy(
-                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side
+            fx, fy = _law_xy(
+                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side, law, k_t
             )
             keep = (p >= a) & (p < b)
             work[3, p] = fx if keep else zero
@@ -175,7 +212,14 @@ def _force_on(
     robot = robots[i]
     j = robot.target
     k_a = _lit(robot.k_a, qx)
-    if j < 0:
+    if j < 0 and scalars.law == 2:  # Khatib's baseline: the conic/quadratic attraction
+        fx, fy = _conic_quadratic_xy(
+            _lit(scalars.goal[0], qx) - qx,
+            _lit(scalars.goal[1], qx) - qy,
+            k_a,
+            _lit(scalars.d_star, qx),
+        )
+    elif j < 0:
         fx, fy = _attraction_xy(_lit(scalars.goal[0], qx) - qx, _lit(scalars.goal[1], qx) - qy, k_a)
     else:
         fx, fy = _follower_attraction_xy(
@@ -193,10 +237,12 @@ def _force_on(
         eps = _lit(scalars.epsilon, qx)
         infl = _lit(scalars.influence_radius, qx)
         side = scalars.side
+        law = scalars.law
+        k_t = _lit(scalars.k_t, qx)
         zero = _lit(0.0, qx)
         for r in range(trajectory.shape[1]):
             if r != i:
-                ox, oy = _obstacle_force_xy(
+                ox, oy = _law_xy(
                     qx - trajectory[k, r, 0],
                     qy - trajectory[k, r, 1],
                     zero,
@@ -205,10 +251,44 @@ def _force_on(
                     eps,
                     infl,
                     side,
+                    law,
+                    k_t,
                 )
                 fx += ox
                 fy += oy
     return fx, fy
+
+
+@_inline
+def _escaping(
+    k: int,
+    i: int,
+    trajectory: NDArray[np.floating],
+    escape: NDArray[np.int64],
+    scalars: Record,
+) -> bool:
+    """The random escape (Barraquand & Latombe, 1991): whether robot ``i`` steps at random.
+
+    On a standstill (it moved less than ``stall_threshold`` in total over the last
+    ``stall_window`` steps), for the next ``random_steps`` steps a push of its free speed
+    ``k_a`` in a seeded random direction (:func:`apfnav.physics.baselines.random_direction`
+    of ``seed`` and ``k * R + i``) is added to the field's force, then the field alone acts
+    again. A baseline, not the paper's method.
+    """
+    if escape[i] == 0:
+        w = scalars.stall_window
+        if w <= 0 or k < w:
+            return False
+        moved = 0.0
+        for m in range(k - w, k):
+            dx = trajectory[m + 1, i, 0] - trajectory[m, i, 0]
+            dy = trajectory[m + 1, i, 1] - trajectory[m, i, 1]
+            moved += math.sqrt(dx * dx + dy * dy)
+        if moved >= scalars.stall_threshold:
+            return False
+        escape[i] = scalars.random_steps
+    escape[i] -= 1
+    return True
 
 
 @_inline
@@ -217,13 +297,15 @@ def _advance(
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
     held: NDArray[np.bool_],
+    escape: NDArray[np.int64],
     robots: Table,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
     scalars: Record,
 ) -> None:
-    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
+    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k]. escape[i] counts
+    # the random-escape steps robot i has still to take (the baseline's rule, see _escaping).
     dt = _lit(scalars.dt, trajectory)
     tol = _lit(scalars.tolerance, trajectory)
     goal_x = _lit(scalars.goal[0], trajectory)
@@ -243,6 +325,11 @@ def _advance(
             trajectory[k + 1, i, 1] = qy
             continue
         fx, fy = _force_on(i, k, trajectory, robots, work, cells, grid, scalars)
+        if scalars.random_steps > 0 and _escaping(k, i, trajectory, escape, scalars):
+            k_a = _lit(robots[i].k_a, qx)
+            ux, uy = _random_unit_xy(scalars.seed, k * trajectory.shape[1] + i)
+            fx += k_a * _lit(ux, qx)  # the field still acts: a random push, not a blind step
+            fy += k_a * _lit(uy, qx)
         force[k, i, 0] = fx
         force[k, i, 1] = fy
         sx = dt * fx
@@ -264,6 +351,7 @@ def _steps(
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
     held: NDArray[np.bool_],
+    escape: NDArray[np.int64],
     robots: Table,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
@@ -272,7 +360,7 @@ def _steps(
 ) -> None:
     # Iterations k0 .. k1 - 1: the time loop shared by run and step.
     for k in range(k0, k1):
-        _advance(k, trajectory, force, held, robots, work, cells, grid, scalars)
+        _advance(k, trajectory, force, held, escape, robots, work, cells, grid, scalars)
 
 
 @_jit
@@ -354,7 +442,8 @@ def step(
     pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
     pair[0] = positions
     out = np.empty((1, n_robots, 2), dtype=force.dtype)
-    _steps(0, 1, pair, out, held, robots, work, cells, grid, s)
+    escape = np.zeros(n_robots, dtype=np.int64)  # one step: no escape under way
+    _steps(0, 1, pair, out, held, escape, robots, work, cells, grid, s)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
@@ -400,6 +489,7 @@ def run(
         obstacles.discs, _lit(s.influence_radius, trajectory), _lit(0.0, trajectory)
     )
     held = np.zeros(robots.shape[0], dtype=np.bool_)
+    escape = np.zeros(robots.shape[0], dtype=np.int64)
     for i in range(robots.shape[0]):
         trajectory[0, i, 0] = robots[i].start[0]
         trajectory[0, i, 1] = robots[i].start[1]
@@ -410,7 +500,7 @@ def run(
     stride = 1 if stop else max(n, 1)
     for k0 in range(0, n, stride):
         k1 = min(k0 + stride, n)
-        _steps(k0, k1, trajectory, force, held, robots, work, cells, grid, s)
+        _steps(k0, k1, trajectory, force, held, escape, robots, work, cells, grid, s)
         if stop and team_settled(trajectory, k1, robots, scalars):
             return k1
     return n

@@ -109,6 +109,16 @@ SCALARS = _define(
     ("oscillation_tolerance", np.float64, (), OSCILLATION_TOLERANCE),
     ("stop_at_stall", np.bool_, (), False),
     ("iterations", np.int64, (), 0),
+    # the literature's baselines (apfnav.physics.baselines), not the paper's method: the
+    # obstacle ``law`` (0 the paper's, 1 tangential field of gain ``k_t``, 2 Khatib's FIRAS
+    # with the conic/quadratic attraction turning quadratic within ``d_star`` of the goal)
+    # and the random escape (``random_steps`` random steps after a standstill, 0: off; the
+    # directions seeded by ``seed``)
+    ("law", np.int64, (), 0),
+    ("k_t", np.float64, (), 0.0),
+    ("d_star", np.float64, (), 1.0),
+    ("random_steps", np.int64, (), 0),
+    ("seed", np.int64, (), 0),
 )
 
 

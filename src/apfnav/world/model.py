@@ -39,6 +39,7 @@ __all__ = [
     "MAX_DOCUMENT_BYTES",
     "MAX_INTERACTIONS",
     "MAX_YAML_NODES",
+    "Baseline",
     "Detection",
     "Forces",
     "Goal",
@@ -186,6 +187,26 @@ class Detection(_Frozen):
     stop_at_stall: Annotated[bool, Strict()] = False
 
 
+class Baseline(_Frozen):
+    """The literature's baselines (beyond the paper; see :mod:`apfnav.physics.baselines`).
+
+    ``law`` chooses the obstacle law: ``"paper"`` (default: the paper's ``F_r`` plus, with
+    ``method = "perpendicular"``, ``F_p``), ``"tangential"`` (the classic repulsion plus a
+    tangential field of gain ``tangential_gain`` within the influence radius, turning to
+    ``side``) or ``"khatib"`` (Khatib's FIRAS repulsion with ``η = k_r`` and ``ρ0`` the
+    influence radius, and the conic/quadratic attraction, quadratic within
+    ``quadratic_radius`` of the goal). ``random_steps > 0`` adds the random escape: after a
+    standstill (as ``[detection]`` defines it) a push of the robot's free speed in a random
+    direction seeded by ``seed`` is added to its force for that many steps.
+    """
+
+    law: Literal["paper", "tangential", "khatib"] = "paper"
+    tangential_gain: NonNegative = 0.0
+    quadratic_radius: Positive = 1.0
+    random_steps: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = 0
+    seed: Annotated[int, Strict(), Field(ge=0, le=2**32 - 1)] = 0
+
+
 class Scenario(_Frozen):
     """A complete, validated scenario (see the schema in the README).
 
@@ -210,6 +231,7 @@ class Scenario(_Frozen):
     robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
     detection: Detection = Detection()
+    baseline: Baseline = Baseline()
 
     @property
     def leader(self) -> Robot:
@@ -273,6 +295,7 @@ class Scenario(_Frozen):
 # --------------------------------------------------------------------------------------------
 _MODELS: dict[str, type[BaseModel]] = {
     "": Scenario,
+    "baseline": Baseline,
     "detection": Detection,
     "forces": Forces,
     "goal": Goal,
