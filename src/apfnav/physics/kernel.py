@@ -112,12 +112,15 @@ def _law_xy(
 ) -> tuple[float, float]:
     """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen)."""
     if law == 0:
-        return _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, side)
-    if law == 1:
+        fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, side)
+    elif law == 1:
         fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, 0)
         tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
-        return fx + tx, fy + ty
-    return _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+        fx += tx
+        fy += ty
+    else:
+        fx, fy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+    return fx, fy
 
 
 @_inline
