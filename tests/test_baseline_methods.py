@@ -84,3 +84,29 @@ def test_a_baseline_in_a_batch_equals_it_alone(method: str) -> None:
         alone = simulate(s)
         assert np.array_equal(out.trajectory(b), alone.trajectory)
         assert np.array_equal(out.metrics_of(b), alone.metrics, equal_nan=True)
+
+
+def test_a_follower_at_its_target_never_takes_random_steps() -> None:
+    from apfnav.world.scenario import parse_scenario
+
+    s = parse_scenario(
+        {
+            "name": "rest",
+            "iterations": 60,
+            "goal": {"position": [0.0, 0.5]},
+            "robots": [
+                {"name": "l", "role": "leader", "start": [0.0, 0.0]},
+                {
+                    "name": "f",
+                    "role": "follower",
+                    "follows": "l",
+                    "start": [1.0, 0.0],
+                    "min_distance": 1.5,
+                },
+            ],
+            "baseline": {"random_steps": 20, "seed": 5},
+        }
+    )
+    r = simulate(s)
+    assert np.all(r.trajectory[:, 1] == [1.0, 0.0])  # at rest at its target, all along
+    assert r.robots[1].status == "reached" and r.status == "reached"

@@ -268,14 +268,17 @@ def _escaping(
     i: int,
     trajectory: NDArray[np.floating],
     escape: NDArray[np.int64],
+    robots: Table,
     scalars: Record,
 ) -> bool:
     """The random escape (Barraquand & Latombe, 1991): whether robot ``i`` steps at random.
 
-    On a standstill (it moved less than ``stall_threshold`` in total over the last
-    ``stall_window`` steps), for the next ``random_steps`` steps a push of its free speed
-    ``k_a`` in a seeded random direction (:func:`apfnav.physics.baselines.random_direction`
-    of ``seed`` and ``k * R + i``) is added to the field's force, then the field alone acts
+    On a standstill away from its target (it moved less than ``stall_threshold`` in total
+    over the last ``stall_window`` steps; a follower within ``min_distance`` of the robot it
+    follows is at its target, a leader at the goal is held and never asks), for the next
+    ``random_steps`` steps a push of its free speed ``k_a`` in a seeded random direction
+    (:func:`apfnav.physics.baselines.random_direction` of ``seed`` and ``k * R + i``) is
+    added to the field's force, then the field alone acts
     again. A baseline, not the paper's method.
     """
     if escape[i] == 0:
@@ -289,6 +292,12 @@ def _escaping(
             moved += math.sqrt(dx * dx + dy * dy)
         if moved >= scalars.stall_threshold:
             return False
+        j = robots[i].target
+        if j >= 0:
+            lx = trajectory[k, j, 0] - trajectory[k, i, 0]
+            ly = trajectory[k, j, 1] - trajectory[k, i, 1]
+            if math.sqrt(lx * lx + ly * ly) <= robots[i].min_distance:
+                return False
         escape[i] = scalars.random_steps
     escape[i] -= 1
     return True
@@ -328,7 +337,7 @@ def _advance(
             trajectory[k + 1, i, 1] = qy
             continue
         fx, fy = _force_on(i, k, trajectory, robots, work, cells, grid, scalars)
-        if scalars.random_steps > 0 and _escaping(k, i, trajectory, escape, scalars):
+        if scalars.random_steps > 0 and _escaping(k, i, trajectory, escape, robots, scalars):
             k_a = _lit(robots[i].k_a, qx)
             ux, uy = _random_unit_xy(scalars.seed, k * trajectory.shape[1] + i)
             fx += k_a * _lit(ux, qx)  # the field still acts: a random push, not a blind step
