@@ -23,19 +23,17 @@ import sys
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
-from apfnav._version import __version__
-from apfnav.analysis.replay import differences, version_note
-from apfnav.analysis.result import Result, RobotResult
 from apfnav.io.paths import OutputPathError, check_outputs, same_file
 from apfnav.io.signals import Interrupted, exit_code, exit_on_signals, signal_name
-from apfnav.world.files import Document, load_document
-from apfnav.world.model import MAX_DOCUMENT_BYTES
-from apfnav.world.registry import BUILTIN, builtin
-from apfnav.world.scenario import Scenario, ScenarioError
+
+if TYPE_CHECKING:  # the layers below are imported by the commands that use them
+    from apfnav.analysis.result import Result, RobotResult
+    from apfnav.world.files import Document
+    from apfnav.world.scenario import Scenario
 
 __all__ = ["cli", "main", "resolve_document", "resolve_scenario"]
 
@@ -97,6 +95,10 @@ def resolve_document(arg: str) -> Document:
     ScenarioError
         As :func:`resolve_scenario`.
     """
+    from apfnav.world.files import Document, load_document
+    from apfnav.world.registry import BUILTIN, builtin
+    from apfnav.world.scenario import ScenarioError
+
     if arg in BUILTIN:
         return Document(builtin(arg))
     if arg == "":
@@ -155,6 +157,8 @@ def _warn(message: str) -> None:
 
 def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None:
     """Compare a rerun result file with what it recorded (the replay contract)."""
+    from apfnav.analysis.replay import differences, version_note
+
     if doc.recorded is None:
         return
     notes = []
@@ -218,8 +222,25 @@ _stop_option = click.option(
 )
 
 
+def _print_version(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    # the version is read only when asked for (reading the package metadata takes time)
+    if not value or ctx.resilient_parsing:
+        return
+    from apfnav._version import __version__
+
+    click.echo(f"apfnav, version {__version__}")
+    ctx.exit()
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="apfnav")
+@click.option(
+    "--version",
+    is_flag=True,
+    expose_value=False,
+    is_eager=True,
+    callback=_print_version,
+    help="Show the version and exit.",
+)
 def cli() -> None:
     """Artificial-potential-field navigation with the perpendicular-force escape.
 
@@ -294,6 +315,7 @@ def run_cmd(
         human_bytes,
     )
     from apfnav.engine.simulate import resolve, run_bytes, simulate
+    from apfnav.world.scenario import ScenarioError
 
     _check_outputs([json_out, plot_out], inputs=[scenario])
     if plot_out is not None:
@@ -335,9 +357,10 @@ def run_cmd(
 @cli.command("list")
 def list_cmd() -> None:
     """List the built-in scenarios: name, version and description."""
-    for name in BUILTIN:
-        s = builtin(name)
-        click.echo(f"{name:<10} v{s.version}  {s.description}")
+    from apfnav.world.registry import catalogue
+
+    for entry in catalogue():
+        click.echo(f"{entry.name:<10} v{entry.version}  {entry.description}")
 
 
 @cli.command("reproduce")
@@ -412,6 +435,8 @@ def _load_run(source: str, **overrides: Any) -> Result:
 
 def _is_result_json(source: str) -> bool:
     import json
+
+    from apfnav.world.model import MAX_DOCUMENT_BYTES
 
     path = Path(source)
     try:
@@ -544,6 +569,7 @@ def field_cmd(
 ) -> None:
     """Draw the potential and the force field of SCENARIO, classic and perpendicular."""
     from apfnav.viz.field import save_field_figure
+    from apfnav.world.scenario import ScenarioError
 
     _check_outputs([out_path], inputs=[source])
     _check_figure_suffix(out_path, "--out")
@@ -603,6 +629,27 @@ def report_cmd(sources: tuple[str, ...], out_path: str, title: str, no_animation
     click.echo(f"wrote {out_path}")
 
 
+@cli.command("warmup")
+@click.option("--list", "show", is_flag=True, help="List every compiled function ready now.")
+def warmup_cmd(show: bool) -> None:
+    """Compile every kernel once (Numba caches them on disk); later commands only load.
+
+    Run it once after installing (``make demo`` does): the first compile takes a minute or
+    so, and without it the first run, batch or float32 batch would pay for it instead.
+    """
+    from apfnav.engine.warmup import warmup
+
+    done = warmup()
+    click.echo(
+        f"apfnav warmup: {len(done.specialisations)} compiled functions ready,"
+        f" {done.compiled} specialisations compiled now (the rest from the cache),"
+        f" {done.seconds:.1f} s ({done.cpu_seconds:.1f} s of CPU)"
+    )
+    if show:
+        for name, types in done.specialisations:
+            click.echo(f"  {name} {types}")
+
+
 def _usage_line(err: click.UsageError) -> str:
     """One line for a usage error: where, what, and where to find help."""
     command = err.ctx.command_path if err.ctx is not None else "apfnav"
@@ -628,6 +675,8 @@ def _expand_scenario_args(args: Sequence[str], output: str) -> list[str]:
     """
     import fnmatch
     import glob
+
+    from apfnav.world.registry import BUILTIN
 
     found: list[str] = []
     out_suffix = Path(output).suffix.lower()
@@ -697,6 +746,7 @@ def batch_cmd(
     from tqdm import tqdm
 
     from apfnav.engine.batch import parse_record, simulate_batch
+    from apfnav.world.scenario import ScenarioError
 
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
     names = _expand_scenario_args(scenarios, output=out_path)
@@ -797,6 +847,7 @@ def bench_cmd(
     from tqdm import tqdm
 
     from apfnav.bench import METHODS, SUITES, build_suite, run
+    from apfnav.world.scenario import ScenarioError
 
     for name in suites:
         _names(name, list(SUITES), "suite", "'SUITE'")

@@ -285,6 +285,11 @@ class BatchResult:
     def __len__(self) -> int:
         return len(self.batch)
 
+    def _robots_of(self, b: int) -> int:
+        # scenario b's robot count from the offsets (n_robots would diff all B of them)
+        off = self.batch.robot_offsets
+        return int(off[b + 1] - off[b])
+
     def _index(self, b: Any) -> int:
         # a scenario index: a Python or NumPy integer, negative counting from the end
         if isinstance(b, bool | np.bool_) or not isinstance(b, numbers.Integral):
@@ -299,7 +304,7 @@ class BatchResult:
         if mode == _METRICS:
             raise ValueError(f"record='metrics' keeps no {what}; use record='full' or 'every:K'")
         n = int(self.iterations_run[b]) + (1 if what == "trajectory" else 0)
-        return (n + stride - 1) // stride, int(self.batch.n_robots[b])
+        return (n + stride - 1) // stride, self._robots_of(b)
 
     def _kept(
         self,
@@ -395,7 +400,7 @@ class BatchResult:
         if self.batch.scenarios is None:
             raise ValueError("summary() and status() need a batch built from scenarios")
         b = self._index(b)
-        n_r = int(self.batch.n_robots[b])
+        n_r = self._robots_of(b)
         empty = np.empty((0, n_r, 2))
         return Result(
             scenario=self.batch.scenarios[b],
@@ -630,14 +635,21 @@ stop_at_stall : optional
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
     previous = numba.get_num_threads()
+    if threads is None and len(batch) <= _SUB_CHUNK:
+        # one sub-chunk: one thread does all the work anyway, and waking the others costs
+        # milliseconds on a busy machine (the results are the same for any thread count)
+        threads = 1
     if threads is not None:
         numba.set_num_threads(int(threads))
+    # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
+    quick = batch.interactions if len(batch) <= _SUB_CHUNK else None
     old_chunksize = numba.set_parallel_chunksize(1)  # hand out sub-chunks dynamically
     try:
         for b0 in range(0, len(batch), chunk):
             b1 = min(b0 + chunk, len(batch))
             interruptible(
-                functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out))
+                functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
+                size=quick,
             )
             if progress is not None:
                 progress(b1 - b0)

@@ -17,6 +17,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.laws import _lit
 
 __all__ = ["GRID_MIN_OBSTACLES", "LANES", "cell_range", "obstacle_layout"]

@@ -26,6 +26,17 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
+
+# the stall defaults are plain Python, read by the scenario model without the compiler
+from apfnav.physics.schema import (
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+)
+
 __all__ = [
     "DISC",
     "OSCILLATION_PERIOD",
@@ -42,14 +53,6 @@ __all__ = [
     "table",
 ]
 
-#: Default stall window, in iterations.
-STALL_WINDOW = 10
-#: Default stall threshold: least total displacement over the window of a moving robot.
-STALL_THRESHOLD = 1e-2
-#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
-OSCILLATION_PERIOD = 4
-#: Default distance within which a position counts as a repeat of one ``p`` steps before.
-OSCILLATION_TOLERANCE = 1e-3
 
 _REQUIRED = object()
 #: Default of each field that has one, by table dtype (see :func:`table`).

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.result import STATUSES, run_status_codes, status_codes
 from apfnav.engine.batch import parse_record, simulate_batch
-from apfnav.physics.metrics import METRIC_NAMES
+from apfnav.physics.schema import METRIC_NAMES
 from apfnav.sweep.design import design
 from apfnav.sweep.spec import Spec, parse_spec
 from apfnav.sweep.store import encode

@@ -18,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
 
 import numpy as np
+import pydantic_core
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -28,7 +29,7 @@ from pydantic import (
     field_validator,
 )
 
-from apfnav.physics.metrics import (
+from apfnav.physics.schema import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
     STALL_THRESHOLD,
@@ -317,7 +318,10 @@ class Scenario(_Frozen):
         >>> parse_scenario(p) == s
         True
         """
-        return dict(_json_ready(self.model_dump()))
+        # pydantic writes and reads the JSON (infinities as null, the shortest repr of every
+        # float, so each reads back exactly): several times faster than a walk in Python
+        data: dict[str, Any] = pydantic_core.from_json(self.model_dump_json())
+        return data
 
 
 # --------------------------------------------------------------------------------------------
@@ -372,16 +376,6 @@ def _from_validation_error(err: ValidationError, source: str) -> ScenarioError:
 
 
 _INF_WORDS = frozenset({"inf", "infinity", "nan"})
-
-
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_ready(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 _REPR = reprlib.Repr()
