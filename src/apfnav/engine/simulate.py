@@ -269,6 +269,8 @@ def simulate(
         table,
         det.oscillation_period,
         det.oscillation_tolerance,
+        det.progress_window,
+        det.progress_threshold,
     )
     return Result(
         scenario=scenario,

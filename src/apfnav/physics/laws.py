@@ -170,6 +170,33 @@ def _perpendicular_xy(ux: float, uy: float, side: int) -> tuple[float, float]:
 
 
 @_jit
+def _obstacle_turn_force_xy(
+    rx: float,
+    ry: float,
+    radius: float,
+    k_r: float,
+    safety_distance: float,
+    epsilon: float,
+    influence_radius: float,
+    turn: float,
+) -> tuple[float, float]:
+    # eqs (6), (7), (10), (11): F_r + turn * F_p for the vector (rx, ry) = q_r - q_o, where
+    # turn is +1 (right), -1 (left), 0 (classic) or, beyond the paper, any weight between.
+    # F_r + F_p = |F_r| * (d_o + d_p) with d_o = (rx, ry) / c, so one gain g = |F_r| / c
+    # multiplies (rx, ry) + d_p(rx, ry). At c == 0 the direction is unit(0) = 0: no force.
+    c = math.sqrt(rx * rx + ry * ry)
+    zero = _lit(0.0, c)
+    inside = c > zero
+    g = _repulsion_per_distance(
+        c - radius, c if inside else _lit(1.0, c), k_r, safety_distance, epsilon, influence_radius
+    )
+    g = g if inside else zero
+    px = -turn * ry
+    py = turn * rx
+    return g * (rx + px), g * (ry + py)
+
+
+@_jit
 def _obstacle_force_xy(
     rx: float,
     ry: float,
@@ -180,18 +207,11 @@ def _obstacle_force_xy(
     influence_radius: float,
     side: int,
 ) -> tuple[float, float]:
-    # eqs (6), (7), (10), (11): F_r + F_p for the vector (rx, ry) = q_r - q_o.
-    # F_r + F_p = |F_r| * (d_o + d_p) with d_o = (rx, ry) / c, so one gain g = |F_r| / c
-    # multiplies (rx, ry) + d_p(rx, ry). At c == 0 the direction is unit(0) = 0: no force.
-    c = math.sqrt(rx * rx + ry * ry)
-    zero = _lit(0.0, c)
-    inside = c > zero
-    g = _repulsion_per_distance(
-        c - radius, c if inside else _lit(1.0, c), k_r, safety_distance, epsilon, influence_radius
+    # the paper's law: the perpendicular side is fixed (eq 10, the turn of a side code)
+    fx, fy = _obstacle_turn_force_xy(
+        rx, ry, radius, k_r, safety_distance, epsilon, influence_radius, _lit(side, rx)
     )
-    g = g if inside else zero
-    px, py = _perpendicular_xy(rx, ry, side)
-    return g * (rx + px), g * (ry + py)
+    return fx, fy
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,6 +25,12 @@ A robot is *stalled* at position ``k`` (window ``W``, threshold ``T``) when eith
   ``2 <= p <= P`` every one of its last ``W + 1`` positions lies within ``tolerance`` of the
   position ``p`` steps before it.
 
+* **no progress** (beyond the paper): over the last ``W_p`` steps (the progress window) it
+  moved at least ``T_p`` (the progress threshold), yet the distance to its target shrank by
+  less than ``T_p``; a follower counts only while the robot it follows moved less than
+  ``T_p`` over the window (chasing a moving robot at a constant distance is not a stall).
+  A steady approach, however slow, is never taken for it: its progress equals its path.
+
 Defaults: :data:`STALL_WINDOW`, :data:`STALL_THRESHOLD`, :data:`OSCILLATION_PERIOD`,
 :data:`OSCILLATION_TOLERANCE`. With ``tolerance < 2 T / W`` (the defaults) a robot drifting
 along a straight line is never taken for an oscillating one.
@@ -42,6 +48,8 @@ __all__ = [
     "METRIC_NAMES",
     "OSCILLATION_PERIOD",
     "OSCILLATION_TOLERANCE",
+    "PROGRESS_THRESHOLD",
+    "PROGRESS_WINDOW",
     "STALL_KINDS",
     "STALL_THRESHOLD",
     "STALL_WINDOW",
@@ -63,8 +71,14 @@ OSCILLATION_PERIOD = 4
 #: Default distance within which a position counts as a repeat of one ``p`` steps before.
 OSCILLATION_TOLERANCE = 1e-3
 
+#: Default progress window, in iterations: 0, the no-progress test is off (it would relabel
+#: paper scenario 2's classic run, whose leader is pushed away from the goal, as stalled).
+PROGRESS_WINDOW = 0
+#: Default progress threshold: least net approach to the target over the progress window.
+PROGRESS_THRESHOLD = 0.1
+
 #: Kinds of stall, by the code in the ``stall_kind`` column.
-STALL_KINDS = (None, "standstill", "oscillation")
+STALL_KINDS = (None, "standstill", "oscillation", "no_progress")
 
 #: Columns of the per-robot metrics table returned by :func:`compute`.
 METRIC_NAMES = (
@@ -78,7 +92,7 @@ METRIC_NAMES = (
     "stalled_at",  # start of the final stall or oscillation (-1: not stalled at the end)
     "min_robot_distance",  # least distance to the robot followed / followers (inf: none)
     "n_violations",  # number of violation episodes (obstacles and robots)
-    "stall_kind",  # 0 none, 1 standstill, 2 oscillation (see STALL_KINDS)
+    "stall_kind",  # 0 none, 1 standstill, 2 oscillation, 3 no progress (see STALL_KINDS)
     "oscillation_period",  # period of the final oscillation (0: none)
 )
 _COL = {name: i for i, name in enumerate(METRIC_NAMES)}
@@ -298,6 +312,42 @@ def _cycle_period(
     return 0
 
 
+@_inline
+def _no_progress(
+    trajectory: NDArray[np.float64],
+    k: int,
+    i: int,
+    target: NDArray[np.int64],
+    min_distance: NDArray[np.float64],
+    params: NDArray[np.float64],
+    window: int,
+    threshold: float,
+) -> bool:
+    # robot i moved at least `threshold` over the `window` steps ending at position k, yet
+    # came less than `threshold` nearer its target (a follower: only while its robot rests)
+    if window < 1 or k < window:
+        return False
+    if _window_path(trajectory, k, i, window) < threshold:
+        return False
+    now, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+    if ok:
+        return False
+    x = trajectory[k - window, i, 0]
+    y = trajectory[k - window, i, 1]
+    j = target[i]
+    if j < 0:
+        then = math.hypot(params[0] - x, params[1] - y)
+    else:
+        lx = trajectory[k, j, 0]
+        ly = trajectory[k, j, 1]
+        if math.hypot(lx - trajectory[k - window, j, 0], ly - trajectory[k - window, j, 1]) >= (
+            threshold
+        ):
+            return False
+        then = math.hypot(lx - x, ly - y)
+    return bool(then - now < threshold)
+
+
 @_jit
 def stall_state(
     trajectory: NDArray[np.float64],
@@ -310,6 +360,8 @@ def stall_state(
     threshold: float,
     period: int,
     tolerance: float,
+    progress_window: int = 0,
+    progress_threshold: float = 0.0,
 ) -> tuple[int, int, bool]:
     """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
 
@@ -331,11 +383,13 @@ def stall_state(
         Longest cycle recognised as an oscillation.
     tolerance : float
         Distance within which a position repeats the one ``p`` steps before.
+    progress_window, progress_threshold : int, float, optional
+        Window and threshold of the no-progress test; default 0 (off).
 
     Returns
     -------
     kind : int
-        0 (not stalled), 1 (standstill) or 2 (oscillation).
+        0 (not stalled), 1 (standstill), 2 (oscillation) or 3 (no progress).
     p : int
         The oscillation's period (0 unless ``kind == 2``).
     at_rest : bool
@@ -348,7 +402,13 @@ def stall_state(
         _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
         return (0 if ok else 1), 0, True
     p = _cycle_period(trajectory, k, i, window, period, tolerance)
-    return (2 if p > 0 else 0), p, False
+    if p > 0:
+        return 2, p, False
+    if _no_progress(
+        trajectory, k, i, target, min_distance, params, progress_window, progress_threshold
+    ):
+        return 3, 0, False
+    return 0, 0, False
 
 
 @_jit
@@ -362,6 +422,8 @@ def team_settled(
     threshold: float,
     period: int,
     tolerance: float,
+    progress_window: int = 0,
+    progress_threshold: float = 0.0,
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
@@ -373,6 +435,8 @@ def team_settled(
     ----------
     trajectory, k, target, min_distance, params, window, threshold, period, tolerance
         As in :func:`stall_state`, for every robot.
+    progress_window, progress_threshold : int, float, optional
+        As in :func:`stall_state`; default 0 (off).
 
     Returns
     -------
@@ -382,7 +446,18 @@ def team_settled(
     any_stalled = False
     for i in range(trajectory.shape[1]):
         kind, _, at_rest = stall_state(
-            trajectory, k, i, target, min_distance, params, window, threshold, period, tolerance
+            trajectory,
+            k,
+            i,
+            target,
+            min_distance,
+            params,
+            window,
+            threshold,
+            period,
+            tolerance,
+            progress_window,
+            progress_threshold,
         )
         if kind > 0:
             any_stalled = True
@@ -497,6 +572,8 @@ def compute(
     out: NDArray[np.float64],
     oscillation_period: int = OSCILLATION_PERIOD,
     oscillation_tolerance: float = OSCILLATION_TOLERANCE,
+    progress_window: int = 0,
+    progress_threshold: float = 0.0,
 ) -> None:
     """Fill ``out`` with the metrics of one trajectory, a row per robot.
 
@@ -517,6 +594,8 @@ def compute(
     oscillation_period, oscillation_tolerance : int, float, optional
         Longest oscillation recognised, and the distance within which a position repeats.
         Defaults :data:`OSCILLATION_PERIOD`, :data:`OSCILLATION_TOLERANCE`.
+    progress_window, progress_threshold : int, float, optional
+        Window and threshold of the no-progress test (beyond the paper); default 0 (off).
 
     Returns
     -------
@@ -556,6 +635,8 @@ def compute(
             stall_threshold,
             oscillation_period,
             oscillation_tolerance,
+            progress_window,
+            progress_threshold,
         )
         stalled_at = -1
         if kind == 1:
@@ -570,6 +651,20 @@ def compute(
             while q - 1 - p >= 0 and _repeats(trajectory, q - 1, i, p, oscillation_tolerance):
                 q -= 1
             stalled_at = q - p
+        elif kind == 3:
+            k = last
+            while k - 1 >= progress_window and _no_progress(
+                trajectory,
+                k - 1,
+                i,
+                target,
+                min_distance,
+                params,
+                progress_window,
+                progress_threshold,
+            ):
+                k -= 1
+            stalled_at = k - progress_window
         out[i, 0] = reached_at
         out[i, 1] = 1.0 if at_target else 0.0
         out[i, 2] = min_clear

@@ -25,11 +25,14 @@ from pydantic import (
     Strict,
     ValidationError,
     field_validator,
+    model_validator,
 )
 
 from apfnav.physics.metrics import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
+    PROGRESS_THRESHOLD,
+    PROGRESS_WINDOW,
     STALL_THRESHOLD,
     STALL_WINDOW,
 )
@@ -43,6 +46,7 @@ __all__ = [
     "Forces",
     "Goal",
     "Obstacle",
+    "Options",
     "Robot",
     "Scenario",
     "ScenarioError",
@@ -158,6 +162,10 @@ class Robot(_Frozen):
     follows: Name | None = None
     min_distance: NonNegative = 0.0
     max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    #: Radius of the robot's disc (beyond the paper, whose robots are points: default 0).
+    #: Clearance, collisions and the repulsion use the distance between the robot's disc
+    #: and the obstacle's disc (and between two robots' discs).
+    radius: NonNegative = 0.0
 
     _max_step = field_validator("max_step", mode="before")(_none_is_infinite)
 
@@ -175,8 +183,11 @@ class Detection(_Frozen):
     ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
     over the window, default 0.01) define a standstill; ``oscillation_period`` (longest
     cycle, default 4; below 2 disables it) and ``oscillation_tolerance`` (default 1e-3) an
-    oscillation. With ``stop_at_stall`` the run ends at the first iteration where some robot
-    is stalled and every robot is stalled or at rest.
+    oscillation. ``progress_window`` (iterations; default 0, off, as in the paper) and
+    ``progress_threshold`` (distance, default 0.1) define a robot that makes no progress: it
+    moved at least the threshold over the window, yet came less than the threshold nearer
+    its target (beyond the paper; ``stall_kind = "no_progress"``). With ``stop_at_stall`` the run ends at the first
+    iteration where some robot is stalled and every robot is stalled or at rest.
     """
 
     stall_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = STALL_WINDOW
@@ -184,6 +195,34 @@ class Detection(_Frozen):
     oscillation_period: Annotated[int, Strict(), Field(ge=0, le=1_000)] = OSCILLATION_PERIOD
     oscillation_tolerance: NonNegative = OSCILLATION_TOLERANCE
     stop_at_stall: Annotated[bool, Strict()] = False
+    progress_window: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = PROGRESS_WINDOW
+    progress_threshold: NonNegative = PROGRESS_THRESHOLD
+
+
+class Options(_Frozen):
+    """Parameters of the methods beyond the paper (``side = "auto"``, ``gate``, ``escape``,
+    ``guide``); see the README, "Methods beyond the paper".
+
+    ``gate_angle`` (degrees, default 30): with ``gate = "aligned"`` the perpendicular force
+    of an obstacle is full when the obstacle lies exactly on the way to the target, fades
+    linearly in the cosine to zero at this angle off it, and is off for an obstacle farther
+    than the target. ``escape_window`` (iterations, default 20) and ``escape_progress``
+    (distance, default 0.5): with ``escape = "virtual-obstacle"`` a robot that came less than
+    ``escape_progress`` nearer its target over the last window drops a virtual obstacle at
+    its position; ``escape_gain`` (default 1) and ``escape_radius`` (default 5) are that
+    obstacle's repulsive gain and reach. ``guide_cell`` (default 0: 1/200 of the scene's
+    larger side), ``guide_lookahead`` (default 0: four cells) and ``guide_margin`` (default 0)
+    shape the grid guide of ``guide = "grid"``.
+    """
+
+    gate_angle: Annotated[float, Strict(), Field(gt=0.0, le=90.0)] = 30.0
+    escape_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = 20
+    escape_progress: NonNegative = 0.5
+    escape_gain: Positive = 1.0
+    escape_radius: Positive = 5.0
+    guide_cell: NonNegative = 0.0
+    guide_lookahead: NonNegative = 0.0
+    guide_margin: NonNegative = 0.0
 
 
 class Scenario(_Frozen):
@@ -202,14 +241,43 @@ class Scenario(_Frozen):
     description: Annotated[str, Strict()] = ""
     version: Annotated[int, Strict(), Field(ge=1)] = 1
     iterations: Annotated[int, Strict(), Field(gt=0, le=10_000_000)] = 100
+    #: Length of the run in seconds, instead of ``iterations`` (exactly one of the two may
+    #: be given): ``iterations = ceil(duration / dt)``.
+    duration: Annotated[float | None, Field(default=None, gt=0.0, le=LIMIT)] = None
     method: Literal["classic", "perpendicular"] = "perpendicular"
-    side: Literal["right", "left"] = "right"
+    #: ``"auto"`` (beyond the paper) picks the side per obstacle and step from the geometry.
+    side: Literal["right", "left", "auto"] = "right"
+    #: ``"aligned"`` (beyond the paper) turns the perpendicular force on only near alignment.
+    gate: Literal["always", "aligned"] = "always"
+    #: ``"virtual-obstacle"`` (beyond the paper): Park & Lee's escape from a local minimum.
+    escape: Literal["none", "virtual-obstacle"] = "none"
+    #: ``"grid"`` (beyond the paper): the attraction tracks a shortest path on a grid.
+    guide: Literal["none", "grid"] = "none"
     dt: Positive = 1.0
     forces: Forces = Forces()
     goal: Goal
     robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
     detection: Detection = Detection()
+    options: Options = Options()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _duration_or_iterations(cls, data: Any) -> Any:
+        # exactly one of iterations and duration; a duration sets iterations
+        if not isinstance(data, Mapping) or data.get("duration") is None:
+            return data
+        if data.get("iterations") is not None:
+            raise ValueError("give either 'iterations' or 'duration', not both")
+        duration, dt = data["duration"], data.get("dt", 1.0)
+        number = (int, float)
+        ok = isinstance(duration, number) and isinstance(dt, number) and not isinstance(dt, bool)
+        if ok and math.isfinite(duration) and math.isfinite(dt) and duration > 0 and dt > 0:
+            steps = duration / dt
+            near = round(steps)
+            n = near if abs(steps - near) <= 1e-9 * max(1.0, steps) else math.ceil(steps)
+            return {**data, "iterations": max(1, min(int(n), 10_000_001))}
+        return data
 
     @property
     def leader(self) -> Robot:
@@ -239,8 +307,13 @@ class Scenario(_Frozen):
         Scenario
             A new, re-validated scenario.
         """
-        data = self.model_dump()
-        data.update({k: v for k, v in changes.items() if v is not None})
+        data = self._source_dump()
+        changes = {k: v for k, v in changes.items() if v is not None}
+        if "iterations" in changes:
+            data.pop("duration", None)
+        if "duration" in changes:
+            data.pop("iterations", None)
+        data.update(changes)
         return parse_scenario(data, source=f"{self.name} (overridden)")
 
     def parameters(self) -> dict[str, Any]:
@@ -265,7 +338,14 @@ class Scenario(_Frozen):
         >>> parse_scenario(p) == s
         True
         """
-        return dict(_json_ready(self.model_dump()))
+        return dict(_json_ready(self._source_dump()))
+
+    def _source_dump(self) -> dict[str, Any]:
+        # every field; a scenario given by its duration records that, not the iterations
+        data = self.model_dump()
+        if self.duration is not None:
+            data.pop("iterations")
+        return data
 
 
 # --------------------------------------------------------------------------------------------
@@ -276,6 +356,7 @@ _MODELS: dict[str, type[BaseModel]] = {
     "detection": Detection,
     "forces": Forces,
     "goal": Goal,
+    "options": Options,
     "robots": Robot,
     "obstacles": Obstacle,
 }
@@ -401,21 +482,26 @@ def _check_geometry(s: Scenario, source: str) -> None:
         )
     d_s = s.forces.safety_distance
     starts = np.array([r.start for r in s.robots], dtype=np.float64)
+    sizes = np.array([r.radius for r in s.robots], dtype=np.float64)
     if n_obstacles:
         centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
         radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
         g = np.asarray(s.goal.position)
-        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius <= d_s)
+        r_leader = s.leader.radius
+        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius - r_leader <= d_s)
         if inside.size:
             j = int(inside[0])
+            size = f" + leader radius {r_leader}" if r_leader else ""
             fail(
-                f"the goal lies inside obstacles[{j}] (radius {radius[j]} + safety distance {d_s})",
+                f"the goal lies inside obstacles[{j}] (radius {radius[j]}{size} + safety"
+                f" distance {d_s})",
                 "goal.position",
             )
         chunk = max(1, 10**6 // n_obstacles)
         for lo in range(0, n_robots, chunk):
             rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
-            hit = np.argwhere(np.hypot(rel[..., 0], rel[..., 1]) - radius <= d_s)
+            gap = np.hypot(rel[..., 0], rel[..., 1]) - radius - sizes[lo : lo + chunk, None]
+            hit = np.argwhere(gap <= d_s)
             if hit.size:
                 i, j = lo + int(hit[0, 0]), int(hit[0, 1])
                 fail(
@@ -430,7 +516,7 @@ def _check_geometry(s: Scenario, source: str) -> None:
         if i != leader:
             others.append(leader)
         for j in sorted(set(others)):
-            if math.dist(starts[i], starts[j]) <= d_s:
+            if math.dist(starts[i], starts[j]) - sizes[i] - sizes[j] <= d_s:
                 fail(
                     f"robot {r.name!r} starts within the safety distance ({d_s}) of robot"
                     f" {s.robots[j].name!r}",
