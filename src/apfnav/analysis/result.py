@@ -75,6 +75,9 @@ class RobotResult:
     path_ratio : float or None
         Leader only: ``path_length`` over the straight start–goal distance (``None`` for a
         follower, or when the leader starts at the goal).
+    reached_at_time : float or None
+        ``reached_at * dt``, in seconds (beyond the paper). It is in the JSON of a run whose
+        scenario gives ``duration``; the paper's result JSON stays as it was.
     settled_at : int or None
         Followers only: the iteration from which the distance to the robot followed has
         settled at ``min_distance``, within one follower step (``dt * k_a``) above it, see
@@ -100,9 +103,15 @@ class RobotResult:
     stall_kind: str | None = None
     path_ratio: float | None = None
     settled_at: int | None = None
+    reached_at_time: float | None = None
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, *, times: bool = False) -> dict[str, Any]:
         """Return the JSON-ready dictionary of the result contract.
+
+        Parameters
+        ----------
+        times : bool, optional
+            Also give ``reached_at_time`` (default: not, as the paper's results).
 
         Returns
         -------
@@ -111,7 +120,7 @@ class RobotResult:
             infinite ``min_clearance`` or ``min_robot_distance`` as ``None``, and each
             violation as ``[step, what]``.
         """
-        return {
+        out = {
             "name": self.name,
             "role": self.role,
             "target": self.target,
@@ -130,6 +139,9 @@ class RobotResult:
             "path_ratio": self.path_ratio,
             "settled_at": self.settled_at,
         }
+        if times:
+            out["reached_at_time"] = self.reached_at_time
+        return out
 
 
 def _finite_or_none(v: float) -> float | None:
@@ -216,6 +228,7 @@ class Result:
                 if self.violations is not None
                 else ([] if violation is None else [(violation, v)])
             )
+            reached_at = _opt_int(row[column("reached_at")])
             out.append(
                 RobotResult(
                     name=robot.name,
@@ -223,7 +236,8 @@ class Result:
                     target="goal" if robot.follows is None else robot.follows,
                     trajectory=self.trajectory[:, i, :],
                     status=status,
-                    reached_at=_opt_int(row[column("reached_at")]),
+                    reached_at=reached_at,
+                    reached_at_time=None if reached_at is None else reached_at * self.scenario.dt,
                     min_clearance=float(row[column("min_clearance")]),
                     first_violation=violation,
                     violated=violated,
@@ -299,7 +313,7 @@ class Result:
             "iterations": self.iterations,
             "dt": self.scenario.dt,
             "status": self.status,
-            "robots": [r.to_dict() for r in self.robots],
+            "robots": [r.to_dict(times=self.scenario.duration is not None) for r in self.robots],
             "leader_follower_distance": {
                 k: v.tolist() for k, v in self.leader_follower_distance.items()
             },

@@ -1,0 +1,202 @@
+"""The grid guide (``guide = "grid"``, beyond the paper): a coarse global route for the APF.
+
+Real navigation stacks use a potential field as the *local* planner that tracks a route from
+a global planner. :func:`grid_path` computes that route once per run:
+
+1. an occupancy grid over the scene (the box around the start, the goal and every obstacle,
+   with a border of a few cells), cell size ``options.guide_cell`` (default: the scene's
+   larger side over :data:`DEFAULT_CELLS`);
+2. a cell is blocked when its centre lies within ``obstacle radius + robot radius + safety
+   distance + options.guide_margin`` of an obstacle's centre (the obstacles inflated by the
+   robot, as a costmap does);
+3. the shortest 8-connected path from the goal's cell to the start's cell (Dijkstra, by
+   :func:`scipy.sparse.csgraph.dijkstra`), each edge's length weighted by
+   ``1 + CLEARANCE_WEIGHT * max(0, 1 - clearance / CLEARANCE_REACH)`` with ``clearance`` the
+   Euclidean distance of the cell to the nearest blocked cell (in cells, from
+   :func:`scipy.ndimage.distance_transform_edt`), so that the route keeps to the middle of a
+   passage instead of grazing the inflated obstacles.
+
+The route is handed to the compiled loop as an array of way points (start first, the goal
+last); there the leader's attraction aims at a look-ahead point on it (see
+:mod:`apfnav.physics.guide`). A start or goal cell that is blocked is replaced by the nearest
+free cell; when no route exists, the path is the straight segment from start to goal (the
+APF alone).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from apfnav.world.scenario import Scenario
+
+__all__ = ["CLEARANCE_REACH", "CLEARANCE_WEIGHT", "DEFAULT_CELLS", "grid_path", "lookahead"]
+
+#: Cells along the scene's larger side when ``options.guide_cell`` is 0.
+DEFAULT_CELLS = 200
+#: Extra cost of an edge next to a blocked cell (a factor ``1 + CLEARANCE_WEIGHT``).
+CLEARANCE_WEIGHT = 4.0
+#: Clearance, in cells, beyond which an edge costs its length only.
+CLEARANCE_REACH = 4.0
+#: Look-ahead, in cells, when ``options.guide_lookahead`` is 0.
+DEFAULT_LOOKAHEAD_CELLS = 4
+_MOVES = ((1, 0), (0, 1), (1, 1), (1, -1))
+
+
+def _cell_size(scenario: Scenario, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> float:
+    cell = scenario.options.guide_cell
+    if cell > 0.0:
+        return float(cell)
+    side = float(np.max(hi - lo))
+    return side / DEFAULT_CELLS if side > 0.0 else 1.0
+
+
+def _bounds(scenario: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    points = [np.asarray(r.start, dtype=np.float64) for r in scenario.robots]
+    points.append(np.asarray(scenario.goal.position, dtype=np.float64))
+    lo = np.min(points, axis=0)
+    hi = np.max(points, axis=0)
+    if scenario.obstacles:
+        centres = np.array([o.position for o in scenario.obstacles], dtype=np.float64)
+        reach = np.array([o.radius for o in scenario.obstacles], dtype=np.float64)
+        lo = np.minimum(lo, np.min(centres - reach[:, None], axis=0))
+        hi = np.maximum(hi, np.max(centres + reach[:, None], axis=0))
+    h = _cell_size(scenario, lo, hi)
+    border = 3 * h + _inflation(scenario)
+    return lo - border, hi + border, h
+
+
+def _inflation(scenario: Scenario) -> float:
+    return float(
+        scenario.leader.radius + scenario.forces.safety_distance + scenario.options.guide_margin
+    )
+
+
+def _blocked(scenario: Scenario, xs: NDArray[np.float64], ys: NDArray[np.float64]) -> NDArray:
+    # cell (iy, ix) is blocked when its centre is within an inflated obstacle
+    blocked = np.zeros((ys.size, xs.size), dtype=bool)
+    grow = _inflation(scenario)
+    h = xs[1] - xs[0] if xs.size > 1 else 1.0
+    for o in scenario.obstacles:
+        reach = o.radius + grow
+        ox, oy = o.position
+        ix0, ix1 = np.searchsorted(xs, [ox - reach - h, ox + reach + h])
+        iy0, iy1 = np.searchsorted(ys, [oy - reach - h, oy + reach + h])
+        gx, gy = np.meshgrid(xs[ix0:ix1] - ox, ys[iy0:iy1] - oy)
+        blocked[iy0:iy1, ix0:ix1] |= np.hypot(gx, gy) <= reach
+    return blocked
+
+
+def _nearest_free(blocked: NDArray, cell: tuple[int, int]) -> tuple[int, int] | None:
+    if not blocked[cell]:
+        return cell
+    free = np.argwhere(~blocked)
+    if free.size == 0:
+        return None
+    j = int(np.argmin(np.sum((free - np.asarray(cell)) ** 2, axis=1)))
+    return int(free[j, 0]), int(free[j, 1])
+
+
+def grid_path(scenario: Scenario) -> NDArray[np.float64]:
+    """The guide's route for the leader of ``scenario``, start first, goal last.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (its ``options.guide_*`` shape the grid).
+
+    Returns
+    -------
+    ndarray, shape (P, 2)
+        Way points: the leader's start, the centres of the route's cells, the goal. Without a
+        route, ``[start, goal]``.
+
+    Examples
+    --------
+    >>> from apfnav.world.scenario import parse_scenario
+    >>> s = parse_scenario({"name": "wall", "goal": {"position": [10.0, 0.0]},
+    ...     "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}],
+    ...     "obstacles": [{"position": [5.0, 0.0], "radius": 2.0}]})
+    >>> path = grid_path(s)
+    >>> path[0].tolist(), path[-1].tolist()
+    ([0.0, 0.0], [10.0, 0.0])
+    >>> bool(np.all(np.hypot(*(path - [5.0, 0.0]).T) > 2.0))  # it goes round the disc
+    True
+    """
+    start = np.asarray(scenario.leader.start, dtype=np.float64)
+    goal = np.asarray(scenario.goal.position, dtype=np.float64)
+    straight = np.array([start, goal])
+    lo, hi, h = _bounds(scenario)
+    nx = max(2, math.ceil((hi[0] - lo[0]) / h) + 1)
+    ny = max(2, math.ceil((hi[1] - lo[1]) / h) + 1)
+    if nx * ny > 4_000_000:
+        return straight  # too fine a grid for the scene: the APF alone
+    xs = lo[0] + h * np.arange(nx)
+    ys = lo[1] + h * np.arange(ny)
+    blocked = _blocked(scenario, xs, ys)
+
+    def cell_of(p: NDArray[np.float64]) -> tuple[int, int]:
+        ix = int(np.clip(round((p[0] - lo[0]) / h), 0, nx - 1))
+        iy = int(np.clip(round((p[1] - lo[1]) / h), 0, ny - 1))
+        return iy, ix
+
+    a = _nearest_free(blocked, cell_of(start))
+    b = _nearest_free(blocked, cell_of(goal))
+    if a is None or b is None:
+        return straight
+    clearance = ndimage.distance_transform_edt(~blocked)
+    penalty = 1.0 + CLEARANCE_WEIGHT * np.clip(1.0 - clearance / CLEARANCE_REACH, 0.0, 1.0)
+    index = np.arange(nx * ny).reshape(ny, nx)
+    rows, cols, weights = [], [], []
+    for dx, dy in _MOVES:
+        y0, y1 = max(0, -dy), ny - max(0, dy)
+        x0, x1 = max(0, -dx), nx - max(0, dx)
+        u = index[y0:y1, x0:x1]
+        v = index[y0 + dy : y1 + dy, x0 + dx : x1 + dx]
+        ok = ~blocked[y0:y1, x0:x1] & ~blocked[y0 + dy : y1 + dy, x0 + dx : x1 + dx]
+        if dx and dy:  # no corner cutting between two blocked cells
+            ok &= ~blocked[y0 + dy : y1 + dy, x0:x1] & ~blocked[y0:y1, x0 + dx : x1 + dx]
+        cost = 0.5 * (penalty[y0:y1, x0:x1] + penalty[y0 + dy : y1 + dy, x0 + dx : x1 + dx])
+        rows.append(u[ok])
+        cols.append(v[ok])
+        weights.append(h * math.hypot(dx, dy) * cost[ok])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    w = np.concatenate(weights)
+    graph = coo_matrix((w, (r, c)), shape=(nx * ny, nx * ny)).tocsr()
+    source = int(index[b])
+    _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+    node = int(index[a])
+    if node != source and pred[node] < 0:
+        return straight
+    cells = [node]
+    while node != source:
+        node = int(pred[node])
+        cells.append(node)
+    iy, ix = np.divmod(np.asarray(cells), nx)
+    way = np.column_stack([xs[ix], ys[iy]])
+    return np.vstack([start, way, goal])
+
+
+def lookahead(scenario: Scenario) -> float:
+    """The guide's look-ahead distance along the route (``options.guide_lookahead``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    float
+        The look-ahead distance; default :data:`DEFAULT_LOOKAHEAD_CELLS` cells.
+    """
+    if scenario.options.guide_lookahead > 0.0:
+        return float(scenario.options.guide_lookahead)
+    lo, hi, h = _bounds(scenario)
+    return DEFAULT_LOOKAHEAD_CELLS * h
