@@ -20,6 +20,14 @@ hand. :func:`_turn` gives the *turn* of one obstacle, the factor of ``F_p`` in
   round). Open scenes and goals near obstacles then see the classic field, which does not
   orbit.
 
+* **goal-scaled repulsion** (``goal_scaling = true``, beyond the paper; a bounded variant of
+  the goal-distance factor of Ge & Cui, "New potential functions for mobile robot path
+  planning", IEEE Trans. Robot. Autom. 16(5), 2000): the whole force of an obstacle
+  (repulsion and perpendicular) is multiplied by ``ρ_g / (ρ_g + d)``, with ``ρ_g`` the
+  robot's distance to its target and ``d`` its distance to the obstacle's boundary. It is 1
+  at the boundary (full protection), and falls to 0 at the target, so a goal near an
+  obstacle (GNRON) becomes reachable.
+
 Codes: :data:`SIDE_AUTO` extends the side codes of :data:`apfnav.physics.laws.SIDE_CODES`;
 ``gate_cos`` is the cosine of the gate angle, or :data:`GATE_OFF` for no gating.
 """
@@ -66,6 +74,15 @@ def _turn(
     w = _lit(0.0, ax) if w < _lit(0.0, ax) else w
     w = _lit(1.0, ax) if w > _lit(1.0, ax) else w
     return s * w
+
+
+@_jit
+def _goal_scale(rho_g: float, d: float) -> float:
+    # rho_g / (rho_g + d), 1 at (and inside) the obstacle's boundary
+    zero = _lit(0.0, d)
+    d = zero if d < zero else d
+    total = rho_g + d
+    return _lit(1.0, d) if total <= zero else rho_g / total
 
 
 @numba.guvectorize(
