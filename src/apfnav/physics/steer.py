@@ -40,7 +40,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav.physics.laws import _lit, _obstacle_turn_force_xy
+from apfnav.physics.laws import _lit, _obstacle_turn_force_xy, _unit_xy
 
 __all__ = ["GATE_OFF", "SIDE_AUTO", "steered_force", "turn"]
 
@@ -48,6 +48,11 @@ __all__ = ["GATE_OFF", "SIDE_AUTO", "steered_force", "turn"]
 SIDE_AUTO = 2
 #: ``gate_cos`` that means "no gating" (the perpendicular force always on, as in the paper).
 GATE_OFF = -2.0
+
+#: The pull of a robot following a boundary leans this far (30°) toward it, so the robot
+#: settles where the repulsion balances ``k_a * FOLLOW_SIN`` instead of drifting off.
+FOLLOW_COS = 0.8660254037844386
+FOLLOW_SIN = 0.5
 
 _jit = numba.njit(cache=True, inline="always", nogil=True)
 
@@ -74,6 +79,17 @@ def _turn(
     w = _lit(0.0, ax) if w < _lit(0.0, ax) else w
     w = _lit(1.0, ax) if w > _lit(1.0, ax) else w
     return s * w
+
+
+@_jit
+def _follow_xy(rx: float, ry: float, k_a: float, side: int) -> tuple[float, float]:
+    # the pull of a robot following a boundary: k_a along the repulsion (rx, ry) turned to
+    # the side (eq 10's rotation applied to the summed repulsion)
+    ux, uy = _unit_xy(rx, ry)
+    s = _lit(side, rx)
+    c = _lit(FOLLOW_COS, rx)
+    n = _lit(FOLLOW_SIN, rx)
+    return k_a * (c * (-s * uy) - n * ux), k_a * (c * (s * ux) - n * uy)
 
 
 @_jit

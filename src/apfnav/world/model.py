@@ -250,7 +250,7 @@ class Scenario(_Frozen):
     #: ``"aligned"`` (beyond the paper) turns the perpendicular force on only near alignment.
     gate: Literal["always", "aligned"] = "always"
     #: ``"virtual-obstacle"`` (beyond the paper): Park & Lee's escape from a local minimum.
-    escape: Literal["none", "follow"] = "none"
+    escape: Literal["none", "switch", "follow"] = "none"
     #: Beyond the paper: scale each obstacle's force by ``ρ_g / (ρ_g + d)`` (goals near
     #: obstacles become reachable; see :mod:`apfnav.physics.steer`).
     goal_scaling: Annotated[bool, Strict()] = False
