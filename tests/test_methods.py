@@ -53,9 +53,7 @@ def test_a_fixed_side_without_gate_is_the_papers_law_bit_for_bit() -> None:
     target = rng.uniform(-10, 10, (200, 2))
     for side in ("right", "left", None):
         paper = obstacle_force(q, q_o, k_r=3.0, side=side, radius=0.5, safety_distance=0.1)
-        steered = steered_force(
-            q, q_o, target, k_r=3.0, side=side, radius=0.5, safety_distance=0.1
-        )
+        steered = steered_force(q, q_o, target, k_r=3.0, side=side, radius=0.5, safety_distance=0.1)
         assert np.array_equal(paper, steered)
 
 

@@ -42,8 +42,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from apfnav.physics.laws import _lit, _obstacle_turn_force_xy, _unit_xy
 
-__all__ = ["GATE_OFF", "SIDE_AUTO", "steered_force", "turn"]
+__all__ = [
+    "ESCAPE_CODES",
+    "FOLLOW_COS",
+    "FOLLOW_SIN",
+    "GATE_OFF",
+    "SIDE_AUTO",
+    "steered_force",
+    "turn",
+]
 
+#: Codes of the escape rules (see :mod:`apfnav.physics.escape`).
+ESCAPE_CODES = {"none": 0, "switch": 1, "follow": 2}
 #: Side code of the automatic side (beside +1 right, -1 left, 0 classic).
 SIDE_AUTO = 2
 #: ``gate_cos`` that means "no gating" (the perpendicular force always on, as in the paper).

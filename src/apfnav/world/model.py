@@ -200,26 +200,24 @@ class Detection(_Frozen):
 
 
 class Options(_Frozen):
-    """Parameters of the methods beyond the paper (``side = "auto"``, ``gate``, ``escape``,
-    ``guide``); see the README, "Methods beyond the paper".
+    """Parameters of the methods beyond the paper (``side = "auto"``, ``gate``,
+    ``goal_scaling``, ``escape``, ``guide``); see the README, "Methods beyond the paper".
 
     ``gate_angle`` (degrees, default 30): with ``gate = "aligned"`` the perpendicular force
     of an obstacle is full when the obstacle lies exactly on the way to the target, fades
     linearly in the cosine to zero at this angle off it, and is off for an obstacle farther
-    than the target. ``escape_window`` (iterations, default 20) and ``escape_progress``
-    (distance, default 0.5): with ``escape = "virtual-obstacle"`` a robot that came less than
-    ``escape_progress`` nearer its target over the last window drops a virtual obstacle at
-    its position; ``escape_gain`` (default 1) and ``escape_radius`` (default 5) are that
-    obstacle's repulsive gain and reach. ``guide_cell`` (default 0: 1/200 of the scene's
-    larger side), ``guide_lookahead`` (default 0: four cells) and ``guide_margin`` (default 0)
-    shape the grid guide of ``guide = "grid"``.
+    than the target. ``escape_window`` (iterations) and ``escape_progress`` (distance): with
+    an ``escape`` rule, a leader that came less than ``escape_progress`` nearer the goal over
+    the last window is stuck; 0 (the default) means automatic: ``escape_progress`` is 4% of
+    the leader's start–goal distance and ``escape_window`` the iterations it takes to travel
+    15 times that at full speed. ``guide_cell`` (default 0: 1/200 of the scene's larger
+    side), ``guide_lookahead`` (default 0: four cells) and ``guide_margin`` (default 0, extra
+    inflation) shape the grid guide of ``guide = "grid"``.
     """
 
     gate_angle: Annotated[float, Strict(), Field(gt=0.0, le=90.0)] = 30.0
-    escape_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = 20
-    escape_progress: NonNegative = 0.5
-    escape_gain: Positive = 1.0
-    escape_radius: Positive = 5.0
+    escape_window: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = 0
+    escape_progress: NonNegative = 0.0
     guide_cell: NonNegative = 0.0
     guide_lookahead: NonNegative = 0.0
     guide_margin: NonNegative = 0.0
