@@ -198,5 +198,5 @@ def lookahead(scenario: Scenario) -> float:
     """
     if scenario.options.guide_lookahead > 0.0:
         return float(scenario.options.guide_lookahead)
-    lo, hi, h = _bounds(scenario)
+    h = _bounds(scenario)[2]
     return DEFAULT_LOOKAHEAD_CELLS * h

@@ -186,8 +186,9 @@ class Detection(_Frozen):
     oscillation. ``progress_window`` (iterations; default 0, off, as in the paper) and
     ``progress_threshold`` (distance, default 0.1) define a robot that makes no progress: it
     moved at least the threshold over the window, yet came less than the threshold nearer
-    its target (beyond the paper; ``stall_kind = "no_progress"``). With ``stop_at_stall`` the run ends at the first
-    iteration where some robot is stalled and every robot is stalled or at rest.
+    its target (beyond the paper; ``stall_kind = "no_progress"``). With ``stop_at_stall``
+    the run ends at the first iteration where some robot is stalled and every robot is
+    stalled or at rest.
     """
 
     stall_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = STALL_WINDOW
