@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine import guide
-from apfnav.physics.steer import ESCAPE_CODES, GATE_OFF, SIDE_AUTO
+from apfnav.physics.steer import ESCAPE_CODES, SIDE_AUTO
+from apfnav.physics.structs import GATE_OFF
 from apfnav.world.scenario import Scenario
 
 __all__ = ["ESCAPE_SHARE", "ESCAPE_TRAVEL", "MethodSetting", "escape_setting", "method_setting"]
@@ -46,8 +47,8 @@ class MethodSetting:
         Iterations between two checks of the escape rule (at least 1).
     escape_progress : float
         Least approach to the goal over a window of a robot that is not stuck.
-    path : ndarray, shape (P, 2)
-        The guide's route (one row, unused, without a guide).
+    route : ndarray, shape (P, 2)
+        The guide's route, start first, goal last (no rows without a guide).
     lookahead : float
         The guide's look-ahead distance (0 without a guide).
     """
@@ -58,7 +59,7 @@ class MethodSetting:
     escape: int
     escape_window: int
     escape_progress: float
-    path: NDArray[np.float64]
+    route: NDArray[np.float64]
     lookahead: float
 
     @property
@@ -126,10 +127,10 @@ def method_setting(scenario: Scenario) -> MethodSetting:
         gate_cos = math.cos(math.radians(scenario.options.gate_angle))
     window, progress = escape_setting(scenario)
     if scenario.guide == "grid":
-        path = guide.grid_path(scenario)
+        route = guide.grid_path(scenario)
         lookahead = guide.lookahead(scenario)
     else:
-        path = np.zeros((1, 2))
+        route = np.zeros((0, 2))
         lookahead = 0.0
     return MethodSetting(
         side=side,
@@ -138,6 +139,6 @@ def method_setting(scenario: Scenario) -> MethodSetting:
         escape=ESCAPE_CODES[scenario.escape],
         escape_window=window,
         escape_progress=progress,
-        path=path,
+        route=route,
         lookahead=lookahead,
     )

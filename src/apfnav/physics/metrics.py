@@ -5,11 +5,12 @@ Compiled with Numba so that the batch engine evaluates exactly the same code as 
 Collisions are checked on every *segment* between two consecutive positions, not only at the
 sampled points, so a step that jumps over an obstacle is caught:
 
-* against every obstacle's disc of radius ``radius + d_s`` (clearance
-  ``distance(segment, centre) - radius - d_s <= 0`` is a violation);
+* against every obstacle's disc of radius ``radius + r + d_s``, with ``r`` the robot's own
+  radius (0 for the paper's point robots; clearance ``distance(segment, centre) - radius -
+  r - d_s <= 0`` is a violation);
 * between robots that interact (the leader and every follower, a follower and the robot it
-  follows), both moving at the same time along their segments (least distance ``<= d_s``
-  is a violation).
+  follows), both moving at the same time along their segments (least distance between their
+  discs ``<= d_s`` is a violation).
 
 A *violation episode* is a maximal run of consecutive violating segments against the same
 obstacle or robot; each episode is reported with its first segment ``k`` (the step from
@@ -23,10 +24,9 @@ A robot is *stalled* at position ``k`` (window ``W``, threshold ``T``) when eith
 * **oscillation** (the two-point oscillation of Lee, Nam & Hong, 2010, generalised to short
   cycles): it moved at least ``T`` over the last ``W`` steps, yet for some period
   ``2 <= p <= P`` every one of its last ``W + 1`` positions lies within ``tolerance`` of the
-  position ``p`` steps before it.
-
-* **no progress** (beyond the paper): over the last ``W_p`` steps (the progress window) it
-  moved at least ``T_p`` (the progress threshold), yet the distance to its target shrank by
+  position ``p`` steps before it, or
+* **no progress** (beyond the paper; window ``W_p``, threshold ``T_p``, off by default): over
+  the last ``W_p`` steps it moved at least ``T_p``, yet the distance to its target shrank by
   less than ``T_p``; a follower counts only while the robot it follows moved less than
   ``T_p`` over the window (chasing a moving robot at a constant distance is not a stall).
   A steady approach, however slow, is never taken for it: its progress equals its path.
@@ -39,10 +39,22 @@ along a straight line is never taken for an oscillating one.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from apfnav.physics.laws import _lit
+from apfnav.physics.structs import (
+    OSCILLATION_PERIOD,
+    OSCILLATION_TOLERANCE,
+    PROGRESS_THRESHOLD,
+    PROGRESS_WINDOW,
+    STALL_THRESHOLD,
+    STALL_WINDOW,
+    Obstacles,
+)
 
 __all__ = [
     "METRIC_NAMES",
@@ -61,21 +73,6 @@ __all__ = [
     "team_settled",
     "violations",
 ]
-
-#: Default stall window, in iterations.
-STALL_WINDOW = 10
-#: Default stall threshold: least total displacement over the window of a moving robot.
-STALL_THRESHOLD = 1e-2
-#: Default longest cycle, in iterations, recognised as an oscillation (2 = two-point).
-OSCILLATION_PERIOD = 4
-#: Default distance within which a position counts as a repeat of one ``p`` steps before.
-OSCILLATION_TOLERANCE = 1e-3
-
-#: Default progress window, in iterations: 0, the no-progress test is off (it would relabel
-#: paper scenario 2's classic run, whose leader is pushed away from the goal, as stalled).
-PROGRESS_WINDOW = 0
-#: Default progress threshold: least net approach to the target over the progress window.
-PROGRESS_THRESHOLD = 0.1
 
 #: Kinds of stall, by the code in the ``stall_kind`` column.
 STALL_KINDS = (None, "standstill", "oscillation", "no_progress")
@@ -99,6 +96,9 @@ _COL = {name: i for i, name in enumerate(METRIC_NAMES)}
 
 _jit = numba.njit(cache=True, nogil=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
+
+Table = NDArray[Any]  # a structured array of apfnav.physics.structs
+Record = Any  # one record of such a table
 
 
 @_inline
@@ -193,12 +193,13 @@ def segment_pair_distance(
 # Compiled building blocks (shared by compute, violations and the early stop of the kernel)
 # --------------------------------------------------------------------------------------------
 @_inline
-def _interacts(target: NDArray[np.int64], i: int, r: int) -> bool:
+def _interacts(robots: Table, i: int, r: int) -> bool:
     # the leader meets every other robot; a follower meets the robot it follows and its own
     # followers (the robots for which the leader's repulsion or the following acts)
     if r == i:
         return False
-    return bool(target[i] < 0 or r == target[i] or target[r] == i)
+    j = robots[i].target
+    return bool(j < 0 or r == j or robots[r].target == i)
 
 
 @_inline
@@ -206,18 +207,18 @@ def _obstacle_d2(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    obstacles: NDArray[np.float64],
+    discs: Table,
     m: int,
 ) -> float:
-    # squared distance of segment k of robot i from the centre of obstacle m
+    # squared distance of segment k of robot i from the centre of disc m
     return float(
         _point_segment_d2(
             trajectory[k, i, 0],
             trajectory[k, i, 1],
             trajectory[k + 1, i, 0],
             trajectory[k + 1, i, 1],
-            obstacles[m, 0],
-            obstacles[m, 1],
+            discs[m].centre[0],
+            discs[m].centre[1],
             k == 0,
         )
     )
@@ -250,19 +251,19 @@ def _target_distance(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
+    robots: Table,
+    scalars: Record,
 ) -> tuple[float, bool]:
     # distance of robot i at position k to its target, and whether it is within tolerance
+    # (in the trajectory's precision: the early stop of a float32 run reads it)
     x = trajectory[k, i, 0]
     y = trajectory[k, i, 1]
-    j = target[i]
+    j = robots[i].target
     if j < 0:
-        dist = math.hypot(params[0] - x, params[1] - y)
-        return dist, dist <= params[2]
+        dist = math.hypot(_lit(scalars.goal[0], x) - x, _lit(scalars.goal[1], x) - y)
+        return dist, dist <= _lit(scalars.tolerance, x)
     dist = math.hypot(trajectory[k, j, 0] - x, trajectory[k, j, 1] - y)
-    return dist, dist <= min_distance[i]
+    return dist, dist <= _lit(robots[i].min_distance, x)
 
 
 @_inline
@@ -317,32 +318,30 @@ def _no_progress(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
-    window: int,
-    threshold: float,
+    robots: Table,
+    scalars: Record,
 ) -> bool:
-    # robot i moved at least `threshold` over the `window` steps ending at position k, yet
-    # came less than `threshold` nearer its target (a follower: only while its robot rests)
+    # robot i moved at least the progress threshold over the progress window ending at
+    # position k, yet came less than that nearer its target (a follower: while its robot rests)
+    window = scalars.progress_window
     if window < 1 or k < window:
         return False
+    threshold = scalars.progress_threshold
     if _window_path(trajectory, k, i, window) < threshold:
         return False
-    now, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+    now, ok = _target_distance(trajectory, k, i, robots, scalars)
     if ok:
         return False
     x = trajectory[k - window, i, 0]
     y = trajectory[k - window, i, 1]
-    j = target[i]
+    j = robots[i].target
     if j < 0:
-        then = math.hypot(params[0] - x, params[1] - y)
+        then = math.hypot(_lit(scalars.goal[0], x) - x, _lit(scalars.goal[1], x) - y)
     else:
         lx = trajectory[k, j, 0]
         ly = trajectory[k, j, 1]
-        if math.hypot(lx - trajectory[k - window, j, 0], ly - trajectory[k - window, j, 1]) >= (
-            threshold
-        ):
+        moved = math.hypot(lx - trajectory[k - window, j, 0], ly - trajectory[k - window, j, 1])
+        if moved >= threshold:
             return False
         then = math.hypot(lx - x, ly - y)
     return bool(then - now < threshold)
@@ -353,19 +352,12 @@ def stall_state(
     trajectory: NDArray[np.float64],
     k: int,
     i: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
-    window: int,
-    threshold: float,
-    period: int,
-    tolerance: float,
-    progress_window: int = 0,
-    progress_threshold: float = 0.0,
+    robots: Table,
+    scalars: Record,
 ) -> tuple[int, int, bool]:
     """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
 
-    Nothing is detected before ``window`` steps have been made. Compiled.
+    Nothing is detected before ``stall_window`` steps have been made. Compiled.
 
     Parameters
     ----------
@@ -373,18 +365,13 @@ def stall_state(
         Positions; only positions ``0 .. k`` are read.
     k, i : int
         The position and the robot.
-    target, min_distance, params
-        As in :func:`compute`.
-    window : int
-        Stall window, in steps (below 1: nothing is detected).
-    threshold : float
-        Least total displacement over the window of a moving robot.
-    period : int
-        Longest cycle recognised as an oscillation.
-    tolerance : float
-        Distance within which a position repeats the one ``p`` steps before.
-    progress_window, progress_threshold : int, float, optional
-        Window and threshold of the no-progress test; default 0 (off).
+    robots, scalars
+        As in :func:`compute`: the detection is the scalars' ``stall_window`` (below 1:
+        nothing is detected), ``stall_threshold`` (least total displacement over the window
+        of a moving robot), ``oscillation_period`` (longest cycle recognised) and
+        ``oscillation_tolerance`` (distance within which a position repeats the one ``p``
+        steps before), and the no-progress test's ``progress_window`` (below 1: off) and
+        ``progress_threshold``.
 
     Returns
     -------
@@ -396,17 +383,18 @@ def stall_state(
         True when the robot moved less than the threshold over the window, stalled or
         resting at its target.
     """
+    window = scalars.stall_window
     if window < 1 or k < window:
         return 0, 0, False
-    if _window_path(trajectory, k, i, window) < threshold:
-        _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+    if _window_path(trajectory, k, i, window) < scalars.stall_threshold:
+        _, ok = _target_distance(trajectory, k, i, robots, scalars)
         return (0 if ok else 1), 0, True
-    p = _cycle_period(trajectory, k, i, window, period, tolerance)
+    p = _cycle_period(
+        trajectory, k, i, window, scalars.oscillation_period, scalars.oscillation_tolerance
+    )
     if p > 0:
         return 2, p, False
-    if _no_progress(
-        trajectory, k, i, target, min_distance, params, progress_window, progress_threshold
-    ):
+    if _no_progress(trajectory, k, i, robots, scalars):
         return 3, 0, False
     return 0, 0, False
 
@@ -415,28 +403,19 @@ def stall_state(
 def team_settled(
     trajectory: NDArray[np.float64],
     k: int,
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    params: NDArray[np.float64],
-    window: int,
-    threshold: float,
-    period: int,
-    tolerance: float,
-    progress_window: int = 0,
-    progress_threshold: float = 0.0,
+    robots: Table,
+    scalars: Record,
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
-    This is the early-stop test of :func:`apfnav.physics.kernel.run` (with ``stop_window > 0``, as
-    :func:`apfnav.simulate` runs a scenario whose ``detection.stop_at_stall`` is set): from
-    then on nothing changes but by less than the stall threshold. Compiled.
+    This is the early-stop test of :func:`apfnav.physics.kernel.run` (when the scalars'
+    ``stop_at_stall`` is set, as from a scenario's ``detection.stop_at_stall``): from then on
+    nothing changes but by less than the stall threshold. Compiled.
 
     Parameters
     ----------
-    trajectory, k, target, min_distance, params, window, threshold, period, tolerance
+    trajectory, k, robots, scalars
         As in :func:`stall_state`, for every robot.
-    progress_window, progress_threshold : int, float, optional
-        As in :func:`stall_state`; default 0 (off).
 
     Returns
     -------
@@ -445,20 +424,7 @@ def team_settled(
     """
     any_stalled = False
     for i in range(trajectory.shape[1]):
-        kind, _, at_rest = stall_state(
-            trajectory,
-            k,
-            i,
-            target,
-            min_distance,
-            params,
-            window,
-            threshold,
-            period,
-            tolerance,
-            progress_window,
-            progress_threshold,
-        )
+        kind, _, at_rest = stall_state(trajectory, k, i, robots, scalars)
         if kind > 0:
             any_stalled = True
         elif not at_rest:
@@ -469,9 +435,8 @@ def team_settled(
 @_inline
 def _scan_violations(
     trajectory: NDArray[np.float64],
-    target: NDArray[np.int64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
+    robots: Table,
+    discs: Table,
     d_s: float,
     i: int,
     events: NDArray[np.int64],
@@ -482,30 +447,32 @@ def _scan_violations(
     n_episodes = 0
     min_clear = math.inf
     min_robot = math.inf
+    size = robots[i].radius
     for k in range(trajectory.shape[0] - 1):
-        for m in range(obstacles.shape[0]):
-            d2 = _obstacle_d2(trajectory, k, i, obstacles, m)
-            boundary = radius[m] + d_s
+        for m in range(discs.shape[0]):
+            d2 = _obstacle_d2(trajectory, k, i, discs, m)
+            radius = discs[m].radius + size
+            boundary = radius + d_s
             reach = max(min_clear, 0.0) + boundary
             if d2 > reach * reach * _SAFE:
                 continue  # neither a new least clearance nor a violation: skip the root
-            c = math.sqrt(d2) - radius[m] - d_s
+            c = math.sqrt(d2) - radius - d_s
             min_clear = min(min_clear, c)
             if c <= 0.0 and (
                 k == 0
-                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, obstacles, m)) - radius[m] - d_s
-                > 0.0
+                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, discs, m)) - radius - d_s > 0.0
             ):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
                     events[n_episodes, 1] = m
                 n_episodes += 1
         for r in range(trajectory.shape[1]):
-            if not _interacts(target, i, r):
+            if not _interacts(robots, i, r):
                 continue
-            c = _robot_distance(trajectory, k, i, r)
+            sizes = size + robots[r].radius
+            c = _robot_distance(trajectory, k, i, r) - sizes
             min_robot = min(min_robot, c)
-            if c <= d_s and (k == 0 or _robot_distance(trajectory, k - 1, i, r) > d_s):
+            if c <= d_s and (k == 0 or _robot_distance(trajectory, k - 1, i, r) - sizes > d_s):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
                     events[n_episodes, 1] = -2 - r
@@ -516,10 +483,9 @@ def _scan_violations(
 @_jit
 def violations(
     trajectory: NDArray[np.float64],
-    target: NDArray[np.int64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
 ) -> NDArray[np.int64]:
     """Every violation episode of every robot, as rows ``(robot, segment, what)``.
 
@@ -527,7 +493,7 @@ def violations(
 
     Parameters
     ----------
-    trajectory, target, obstacles, radius, params
+    trajectory, robots, obstacles, scalars
         As in :func:`compute`.
 
     Returns
@@ -542,7 +508,7 @@ def violations(
     none = np.empty((0, 2), dtype=np.int64)
     for i in range(n_robots):
         counts[i], _, _ = _scan_violations(
-            trajectory, target, obstacles, radius, params[4], i, none
+            trajectory, robots, obstacles.discs, scalars.safety_distance, i, none
         )
     out = np.empty((counts.sum(), 3), dtype=np.int64)
     row = 0
@@ -550,7 +516,7 @@ def violations(
         if counts[i] == 0:
             continue
         events = np.empty((counts[i], 2), dtype=np.int64)
-        _scan_violations(trajectory, target, obstacles, radius, params[4], i, events)
+        _scan_violations(trajectory, robots, obstacles.discs, scalars.safety_distance, i, events)
         for e in range(counts[i]):
             out[row, 0] = i
             out[row, 1] = events[e, 0]
@@ -562,40 +528,28 @@ def violations(
 @_jit
 def compute(
     trajectory: NDArray[np.float64],
-    target: NDArray[np.int64],
-    min_distance: NDArray[np.float64],
-    obstacles: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    params: NDArray[np.float64],
-    stall_window: int,
-    stall_threshold: float,
+    robots: Table,
+    obstacles: Obstacles,
+    scalars: Record,
     out: NDArray[np.float64],
-    oscillation_period: int = OSCILLATION_PERIOD,
-    oscillation_tolerance: float = OSCILLATION_TOLERANCE,
-    progress_window: int = 0,
-    progress_threshold: float = 0.0,
 ) -> None:
     """Fill ``out`` with the metrics of one trajectory, a row per robot.
 
-    The target of the leader is the goal (tolerance ``params[2]``); the target of a
-    follower is the robot it follows, and it is "at target" when within ``min_distance`` of
-    it. Compiled; safe to call from a parallel loop (no Python objects).
+    The target of the leader is the goal (within the scalars' ``tolerance``); the target of a
+    follower is the robot it follows, and it is "at target" when within its ``min_distance``
+    of it. Clearances are measured against ``radius + safety_distance``. The stall detector
+    reads the scalars' ``stall_window``, ``stall_threshold``, ``oscillation_period`` and
+    ``oscillation_tolerance`` (see the module docstring). Compiled; safe to call from a
+    parallel loop (no Python objects).
 
     Parameters
     ----------
     trajectory : ndarray of float64, shape (N + 1, R, 2)
         Positions, the start first, ``N >= 1``.
-    target, min_distance, obstacles, radius, params
-        As in :func:`apfnav.physics.kernel.run` (float64; ``params[4]`` is ``d_s``).
-    stall_window, stall_threshold : int, float
-        Window and threshold of the stall detector (see the module docstring).
+    robots, obstacles, scalars
+        As in :func:`apfnav.physics.kernel.run`.
     out : ndarray of float64, shape (R, len(METRIC_NAMES))
         Written: the metrics, columns :data:`METRIC_NAMES`.
-    oscillation_period, oscillation_tolerance : int, float, optional
-        Longest oscillation recognised, and the distance within which a position repeats.
-        Defaults :data:`OSCILLATION_PERIOD`, :data:`OSCILLATION_TOLERANCE`.
-    progress_window, progress_threshold : int, float, optional
-        Window and threshold of the no-progress test (beyond the paper); default 0 (off).
 
     Returns
     -------
@@ -608,7 +562,7 @@ def compute(
         reached_at = -1
         path = 0.0
         for k in range(n1):
-            _, ok = _target_distance(trajectory, k, i, target, min_distance, params)
+            _, ok = _target_distance(trajectory, k, i, robots, scalars)
             if ok:
                 reached_at = k
                 break
@@ -617,27 +571,17 @@ def compute(
                 trajectory[k + 1, i, 0] - trajectory[k, i, 0],
                 trajectory[k + 1, i, 1] - trajectory[k, i, 1],
             )
-        final, at_target = _target_distance(trajectory, last, i, target, min_distance, params)
+        final, at_target = _target_distance(trajectory, last, i, robots, scalars)
         # collisions: the first episode, and how many
         first = np.full((1, 2), -1, dtype=np.int64)
         n_episodes, min_clear, min_robot = _scan_violations(
-            trajectory, target, obstacles, radius, params[4], i, first
+            trajectory, robots, obstacles.discs, scalars.safety_distance, i, first
         )
         # stall at the end, and where it began
-        kind, p, _ = stall_state(
-            trajectory,
-            last,
-            i,
-            target,
-            min_distance,
-            params,
-            stall_window,
-            stall_threshold,
-            oscillation_period,
-            oscillation_tolerance,
-            progress_window,
-            progress_threshold,
-        )
+        kind, p, _ = stall_state(trajectory, last, i, robots, scalars)
+        stall_window = scalars.stall_window
+        stall_threshold = scalars.stall_threshold
+        oscillation_tolerance = scalars.oscillation_tolerance
         stalled_at = -1
         if kind == 1:
             k = last
@@ -652,19 +596,11 @@ def compute(
                 q -= 1
             stalled_at = q - p
         elif kind == 3:
+            window = scalars.progress_window
             k = last
-            while k - 1 >= progress_window and _no_progress(
-                trajectory,
-                k - 1,
-                i,
-                target,
-                min_distance,
-                params,
-                progress_window,
-                progress_threshold,
-            ):
+            while k - 1 >= window and _no_progress(trajectory, k - 1, i, robots, scalars):
                 k -= 1
-            stalled_at = k - progress_window
+            stalled_at = k - window
         out[i, 0] = reached_at
         out[i, 1] = 1.0 if at_target else 0.0
         out[i, 2] = min_clear

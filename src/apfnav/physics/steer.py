@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from apfnav.physics.laws import _lit, _obstacle_turn_force_xy, _unit_xy
+from apfnav.physics.structs import GATE_OFF
 
 __all__ = [
     "ESCAPE_CODES",
@@ -56,8 +57,6 @@ __all__ = [
 ESCAPE_CODES = {"none": 0, "switch": 1, "follow": 2}
 #: Side code of the automatic side (beside +1 right, -1 left, 0 classic).
 SIDE_AUTO = 2
-#: ``gate_cos`` that means "no gating" (the perpendicular force always on, as in the paper).
-GATE_OFF = -2.0
 
 #: The pull of a robot following a boundary leans this far (30°) toward it, so the robot
 #: settles where the repulsion balances ``k_a * FOLLOW_SIN`` instead of drifting off.
