@@ -290,3 +290,29 @@ def test_iterations_and_duration_together_are_refused() -> None:
             goal={"position": [1.0, 0.0]},
             robots=[{"name": "r", "role": "leader", "start": [0.0, 0.0]}],
         )
+
+
+def test_every_method_beyond_the_paper_gives_the_same_bits_in_a_batch() -> None:
+    from apfnav import simulate_batch
+
+    u = _u_trap()
+    scenarios = [
+        u.with_overrides(guide="grid", method="classic"),
+        u.with_overrides(escape="follow", side="right"),
+        u.with_overrides(escape="switch", side="auto", gate="aligned", goal_scaling=True),
+        _scene(**PYTHONROBOTICS).with_overrides(side="auto", gate="aligned", goal_scaling=True),
+        builtin("paper-2").with_overrides(side="auto"),
+    ]
+    sized = builtin("paper-2").parameters()
+    for r in sized["robots"]:
+        r["radius"] = 0.5
+    scenarios.append(parse_scenario(sized))
+    out = simulate_batch(scenarios, record="full")
+    for b, scenario in enumerate(scenarios):
+        single = simulate(scenario)
+        batched = out.result(b)
+        np.testing.assert_array_equal(batched.trajectory, single.trajectory, strict=True)
+        np.testing.assert_array_equal(batched.metrics, single.metrics, strict=True)
+        assert batched.status == single.status
+    # the guide and following leave the U; switching sides does not, and says so
+    assert [out.result(b).status for b in range(3)] == ["reached", "reached", "stalled"]

@@ -148,7 +148,7 @@ def cli() -> None:
 )
 @click.option(
     "--side",
-    type=click.Choice(["right", "left"]),
+    type=click.Choice(["right", "left", "auto"]),
     default=None,
     help="Override the perpendicular side.",
 )
@@ -311,7 +311,7 @@ def _expand_scenario_args(args: Sequence[str]) -> list[str]:
     help="Precision of the simulation.",
 )
 @click.option("--method", type=click.Choice(["classic", "perpendicular"]), default=None)
-@click.option("--side", type=click.Choice(["right", "left"]), default=None)
+@click.option("--side", type=click.Choice(["right", "left", "auto"]), default=None)
 @click.option("--iterations", type=click.IntRange(min=1), default=None)
 @_stop_option
 def batch_cmd(

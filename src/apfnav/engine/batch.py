@@ -423,7 +423,7 @@ def simulate_batch(
     record: str = "full",
     dtype: Dtype = "float64",
     method: Literal["classic", "perpendicular"] | None = None,
-    side: Literal["right", "left"] | None = None,
+    side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
     stall_threshold: float | None = None,

@@ -90,7 +90,7 @@ class ScenarioBatch:
         scenarios: Sequence[Scenario],
         *,
         method: Literal["classic", "perpendicular"] | None = None,
-        side: Literal["right", "left"] | None = None,
+        side: Literal["right", "left", "auto"] | None = None,
         iterations: int | None = None,
         **detection: Any,
     ) -> ScenarioBatch:

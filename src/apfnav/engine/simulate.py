@@ -125,7 +125,7 @@ def resolve(
     scenario: Scenario,
     *,
     method: Literal["classic", "perpendicular"] | None = None,
-    side: Literal["right", "left"] | None = None,
+    side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
     stall_threshold: float | None = None,
@@ -179,7 +179,7 @@ def simulate(
     scenario: Scenario,
     *,
     method: Literal["classic", "perpendicular"] | None = None,
-    side: Literal["right", "left"] | None = None,
+    side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
     stall_threshold: float | None = None,
@@ -195,7 +195,7 @@ def simulate(
         The scenario.
     method : {"classic", "perpendicular"}, optional
         Overrides the scenario's method.
-    side : {"right", "left"}, optional
+    side : {"right", "left", "auto"}, optional
         Overrides the scenario's perpendicular side.
     iterations : int, optional
         Overrides the scenario's number of iterations.
