@@ -80,9 +80,21 @@ def test_console_blocks_show_the_real_output(
 
 
 def test_the_schema_block_is_a_valid_scenario() -> None:
-    (schema,) = blocks("toml")
+    schema = blocks("toml")[0]
     scenario = parse_scenario(parse_text(schema, "toml", source="README"), source="README")
     assert scenario.name == "paper-2"
     assert [r.role for r in scenario.robots] == ["leader", "follower"]
     assert scenario.robots[1].min_distance == 2.0
     assert scenario.forces.influence_radius == float("inf")
+
+
+def test_the_block_beyond_the_paper_is_a_valid_scenario_that_reaches() -> None:
+    from apfnav import simulate
+
+    (block,) = blocks("toml")[1:]
+    scenario = parse_scenario(parse_text(block, "toml", source="README"), source="README")
+    assert (scenario.side, scenario.gate, scenario.escape) == ("auto", "aligned", "switch")
+    assert scenario.iterations == 2000 and scenario.leader.radius == 0.335
+    result = simulate(scenario)
+    assert result.status == "reached"
+    assert result.leader.reached_at_time == result.leader.reached_at * 0.05  # type: ignore[operator]

@@ -77,7 +77,9 @@ def _inflation(scenario: Scenario) -> float:
     )
 
 
-def _blocked(scenario: Scenario, xs: NDArray[np.float64], ys: NDArray[np.float64]) -> NDArray:
+def _blocked(
+    scenario: Scenario, xs: NDArray[np.float64], ys: NDArray[np.float64]
+) -> NDArray[np.bool_]:
     # cell (iy, ix) is blocked when its centre is within an inflated obstacle
     blocked = np.zeros((ys.size, xs.size), dtype=bool)
     grow = _inflation(scenario)
@@ -92,7 +94,7 @@ def _blocked(scenario: Scenario, xs: NDArray[np.float64], ys: NDArray[np.float64
     return blocked
 
 
-def _nearest_free(blocked: NDArray, cell: tuple[int, int]) -> tuple[int, int] | None:
+def _nearest_free(blocked: NDArray[np.bool_], cell: tuple[int, int]) -> tuple[int, int] | None:
     if not blocked[cell]:
         return cell
     free = np.argwhere(~blocked)
