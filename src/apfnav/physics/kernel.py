@@ -363,8 +363,8 @@ def robot_force(
     The leader (``target < 0``) is attracted to the goal and repelled by every obstacle
     and by every other robot (a moving obstacle: a disc of that robot's radius); a follower
     is attracted to the robot it follows while at least ``min_distance`` from it, and
-    repelled by the obstacles only. Compiled; the same code as inside :func:`run` (which builds the obstacle layout
-    once per run instead of once per call).
+    repelled by the obstacles only. Compiled; the same code as inside :func:`run` (which
+    builds the obstacle layout once per run instead of once per call).
 
     Parameters
     ----------
