@@ -11,10 +11,13 @@ a global planner. :func:`grid_path` computes that route once per run:
    robot, as a costmap does);
 3. the shortest 8-connected path from the goal's cell to the start's cell (Dijkstra, by
    :func:`scipy.sparse.csgraph.dijkstra`), each edge's length weighted by
-   ``1 + CLEARANCE_WEIGHT * max(0, 1 - clearance / CLEARANCE_REACH)`` with ``clearance`` the
-   Euclidean distance of the cell to the nearest blocked cell (in cells, from
-   :func:`scipy.ndimage.distance_transform_edt`), so that the route keeps to the middle of a
-   passage instead of grazing the inflated obstacles.
+   ``1 + CLEARANCE_WEIGHT * max(0, 1 - clearance / reach)`` with ``clearance`` the Euclidean
+   distance of the cell to the nearest blocked cell (from
+   :func:`scipy.ndimage.distance_transform_edt`) and ``reach`` the larger of
+   :data:`CLEARANCE_REACH` cells and the distance at which the leader's attraction balances
+   an obstacle's repulsion (``sqrt(k_r / k_a) - epsilon``, at most the influence radius), so
+   that the route keeps to the middle of passages and, where it can, out of the region where
+   the repulsion overpowers the attraction (a route through it could not be tracked).
 
 The route is handed to the compiled loop as an array of way points (start first, the goal
 last); there the leader's attraction aims at a look-ahead point on it (see
@@ -41,7 +44,8 @@ __all__ = ["CLEARANCE_REACH", "CLEARANCE_WEIGHT", "DEFAULT_CELLS", "grid_path", 
 DEFAULT_CELLS = 200
 #: Extra cost of an edge next to a blocked cell (a factor ``1 + CLEARANCE_WEIGHT``).
 CLEARANCE_WEIGHT = 4.0
-#: Clearance, in cells, beyond which an edge costs its length only.
+#: Clearance, in cells, beyond which an edge costs its length only (at least; see
+#: :func:`grid_path`).
 CLEARANCE_REACH = 4.0
 #: Look-ahead, in cells, when ``options.guide_lookahead`` is 0.
 DEFAULT_LOOKAHEAD_CELLS = 4
@@ -92,6 +96,13 @@ def _blocked(
         gx, gy = np.meshgrid(xs[ix0:ix1] - ox, ys[iy0:iy1] - oy)
         blocked[iy0:iy1, ix0:ix1] |= np.hypot(gx, gy) <= reach
     return blocked
+
+
+def _balance(scenario: Scenario) -> float:
+    # the gap at which the leader's attraction k_a balances eq (7)'s repulsion
+    f = scenario.forces
+    gap = math.sqrt(f.k_r / scenario.leader.k_a) - f.epsilon
+    return float(max(0.0, min(gap, f.influence_radius)))
 
 
 def _nearest_free(blocked: NDArray[np.bool_], cell: tuple[int, int]) -> tuple[int, int] | None:
@@ -151,8 +162,9 @@ def grid_path(scenario: Scenario) -> NDArray[np.float64]:
     b = _nearest_free(blocked, cell_of(goal))
     if a is None or b is None:
         return straight
-    clearance = ndimage.distance_transform_edt(~blocked)
-    penalty = 1.0 + CLEARANCE_WEIGHT * np.clip(1.0 - clearance / CLEARANCE_REACH, 0.0, 1.0)
+    clearance = h * ndimage.distance_transform_edt(~blocked)
+    reach = max(CLEARANCE_REACH * h, _balance(scenario))
+    penalty = 1.0 + CLEARANCE_WEIGHT * np.clip(1.0 - clearance / reach, 0.0, 1.0)
     index = np.arange(nx * ny).reshape(ny, nx)
     rows, cols, weights = [], [], []
     for dx, dy in _MOVES:
