@@ -126,7 +126,7 @@ def test_help_documents_the_run_options(capsys: pytest.CaptureFixture[str]) -> N
     for option in ("--method", "--side", "--iterations", "--json", "--plot"):
         assert option in out
     assert "[classic|perpendicular]" in out
-    assert "[right|left]" in out
+    assert "[right|left|auto]" in out
 
 
 def test_top_level_help_lists_the_commands(capsys: pytest.CaptureFixture[str]) -> None:
