@@ -63,6 +63,8 @@ def test_the_json_records_the_version_and_every_parameter(tmp_path: Path) -> Non
         "oscillation_period": 4,
         "oscillation_tolerance": 0.001,
         "stop_at_stall": False,
+        "progress_window": 0,  # beyond the paper: the no-progress test, off
+        "progress_threshold": 0.1,
     }
     path = tmp_path / "r.json"
     result.save(path)

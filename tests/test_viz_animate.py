@@ -69,7 +69,7 @@ def test_radius_headings_and_moving_obstacles_plug_in(s2: Result) -> None:
     """Robots with a radius, results with headings and moving obstacles (fields other
     issues add) are drawn when present: a stand-in result that has them."""
     s = s2.scenario
-    robots = [SimpleNamespace(**r.model_dump(), radius=1.5) for r in s.robots]
+    robots = [SimpleNamespace(**{**r.model_dump(), "radius": 1.5}) for r in s.robots]
     obstacles = [o.model_copy(update={"radius": 1.0}) for o in s.obstacles]
     scenario = s.model_copy(update={"robots": robots, "obstacles": obstacles})
     step = np.diff(s2.trajectory, axis=0, append=s2.trajectory[-1:])

@@ -24,6 +24,8 @@ __all__ = ["ESCAPE_SHARE", "ESCAPE_TRAVEL", "MethodSetting", "escape_setting", "
 
 #: Automatic ``escape_progress``: this share of the leader's start–goal distance.
 ESCAPE_SHARE = 0.04
+#: Largest automatic ``escape_window`` (a longer one never fires in a valid run).
+MAX_WINDOW = 10_000_000
 #: Automatic ``escape_window``: the iterations it takes to travel this many times
 #: ``escape_progress`` at full speed (``k_a * dt``, or ``max_step`` if smaller).
 ESCAPE_TRAVEL = 15.0
@@ -95,7 +97,8 @@ def escape_setting(scenario: Scenario) -> tuple[int, float]:
     window = o.escape_window
     if window <= 0:
         step = min(leader.k_a * scenario.dt, leader.max_step)
-        window = max(1, math.ceil(ESCAPE_TRAVEL * progress / step)) if progress > 0 else 1
+        travel = ESCAPE_TRAVEL * progress / step if progress > 0 else 1.0
+        window = int(min(max(1.0, math.ceil(travel)), MAX_WINDOW))
     return int(window), float(progress)
 
 
