@@ -42,7 +42,7 @@ def measure(
         dt=1.0,
         progress_window=window,
         progress_threshold=threshold,
-    )[0]
+    )
     robots = table(ROBOT, 1, start=t[0], target=[-1], radius=robot_radius)
     obs = np.asarray(obstacles, dtype=np.float64).reshape(-1, 2)
     world = Obstacles(table(DISC, len(obs), centre=obs, radius=1.0))
