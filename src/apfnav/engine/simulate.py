@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from apfnav.analysis.result import Result
 from apfnav.engine.methods import method_setting
 from apfnav.physics import kernel, metrics, structs
+from apfnav.physics.kernel import LAW_CODES
 from apfnav.physics.structs import DISC, ROBOT, SCALARS, WAYPOINT, Obstacles
 from apfnav.world.scenario import Scenario
 
@@ -119,6 +120,11 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
                     "lookahead": m.lookahead,
                     "progress_window": det.progress_window,
                     "progress_threshold": det.progress_threshold,
+                    "law": LAW_CODES[scenario.baseline.law],
+                    "k_t": scenario.baseline.tangential_gain,
+                    "d_star": scenario.baseline.quadratic_radius,
+                    "random_steps": scenario.baseline.random_steps,
+                    "seed": scenario.baseline.seed,
                 }
             ],
         ),

@@ -1,7 +1,7 @@
 """Escape rules for a leader stuck despite the perpendicular force (beyond the paper).
 
-A run with an ``escape`` rule keeps, per robot, a small state (:data:`STATE_COLUMNS`): the
-mode (``0``: the scenario's own method; ``+1``/``-1``: escaping, turning right/left), the
+A run keeps, per robot, a small state (:data:`STATE_COLUMNS`): its place on a guide route,
+the mode (``0``: the scenario's own method; ``+1``/``-1``: escaping, turning right/left), the
 goal distance where the escape began, and the side of the last escape. Every
 ``escape_window`` iterations the leader's approach to the goal over the last window is
 checked against ``escape_progress``:
@@ -33,10 +33,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LAST", "MODE", "PLACE", "SINCE", "STATE_COLUMNS", "new_state"]
+__all__ = ["LAST", "MODE", "PLACE", "RANDOM", "SINCE", "STATE_COLUMNS", "new_state"]
 
 #: Columns of the per-robot state of a run.
-STATE_COLUMNS = ("place", "mode", "since", "last")
+STATE_COLUMNS = ("place", "mode", "since", "last", "random")
 #: The guide: the robot's place on the route (a way point index).
 PLACE = 0
 #: 0, or the side (+1 right, -1 left) of the escape under way.
@@ -45,6 +45,8 @@ MODE = 1
 SINCE = 2
 #: Side of the last escape (0: none yet).
 LAST = 3
+#: Steps the random-escape baseline has still to take (see the kernel's ``_escaping``).
+RANDOM = 4
 
 _inline = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 

@@ -58,7 +58,13 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.physics.escape import LAST, MODE, PLACE, STATE_COLUMNS, _update
+from apfnav.physics.baselines import (
+    _conic_quadratic_xy,
+    _firas_xy,
+    _random_unit_xy,
+    _tangential_xy,
+)
+from apfnav.physics.escape import LAST, MODE, PLACE, RANDOM, STATE_COLUMNS, _update
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
 from apfnav.physics.guide import _aim
 from apfnav.physics.laws import (
@@ -72,6 +78,7 @@ from apfnav.physics.steer import _follow_xy, _goal_scale, _turn
 from apfnav.physics.structs import GATE_OFF, Obstacles
 
 __all__ = [
+    "LAW_CODES",
     "robot_force",
     "run",
     "step",
@@ -93,6 +100,39 @@ Record = Any  # one record of such a table
 # --------------------------------------------------------------------------------------------
 # The obstacle sum
 # --------------------------------------------------------------------------------------------
+#: Codes of the obstacle law (``scalars.law``): the paper's ``F_r + F_p`` (eqs 7, 11), the
+#: classic repulsion plus a tangential field, Khatib's FIRAS (:mod:`apfnav.physics.baselines`).
+LAW_CODES = {"paper": 0, "tangential": 1, "khatib": 2}
+
+
+@_inline
+def _law_xy(
+    rx: float,
+    ry: float,
+    radius: float,
+    k_r: float,
+    d_s: float,
+    eps: float,
+    infl: float,
+    side: int,
+    turn: float,
+    law: int,
+    k_t: float,
+) -> tuple[float, float]:
+    """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen).
+
+    The paper's law takes the ``turn`` of :func:`apfnav.physics.steer._turn` (``side`` itself
+    for the paper's fixed sides); the tangential baseline turns to ``side``.
+    """
+    if law == 0:
+        return _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, turn)
+    if law == 1:
+        fx, fy = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, _lit(0.0, rx))
+        tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
+        return fx + tx, fy + ty
+    return _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+
+
 @_inline
 def _obstacle_sum(
     qx: float,
@@ -119,6 +159,8 @@ def _obstacle_sum(
     eps = _lit(scalars.epsilon, qx)
     infl = _lit(scalars.influence_radius, qx)
     rho_g = math.sqrt(ax * ax + ay * ay)
+    law = scalars.law
+    k_t = _lit(scalars.k_t, qx)
     zero = _lit(0.0, qx)  # a zero of the run's precision
     x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
     y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
@@ -149,7 +191,7 @@ def _obstacle_sum(
             ry = qy - work[1, p]
             rad = work[2, p] + size
             t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-            fx, fy = _obstacle_turn_force_xy(rx, ry, rad, k_r, d_s, eps, infl, t)
+            fx, fy = _law_xy(rx, ry, rad, k_r, d_s, eps, infl, side, t, law, k_t)
             if scaled:
                 f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - rad)
                 fx = fx * f
@@ -212,7 +254,10 @@ def _force_on(
             state[i, PLACE] = place
             tx = _lit(px, qx)
             ty = _lit(py, qx)
-        fx, fy = _attraction_xy(tx - qx, ty - qy, k_a)
+        if scalars.law == 2:  # Khatib's baseline: the conic/quadratic attraction
+            fx, fy = _conic_quadratic_xy(tx - qx, ty - qy, k_a, _lit(scalars.d_star, qx))
+        else:
+            fx, fy = _attraction_xy(tx - qx, ty - qy, k_a)
     else:
         tx = trajectory[k, j, 0]
         ty = trajectory[k, j, 1]
@@ -245,10 +290,44 @@ def _force_on(
                 ry = qy - trajectory[k, r, 1]
                 rad = size + _lit(robots[r].radius, qx)
                 t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-                ox, oy = _obstacle_turn_force_xy(rx, ry, rad, k_r, d_s, eps, infl, t)
+                ox, oy = _law_xy(
+                    rx, ry, rad, k_r, d_s, eps, infl, side, t, scalars.law, _lit(scalars.k_t, qx)
+                )
                 fx += ox
                 fy += oy
     return fx, fy
+
+
+@_inline
+def _escaping(
+    k: int,
+    i: int,
+    trajectory: NDArray[np.floating],
+    state: NDArray[np.float64],
+    scalars: Record,
+) -> bool:
+    """The random escape (Barraquand & Latombe, 1991): whether robot ``i`` steps at random.
+
+    On a standstill (it moved less than ``stall_threshold`` in total over the last
+    ``stall_window`` steps), for the next ``random_steps`` steps a push of its free speed
+    ``k_a`` in a seeded random direction (:func:`apfnav.physics.baselines.random_direction`
+    of ``seed`` and ``k * R + i``) is added to the field's force, then the field alone acts
+    again. A baseline, not the paper's method.
+    """
+    if state[i, RANDOM] == 0.0:
+        w = scalars.stall_window
+        if w <= 0 or k < w:
+            return False
+        moved = 0.0
+        for m in range(k - w, k):
+            dx = trajectory[m + 1, i, 0] - trajectory[m, i, 0]
+            dy = trajectory[m + 1, i, 1] - trajectory[m, i, 1]
+            moved += math.sqrt(dx * dx + dy * dy)
+        if moved >= scalars.stall_threshold:
+            return False
+        state[i, RANDOM] = float(scalars.random_steps)
+    state[i, RANDOM] -= 1.0
+    return True
 
 
 @_inline
@@ -297,6 +376,11 @@ def _advance(
                 _lit(scalars.escape_progress, qx),
             )
         fx, fy = _force_on(i, k, trajectory, robots, route, state, work, cells, grid, scalars)
+        if scalars.random_steps > 0 and _escaping(k, i, trajectory, state, scalars):
+            k_a = _lit(robots[i].k_a, qx)
+            ux, uy = _random_unit_xy(scalars.seed, k * trajectory.shape[1] + i)
+            fx += k_a * _lit(ux, qx)  # the field still acts: a random push, not a blind step
+            fy += k_a * _lit(uy, qx)
         force[k, i, 0] = fx
         force[k, i, 1] = fy
         sx = dt * fx

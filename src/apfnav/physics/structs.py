@@ -136,6 +136,16 @@ SCALARS = _define(
     ("lookahead", np.float64, (), 0.0),
     ("progress_window", np.int64, (), PROGRESS_WINDOW),
     ("progress_threshold", np.float64, (), PROGRESS_THRESHOLD),
+    # the literature's baselines (apfnav.physics.baselines), not the paper's method: the
+    # obstacle ``law`` (0 the paper's, 1 tangential field of gain ``k_t``, 2 Khatib's FIRAS
+    # with the conic/quadratic attraction turning quadratic within ``d_star`` of the goal)
+    # and the random escape (``random_steps`` random steps after a standstill, 0: off; the
+    # directions seeded by ``seed``)
+    ("law", np.int64, (), 0),
+    ("k_t", np.float64, (), 0.0),
+    ("d_star", np.float64, (), 1.0),
+    ("random_steps", np.int64, (), 0),
+    ("seed", np.int64, (), 0),
 )
 
 

@@ -42,6 +42,7 @@ __all__ = [
     "MAX_DOCUMENT_BYTES",
     "MAX_INTERACTIONS",
     "MAX_YAML_NODES",
+    "Baseline",
     "Detection",
     "Forces",
     "Goal",
@@ -224,6 +225,26 @@ class Options(_Frozen):
     guide_margin: NonNegative = 0.0
 
 
+class Baseline(_Frozen):
+    """The literature's baselines (beyond the paper; see :mod:`apfnav.physics.baselines`).
+
+    ``law`` chooses the obstacle law: ``"paper"`` (default: the paper's ``F_r`` plus, with
+    ``method = "perpendicular"``, ``F_p``), ``"tangential"`` (the classic repulsion plus a
+    tangential field of gain ``tangential_gain`` within the influence radius, turning to
+    ``side``) or ``"khatib"`` (Khatib's FIRAS repulsion with ``η = k_r`` and ``ρ0`` the
+    influence radius, and the conic/quadratic attraction, quadratic within
+    ``quadratic_radius`` of the goal). ``random_steps > 0`` adds the random escape: after a
+    standstill (as ``[detection]`` defines it) a push of the robot's free speed in a random
+    direction seeded by ``seed`` is added to its force for that many steps.
+    """
+
+    law: Literal["paper", "tangential", "khatib"] = "paper"
+    tangential_gain: NonNegative = 0.0
+    quadratic_radius: Positive = 1.0
+    random_steps: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = 0
+    seed: Annotated[int, Strict(), Field(ge=0, le=2**32 - 1)] = 0
+
+
 class Scenario(_Frozen):
     """A complete, validated scenario (see the schema in the README).
 
@@ -248,7 +269,8 @@ class Scenario(_Frozen):
     side: Literal["right", "left", "auto"] = "right"
     #: ``"aligned"`` (beyond the paper) turns the perpendicular force on only near alignment.
     gate: Literal["always", "aligned"] = "always"
-    #: ``"virtual-obstacle"`` (beyond the paper): Park & Lee's escape from a local minimum.
+    #: Beyond the paper: what a leader stuck despite the method does (``"switch"`` sides or
+    #: ``"follow"`` the boundary; see :mod:`apfnav.physics.escape`).
     escape: Literal["none", "switch", "follow"] = "none"
     #: Beyond the paper: scale each obstacle's force by ``ρ_g / (ρ_g + d)`` (goals near
     #: obstacles become reachable; see :mod:`apfnav.physics.steer`).
@@ -262,6 +284,7 @@ class Scenario(_Frozen):
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
     detection: Detection = Detection()
     options: Options = Options()
+    baseline: Baseline = Baseline()
 
     @model_validator(mode="before")
     @classmethod
@@ -355,6 +378,7 @@ class Scenario(_Frozen):
 # --------------------------------------------------------------------------------------------
 _MODELS: dict[str, type[BaseModel]] = {
     "": Scenario,
+    "baseline": Baseline,
     "detection": Detection,
     "forces": Forces,
     "goal": Goal,
