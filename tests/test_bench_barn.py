@@ -40,7 +40,10 @@ def test_adapter_reproduces_obstacles_start_and_goal(path: Path) -> None:
     assert s.iterations * s.dt == pytest.approx(w["time_limit_s"])
     assert s.leader.max_step == pytest.approx(w["max_speed"] * s.dt)
     assert s.leader.k_a == w["max_speed"]
-    assert s.forces.safety_distance == barn.ROBOT_RADIUS
+    # the Jackal is the robot's own disc (no longer folded into the safety distance)
+    assert all(r.radius == barn.ROBOT_RADIUS for r in s.robots)
+    assert s.forces.safety_distance == 0.0
+    assert s.detection.progress_window * s.dt == pytest.approx(10.0)
 
 
 def test_team_world_has_a_follower_one_metre_behind() -> None:

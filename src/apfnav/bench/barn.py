@@ -8,9 +8,12 @@ run succeeds when the robot gets within the goal tolerance (1 m) with no collisi
 time limit (100 s). :func:`load_world` converts one world:
 
 * each cylinder is a disc obstacle of the file's radius (0.075 m);
-* the robot is a Jackal-sized disc, circumscribed radius :data:`ROBOT_RADIUS` (0.335 m),
-  folded into the safety distance (apfnav's robots are points: a collision is the centre
-  coming within ``obstacle radius + safety distance``) until robots have a radius of their own;
+* the robot is a Jackal-sized disc, ``robots[].radius`` = :data:`ROBOT_RADIUS` (0.335 m,
+  circumscribed): clearance, collisions and the repulsion are measured between the robot's
+  disc and the cylinders' (the safety distance is 0, no extra margin);
+* stuck runs are told apart: a standstill over ``stall_window_s`` and, as measured, no
+  progress (less than ``progress_threshold`` m nearer the goal over ``progress_window_s``
+  while still moving: ``stall_kind = "no_progress"``);
 * the top speed 2 m/s is the attraction's gain (``k_a = 2``: a free robot moves at 2 m/s)
   and a speed limit (``max_step = 2 m/s × dt``); the time limit gives ``iterations = 100 s /
   dt``.
@@ -46,9 +49,11 @@ PARAMETERS: dict[str, float] = {
     "dt": 0.02,  # s: 4 cm per step at 2 m/s
     "k_r": 0.01,
     "epsilon": 1e-3,
-    "influence_reach": 1.0,  # m beyond the safety distance: influence radius = 0.335 + 1.0
+    "influence_reach": 1.0,  # m: the influence radius, from the robot's disc to a cylinder's
     "stall_window_s": 1.0,  # a standstill: less than stall_threshold m over this window
     "stall_threshold": 0.02,  # m
+    "progress_window_s": 10.0,  # no progress: less than progress_threshold m nearer the goal
+    "progress_threshold": 0.25,  # m over that window while still moving
 }
 #: The follower of ``barn-team``: this far behind the leader (m), and its ``min_distance``.
 FOLLOWER_OFFSET = 1.0
@@ -163,7 +168,7 @@ def load_world(
     sx, sy = w["start"]
     gx, gy = w["goal"]
     heading = math.atan2(gy - sy, gx - sx)  # the follower sits behind, away from the goal
-    robot = {"k_a": speed, "max_step": speed * dt}
+    robot = {"k_a": speed, "max_step": speed * dt, "radius": ROBOT_RADIUS}
     robots: list[dict[str, Any]] = [
         {"name": "leader", "role": "leader", "start": [sx, sy], **robot}
     ]
@@ -183,14 +188,14 @@ def load_world(
     data = {
         "name": f"barn/{path.stem}" + ("-team" if team else ""),
         "version": 1,
-        "description": f"BARN world {w['world']}, Jackal radius in the safety distance",
+        "description": f"BARN world {w['world']}, a Jackal-sized disc",
         "iterations": iterations,
         "dt": dt,
         "forces": {
             "k_r": p["k_r"],
-            "safety_distance": ROBOT_RADIUS,
+            "safety_distance": 0.0,
             "epsilon": p["epsilon"],
-            "influence_radius": ROBOT_RADIUS + p["influence_reach"],
+            "influence_radius": p["influence_reach"],
         },
         "goal": {"position": [gx, gy], "tolerance": w["goal_tolerance"]},
         "robots": robots,
@@ -200,6 +205,8 @@ def load_world(
         "detection": {
             "stall_window": max(1, round(p["stall_window_s"] / dt)),
             "stall_threshold": p["stall_threshold"],
+            "progress_window": max(1, round(p["progress_window_s"] / dt)),
+            "progress_threshold": p["progress_threshold"],
         },
     }
     return parse_scenario(data, source=str(path))

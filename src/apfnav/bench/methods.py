@@ -183,3 +183,70 @@ register(
         _random_escape,
     )
 )
+# --------------------------------------------------------------------------------------------
+# apfnav's own methods, beyond the paper (see the README, "Methods beyond the paper")
+# --------------------------------------------------------------------------------------------
+#: The guided method's repulsion: this share of the scenario's ``k_r``. With a global route
+#: the repulsion is only the local safety layer; at full strength it pushes the robot off a
+#: route that keeps to the middle of narrow passages (chosen on the BARN worlds 0–149: 0.1
+#: reached 145 of 150, full strength fewer; the same share on every suite).
+GUIDE_REPULSION = 0.1
+#: The options of apfnav's local method: automatic side, gated, goal-scaled, escape by
+#: switching sides.
+LOCAL: dict[str, object] = {
+    "method": "perpendicular",
+    "side": "auto",
+    "gate": "aligned",
+    "goal_scaling": True,
+    "escape": "switch",
+}
+
+
+def _guided(case: Case) -> Scenario:
+    s = case.scenario
+    forces = {**s.forces.model_dump(), "k_r": s.forces.k_r * GUIDE_REPULSION}
+    return s.with_overrides(**LOCAL, guide="grid", forces=forces)
+
+
+register(
+    Method(
+        "auto",
+        "the perpendicular force with the automatic side (per obstacle and step)",
+        "apfnav",
+        lambda case: case.scenario.with_overrides(method="perpendicular", side="auto"),
+    )
+)
+register(
+    Method(
+        "auto-gated",
+        "automatic side, the perpendicular force gated to near alignment",
+        "apfnav",
+        lambda case: case.scenario.with_overrides(
+            method="perpendicular", side="auto", gate="aligned"
+        ),
+    )
+)
+register(
+    Method(
+        "apfnav-local",
+        "automatic side, gated, goal-scaled repulsion, escape by switching sides",
+        "apfnav",
+        lambda case: case.scenario.with_overrides(**LOCAL),
+    )
+)
+register(
+    Method(
+        "apfnav-follow",
+        "as apfnav-local, escape by boundary following (Bug2's leave rule)",
+        "apfnav",
+        lambda case: case.scenario.with_overrides(**{**LOCAL, "escape": "follow"}),
+    )
+)
+register(
+    Method(
+        "apfnav-guide",
+        "apfnav-local tracking a shortest route on an inflated grid, a tenth of k_r",
+        "apfnav",
+        _guided,
+    )
+)
