@@ -125,12 +125,14 @@ def _law_xy(
     for the paper's fixed sides); the tangential baseline turns to ``side``.
     """
     if law == 0:
-        return _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, turn)
+        px, py = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, turn)
+        return px, py
     if law == 1:
         fx, fy = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, _lit(0.0, rx))
         tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
         return fx + tx, fy + ty
-    return _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+    hx, hy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+    return hx, hy
 
 
 @_inline
