@@ -173,6 +173,8 @@ def _metric_scene(
     iterations: int,
     follower: Sequence[float] | None = None,
     tolerance: float = 0.1,
+    detection: dict[str, Any] | None = None,
+    version: int = 1,
 ) -> Scenario:
     limit = 2.0 * _METRIC_DT  # 2 m/s
     robots = [_leader(start, max_step=limit)]
@@ -180,7 +182,7 @@ def _metric_scene(
         robots.append(_follower(follower, min_distance=0.5, max_step=limit))
     return _scenario(
         name,
-        1,
+        version,
         description,
         iterations=iterations,
         dt=_METRIC_DT,
@@ -188,6 +190,7 @@ def _metric_scene(
         goal={"position": list(goal), "tolerance": tolerance},
         robots=robots,
         obstacles=obstacles,
+        **({} if detection is None else {"detection": detection}),
     )
 
 
@@ -319,6 +322,11 @@ def trap_walls(kind: str, size: float, depth: float) -> list[list[list[float]]]:
     return [[[6.0 - dx, -dy], [6.0, 0.0], [6.0 - dx, dy]]]
 
 
+#: The traps' stuck runs are told apart (version 2): besides a standstill, no progress (less
+#: than 0.25 m nearer the goal over 10 s while still moving), as measured on BARN runs.
+TRAP_DETECTION = {"progress_window": round(10.0 / _METRIC_DT), "progress_threshold": 0.25}
+
+
 def _traps(seed: int, worlds: Path | None) -> list[Case]:
     out = []
     shapes = [("U", w, d) for w in (2.0, 3.0, 4.0) for d in (1.0, 2.0)]
@@ -342,6 +350,8 @@ def _traps(seed: int, worlds: Path | None) -> list[Case]:
                 goal,
                 [{"position": p, "radius": _WALL_RADIUS} for p in centres],
                 iterations=600,
+                detection=TRAP_DETECTION,
+                version=2,
             )
             out.append(Case("traps", name, seed, scene))
     return out
@@ -413,7 +423,7 @@ SUITES: dict[str, Suite] = {
         Suite("near-sarog", 1, "the sarog lines, obstacles off by 1e-9 to 1 x side", _near_sarog),
         Suite("gnron", 1, "goals near obstacles (GNRON), with Lee, Nam & Hong's layout", _gnron),
         Suite("clutter", 1, "random disc fields of rising density, leader and follower", _clutter),
-        Suite("traps", 1, "U- and V-shaped disc walls across the straight path", _traps),
+        Suite("traps", 2, "U- and V-shaped disc walls across the straight path", _traps),
         Suite("peers", 1, "PythonRobotics' APF example scene and the paper's scenarios", _peers),
         Suite("barn", 1, "the BARN worlds, a Jackal-sized robot", _barn),
         Suite("barn-team", 1, "the BARN worlds, a follower 1 m behind the leader", _barn_team),
