@@ -79,8 +79,13 @@ def test_console_blocks_show_the_real_output(
     assert capsys.readouterr().out == output
 
 
+def _toml_block(marker: str) -> str:
+    # the README's toml block holding `marker` (the schema, the methods, the sweep spec)
+    return next(b for b in blocks("toml") if marker in b)
+
+
 def test_the_schema_block_is_a_valid_scenario() -> None:
-    schema = blocks("toml")[0]
+    schema = _toml_block('name = "paper-2"')
     scenario = parse_scenario(parse_text(schema, "toml", source="README"), source="README")
     assert scenario.name == "paper-2"
     assert [r.role for r in scenario.robots] == ["leader", "follower"]
@@ -91,10 +96,19 @@ def test_the_schema_block_is_a_valid_scenario() -> None:
 def test_the_block_beyond_the_paper_is_a_valid_scenario_that_reaches() -> None:
     from apfnav import simulate
 
-    (block,) = blocks("toml")[1:]
+    block = _toml_block('name = "beyond-the-paper"')
     scenario = parse_scenario(parse_text(block, "toml", source="README"), source="README")
     assert (scenario.side, scenario.gate, scenario.escape) == ("auto", "aligned", "switch")
     assert scenario.iterations == 2000 and scenario.leader.radius == 0.335
     result = simulate(scenario)
     assert result.status == "reached"
     assert result.leader.reached_at_time == result.leader.reached_at * 0.05  # type: ignore[operator]
+
+
+def test_the_sweep_block_is_a_valid_sweep_spec() -> None:
+    from apfnav.sweep import parse_spec
+
+    text = _toml_block('base = "paper-1"')
+    spec = parse_spec(parse_text(text, "toml", source="README"), source="README")
+    assert spec.total == 3 * 2 * 4 * 2  # k_r levels x disc counts x repeat x methods
+    assert [a.path for a in spec.axes] == ["forces.k_r", "robots[0].start", "obstacles"]
