@@ -172,7 +172,7 @@ oscillation_tolerance, stop_at_stall : optional
     """
     scenario = as_scenario(scenario)
     method = as_choice(method, "method", ("classic", "perpendicular"))
-    side = as_choice(side, "side", ("right", "left"))
+    side = as_choice(side, "side", ("right", "left", "auto"))
     iterations = as_int(iterations, "iterations", minimum=1)
     stall_window = as_int(stall_window, "stall_window")
     stall_threshold = as_float(stall_threshold, "stall_threshold")
