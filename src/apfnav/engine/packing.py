@@ -22,10 +22,17 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav.engine.simulate import disc_records, resolve, robot_records, scalar_record
+from apfnav.engine.methods import method_setting
+from apfnav.engine.simulate import (
+    disc_records,
+    resolve,
+    robot_records,
+    route_records,
+    scalar_record,
+)
 from apfnav.physics import structs
 from apfnav.physics.laws import side_code
-from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, WAYPOINT, Obstacles
 from apfnav.world.scenario import Scenario
 
 __all__ = ["ScenarioBatch"]
@@ -91,7 +98,7 @@ class ScenarioBatch:
         scenarios: Sequence[Scenario],
         *,
         method: Literal["classic", "perpendicular"] | None = None,
-        side: Literal["right", "left"] | None = None,
+        side: Literal["right", "left", "auto"] | None = None,
         iterations: int | None = None,
         **detection: Any,
     ) -> ScenarioBatch:
@@ -129,12 +136,21 @@ class ScenarioBatch:
         # every scenario's records (the mapping of to_arrays), each table built in one call
         robots = [robot_records(s) for s in scenarios]
         discs = [disc_records(s) for s in scenarios]
+        settings = [method_setting(s) for s in scenarios]
+        routes = [route_records(m) for m in settings]
         return cls(
             robots=structs.rows(ROBOT, chain.from_iterable(robots)),
             robot_offsets=_offsets([len(r) for r in robots]),
-            obstacles=Obstacles(discs=structs.rows(DISC, chain.from_iterable(discs))),
-            obstacle_offsets=Obstacles(discs=_offsets([len(d) for d in discs])),
-            scalars=structs.rows(SCALARS, [scalar_record(s) for s in scenarios]),
+            obstacles=Obstacles(
+                discs=structs.rows(DISC, chain.from_iterable(discs)),
+                route=structs.rows(WAYPOINT, chain.from_iterable(routes)),
+            ),
+            obstacle_offsets=Obstacles(
+                discs=_offsets([len(d) for d in discs]), route=_offsets([len(r) for r in routes])
+            ),
+            scalars=structs.rows(
+                SCALARS, [scalar_record(s, m) for s, m in zip(scenarios, settings, strict=True)]
+            ),
             scenarios=tuple(scenarios),
         )
 
@@ -260,7 +276,7 @@ class ScenarioBatch:
             obstacles=Obstacles(
                 discs=structs.table(DISC, rad.shape[0], centre=obs[keep], radius=rad)
             ),
-            obstacle_offsets=Obstacles(discs=disc_offsets),
+            obstacle_offsets=Obstacles(discs=disc_offsets, route=np.zeros(n_b + 1, np.int64)),
             scalars=structs.table(
                 SCALARS,
                 n_b,

@@ -12,10 +12,10 @@ from apfnav.analysis.result import Result
 from apfnav.engine.args import as_bool, as_choice, as_float, as_int, as_scenario
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
+from apfnav.engine.methods import MethodSetting, method_setting
 from apfnav.physics import kernel, metrics, structs
 from apfnav.physics.kernel import LAW_CODES
-from apfnav.physics.laws import side_code
-from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, WAYPOINT, Obstacles
 from apfnav.world.scenario import Scenario
 
 __all__ = [
@@ -75,10 +75,14 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
     >>> a.robots["target"].tolist(), a.obstacles.discs.shape, int(a.scalars["side"][0])
     ([-1, 0], (4,), 1)
     """
+    m = method_setting(scenario)
     return ScenarioArrays(
         robots=structs.rows(ROBOT, robot_records(scenario)),
-        obstacles=Obstacles(discs=structs.rows(DISC, disc_records(scenario))),
-        scalars=structs.rows(SCALARS, [scalar_record(scenario)]),
+        obstacles=Obstacles(
+            discs=structs.rows(DISC, disc_records(scenario)),
+            route=structs.rows(WAYPOINT, route_records(m)),
+        ),
+        scalars=structs.rows(SCALARS, [scalar_record(scenario, m)]),
     )
 
 
@@ -107,6 +111,7 @@ def robot_records(scenario: Scenario) -> list[dict[str, Any]]:
             "k_a": r.k_a,
             "min_distance": r.min_distance,
             "max_step": r.max_step,
+            "radius": r.radius,
         }
         for r in scenario.robots
     ]
@@ -128,13 +133,31 @@ def disc_records(scenario: Scenario) -> list[dict[str, Any]]:
     return [{"centre": o.position, "radius": o.radius} for o in scenario.obstacles]
 
 
-def scalar_record(scenario: Scenario) -> dict[str, Any]:
+def route_records(setting: MethodSetting) -> list[dict[str, Any]]:
+    """The rows of :data:`~apfnav.physics.structs.WAYPOINT` of a run's guide route.
+
+    Parameters
+    ----------
+    setting : MethodSetting
+        The run's method setting (:func:`~apfnav.engine.methods.method_setting`).
+
+    Returns
+    -------
+    list of dict
+        One record per way point (none without a guide).
+    """
+    return [{"point": p} for p in setting.route]
+
+
+def scalar_record(scenario: Scenario, setting: MethodSetting | None = None) -> dict[str, Any]:
     """The row of :data:`~apfnav.physics.structs.SCALARS` of a scenario.
 
     Parameters
     ----------
     scenario : Scenario
         A validated scenario; its ``method`` and ``side`` choose the perpendicular side.
+    setting : MethodSetting, optional
+        Its method setting, when the caller has it already (computed here otherwise).
 
     Returns
     -------
@@ -143,6 +166,7 @@ def scalar_record(scenario: Scenario) -> dict[str, Any]:
     """
     f = scenario.forces
     det = scenario.detection
+    m = method_setting(scenario) if setting is None else setting
     return {
         "goal": scenario.goal.position,
         "tolerance": scenario.goal.tolerance,
@@ -150,7 +174,7 @@ def scalar_record(scenario: Scenario) -> dict[str, Any]:
         "safety_distance": f.safety_distance,
         "epsilon": f.epsilon,
         "influence_radius": f.influence_radius,
-        "side": 0 if scenario.method == "classic" else side_code(scenario.side),
+        "side": m.side,
         "dt": scenario.dt,
         "stall_window": det.stall_window,
         "stall_threshold": det.stall_threshold,
@@ -158,6 +182,14 @@ def scalar_record(scenario: Scenario) -> dict[str, Any]:
         "oscillation_tolerance": det.oscillation_tolerance,
         "stop_at_stall": det.stop_at_stall,
         "iterations": scenario.iterations,
+        "gate_cos": m.gate_cos,
+        "goal_scaling": m.goal_scaling,
+        "escape": m.escape,
+        "escape_window": m.escape_window,
+        "escape_progress": m.escape_progress,
+        "lookahead": m.lookahead,
+        "progress_window": det.progress_window,
+        "progress_threshold": det.progress_threshold,
         "law": LAW_CODES[scenario.baseline.law],
         "k_t": scenario.baseline.tangential_gain,
         "d_star": scenario.baseline.quadratic_radius,
@@ -170,7 +202,7 @@ def resolve(
     scenario: Scenario,
     *,
     method: Literal["classic", "perpendicular"] | None = None,
-    side: Literal["right", "left"] | None = None,
+    side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
     stall_threshold: float | None = None,
@@ -203,7 +235,7 @@ oscillation_tolerance, stop_at_stall : optional
     """
     scenario = as_scenario(scenario)
     method = as_choice(method, "method", ("classic", "perpendicular"))
-    side = as_choice(side, "side", ("right", "left"))
+    side = as_choice(side, "side", ("right", "left", "auto"))
     iterations = as_int(iterations, "iterations", minimum=1)
     stall_window = as_int(stall_window, "stall_window")
     stall_threshold = as_float(stall_threshold, "stall_threshold")
@@ -244,7 +276,7 @@ def simulate(
     scenario: Scenario,
     *,
     method: Literal["classic", "perpendicular"] | None = None,
-    side: Literal["right", "left"] | None = None,
+    side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
     stall_threshold: float | None = None,
@@ -260,7 +292,7 @@ def simulate(
         The scenario.
     method : {"classic", "perpendicular"}, optional
         Overrides the scenario's method.
-    side : {"right", "left"}, optional
+    side : {"right", "left", "auto"}, optional
         Overrides the scenario's perpendicular side.
     iterations : int, optional
         Overrides the scenario's number of iterations.

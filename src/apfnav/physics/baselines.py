@@ -31,6 +31,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.laws import _lit, _perpendicular_xy, _tiny, _unit_xy, side_code
 
 __all__ = ["conic_quadratic_attraction", "firas", "random_direction", "tangential"]

@@ -64,10 +64,18 @@ from apfnav.physics.baselines import (
     _random_unit_xy,
     _tangential_xy,
 )
+from apfnav.physics.escape import LAST, MODE, PLACE, RANDOM, STATE_COLUMNS, _update
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
-from apfnav.physics.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
+from apfnav.physics.guide import _aim
+from apfnav.physics.laws import (
+    _attraction_xy,
+    _follower_attraction_xy,
+    _lit,
+    _obstacle_turn_force_xy,
+)
 from apfnav.physics.metrics import team_settled
-from apfnav.physics.structs import Obstacles
+from apfnav.physics.steer import _follow_xy, _goal_scale, _turn
+from apfnav.physics.structs import GATE_OFF, Obstacles
 
 __all__ = [
     "LAW_CODES",
@@ -107,37 +115,52 @@ def _law_xy(
     eps: float,
     infl: float,
     side: int,
+    turn: float,
     law: int,
     k_t: float,
 ) -> tuple[float, float]:
-    """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen)."""
+    """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen).
+
+    The paper's law takes the ``turn`` of :func:`apfnav.physics.steer._turn` (``side`` itself
+    for the paper's fixed sides); the tangential baseline turns to ``side``.
+    """
     if law == 0:
-        fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, side)
-    elif law == 1:
-        fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, 0)
+        px, py = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, turn)
+        return px, py
+    if law == 1:
+        fx, fy = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, _lit(0.0, rx))
         tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
-        fx += tx
-        fy += ty
-    else:
-        fx, fy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
-    return fx, fy
+        return fx + tx, fy + ty
+    hx, hy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+    return hx, hy
 
 
 @_inline
 def _obstacle_sum(
     qx: float,
     qy: float,
+    ax: float,
+    ay: float,
+    size: float,
+    side: int,
+    gate_cos: float,
+    scaled: bool,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
     scalars: Record,
 ) -> tuple[float, float]:
-    """Sum of the obstacle forces (F_r + F_p) on a robot at ``(qx, qy)``, in lane order."""
+    """Sum of the obstacle forces (F_r + turn F_p) on a robot at ``(qx, qy)``, in lane order.
+
+    ``(ax, ay)`` is the way to the robot's target and ``size`` its radius; ``side``,
+    ``gate_cos`` and ``scaled`` choose the turn and the goal scaling (:mod:`.steer`). For the
+    paper's methods (a fixed side, no gate, no scaling, radius 0) this is eq (8)'s sum exactly.
+    """
     k_r = _lit(scalars.k_r, qx)
     d_s = _lit(scalars.safety_distance, qx)
     eps = _lit(scalars.epsilon, qx)
     infl = _lit(scalars.influence_radius, qx)
-    side = scalars.side
+    rho_g = math.sqrt(ax * ax + ay * ay)
     law = scalars.law
     k_t = _lit(scalars.k_t, qx)
     zero = _lit(0.0, qx)  # a zero of the run's precision
@@ -166,9 +189,15 @@ def _obstacle_sum(
         span = (b - start + LANES - 1) // LANES * LANES
         for t in range(span):  # the law over obstacles: vectorised
             p = start + t
-            fx, fy = _law_xy(
-                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side, law, k_t
-            )
+            rx = qx - work[0, p]
+            ry = qy - work[1, p]
+            rad = work[2, p] + size
+            t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
+            fx, fy = _law_xy(rx, ry, rad, k_r, d_s, eps, infl, side, t, law, k_t)
+            if scaled:
+                f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - rad)
+                fx = fx * f
+                fy = fy * f
             keep = (p >= a) & (p < b)
             work[3, p] = fx if keep else zero
             work[4, p] = fy if keep else zero
@@ -204,34 +233,52 @@ def _force_on(
     k: int,
     trajectory: NDArray[np.floating],
     robots: Table,
+    route: Table,
+    state: NDArray[np.float64],
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
     scalars: Record,
 ) -> tuple[float, float]:
-    # Total force on robot i from the snapshot trajectory[k], eqs (8)/(9) or (12)/(13).
+    # Total force on robot i from the snapshot trajectory[k], eqs (8)/(9) or (12)/(13); beyond
+    # the paper, the leader may aim at a guide route and escape (state[i], .escape).
     qx = trajectory[k, i, 0]
     qy = trajectory[k, i, 1]
     robot = robots[i]
     j = robot.target
     k_a = _lit(robot.k_a, qx)
-    if j < 0 and scalars.law == 2:  # Khatib's baseline: the conic/quadratic attraction
-        fx, fy = _conic_quadratic_xy(
-            _lit(scalars.goal[0], qx) - qx,
-            _lit(scalars.goal[1], qx) - qy,
-            k_a,
-            _lit(scalars.d_star, qx),
-        )
-    elif j < 0:
-        fx, fy = _attraction_xy(_lit(scalars.goal[0], qx) - qx, _lit(scalars.goal[1], qx) - qy, k_a)
+    size = _lit(robot.radius, qx)
+    if j < 0:
+        tx = _lit(scalars.goal[0], qx)
+        ty = _lit(scalars.goal[1], qx)
+        if scalars.lookahead > 0.0 and route.shape[0] > 0:
+            px, py, place = _aim(qx, qy, route, int(state[i, PLACE]), scalars.lookahead)
+            state[i, PLACE] = place
+            tx = _lit(px, qx)
+            ty = _lit(py, qx)
+        if scalars.law == 2:  # Khatib's baseline: the conic/quadratic attraction
+            fx, fy = _conic_quadratic_xy(tx - qx, ty - qy, k_a, _lit(scalars.d_star, qx))
+        else:
+            fx, fy = _attraction_xy(tx - qx, ty - qy, k_a)
     else:
-        fx, fy = _follower_attraction_xy(
-            trajectory[k, j, 0] - qx,
-            trajectory[k, j, 1] - qy,
-            k_a,
-            _lit(robot.min_distance, qx),
-        )
-    ox, oy = _obstacle_sum(qx, qy, work, cells, grid, scalars)
+        tx = trajectory[k, j, 0]
+        ty = trajectory[k, j, 1]
+        fx, fy = _follower_attraction_xy(tx - qx, ty - qy, k_a, _lit(robot.min_distance, qx))
+    side = scalars.side
+    gate_cos = _lit(scalars.gate_cos, qx)
+    scaled = scalars.goal_scaling
+    mode = int(state[i, MODE])
+    if mode != 0 and scalars.escape == 1:  # switching: the paper's force, side `mode`
+        side = mode
+        gate_cos = _lit(GATE_OFF, qx)
+    elif mode != 0:  # following: the repulsion alone, the boundary's tangent for a pull
+        side = 0
+        scaled = False
+    ax = tx - qx
+    ay = ty - qy
+    ox, oy = _obstacle_sum(qx, qy, ax, ay, size, side, gate_cos, scaled, work, cells, grid, scalars)
+    if mode != 0 and scalars.escape == 2 and (ox != 0.0 or oy != 0.0):
+        fx, fy = _follow_xy(ox, oy, k_a, mode)
     fx += ox
     fy += oy
     if j < 0:
@@ -239,23 +286,14 @@ def _force_on(
         d_s = _lit(scalars.safety_distance, qx)
         eps = _lit(scalars.epsilon, qx)
         infl = _lit(scalars.influence_radius, qx)
-        side = scalars.side
-        law = scalars.law
-        k_t = _lit(scalars.k_t, qx)
-        zero = _lit(0.0, qx)
         for r in range(trajectory.shape[1]):
             if r != i:
+                rx = qx - trajectory[k, r, 0]
+                ry = qy - trajectory[k, r, 1]
+                rad = size + _lit(robots[r].radius, qx)
+                t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
                 ox, oy = _law_xy(
-                    qx - trajectory[k, r, 0],
-                    qy - trajectory[k, r, 1],
-                    zero,
-                    k_r,
-                    d_s,
-                    eps,
-                    infl,
-                    side,
-                    law,
-                    k_t,
+                    rx, ry, rad, k_r, d_s, eps, infl, side, t, scalars.law, _lit(scalars.k_t, qx)
                 )
                 fx += ox
                 fy += oy
@@ -267,7 +305,7 @@ def _escaping(
     k: int,
     i: int,
     trajectory: NDArray[np.floating],
-    escape: NDArray[np.int64],
+    state: NDArray[np.float64],
     robots: Table,
     scalars: Record,
 ) -> bool:
@@ -281,7 +319,7 @@ def _escaping(
     added to the field's force, then the field alone acts
     again. A baseline, not the paper's method.
     """
-    if escape[i] == 0:
+    if state[i, RANDOM] == 0.0:
         w = scalars.stall_window
         if w <= 0 or k < w:
             return False
@@ -298,8 +336,8 @@ def _escaping(
             ly = trajectory[k, j, 1] - trajectory[k, i, 1]
             if math.sqrt(lx * lx + ly * ly) <= robots[i].min_distance:
                 return False
-        escape[i] = scalars.random_steps
-    escape[i] -= 1
+        state[i, RANDOM] = float(scalars.random_steps)
+    state[i, RANDOM] -= 1.0
     return True
 
 
@@ -309,15 +347,15 @@ def _advance(
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
     held: NDArray[np.bool_],
-    escape: NDArray[np.int64],
     robots: Table,
+    route: Table,
+    state: NDArray[np.float64],
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
     scalars: Record,
 ) -> None:
-    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k]. escape[i] counts
-    # the random-escape steps robot i has still to take (the baseline's rule, see _escaping).
+    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
     dt = _lit(scalars.dt, trajectory)
     tol = _lit(scalars.tolerance, trajectory)
     goal_x = _lit(scalars.goal[0], trajectory)
@@ -336,8 +374,20 @@ def _advance(
             trajectory[k + 1, i, 0] = qx
             trajectory[k + 1, i, 1] = qy
             continue
-        fx, fy = _force_on(i, k, trajectory, robots, work, cells, grid, scalars)
-        if scalars.random_steps > 0 and _escaping(k, i, trajectory, escape, robots, scalars):
+        if scalars.escape > 0 and robots[i].target < 0:
+            _update(
+                k,
+                i,
+                trajectory,
+                state,
+                goal_x,
+                goal_y,
+                scalars.escape,
+                scalars.escape_window,
+                _lit(scalars.escape_progress, qx),
+            )
+        fx, fy = _force_on(i, k, trajectory, robots, route, state, work, cells, grid, scalars)
+        if scalars.random_steps > 0 and _escaping(k, i, trajectory, state, robots, scalars):
             k_a = _lit(robots[i].k_a, qx)
             ux, uy = _random_unit_xy(scalars.seed, k * trajectory.shape[1] + i)
             fx += k_a * _lit(ux, qx)  # the field still acts: a random push, not a blind step
@@ -363,8 +413,9 @@ def _steps(
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
     held: NDArray[np.bool_],
-    escape: NDArray[np.int64],
     robots: Table,
+    route: Table,
+    state: NDArray[np.float64],
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
@@ -372,7 +423,27 @@ def _steps(
 ) -> None:
     # Iterations k0 .. k1 - 1: the time loop shared by run and step.
     for k in range(k0, k1):
-        _advance(k, trajectory, force, held, escape, robots, work, cells, grid, scalars)
+        _advance(k, trajectory, force, held, robots, route, state, work, cells, grid, scalars)
+
+
+@_jit
+def _reach(robots: Table, scalars: Record, like: Any) -> float:
+    # the influence radius plus the largest robot radius: beyond it from a disc's boundary
+    # no robot feels it (the reach of the obstacle layout's grid)
+    largest = 0.0
+    for i in range(robots.shape[0]):
+        largest = max(largest, robots[i].radius)
+    return float(_lit(scalars.influence_radius + largest, like))
+
+
+@_jit
+def _fresh_state(n_robots: int) -> NDArray[np.float64]:
+    # the state of a single step or force: no escape under way, no place on a route yet
+    state = np.zeros((n_robots, len(STATE_COLUMNS)))
+    for i in range(n_robots):
+        state[i, PLACE] = -1.0
+        state[i, LAST] = 0.0
+    return state
 
 
 @_jit
@@ -386,10 +457,10 @@ def robot_force(
     """Total force on robot ``i`` from one snapshot of positions, eqs (8)/(9) or (12)/(13).
 
     The leader (``target < 0``) is attracted to the goal and repelled by every obstacle
-    and by every other robot (a moving obstacle of radius 0); a follower is attracted to the
-    robot it follows while at least ``min_distance`` from it, and repelled by the obstacles
-    only. Compiled; the same code as inside :func:`run` (which builds the obstacle layout
-    once per run instead of once per call).
+    and by every other robot (a moving obstacle: a disc of that robot's radius); a follower
+    is attracted to the robot it follows while at least ``min_distance`` from it, and
+    repelled by the obstacles only. Compiled; the same code as inside :func:`run` (which
+    builds the obstacle layout once per run instead of once per call).
 
     Parameters
     ----------
@@ -407,10 +478,11 @@ def robot_force(
     """
     s = scalars[0]  # the scenario's record
     work, cells, grid = obstacle_layout(
-        obstacles.discs, _lit(s.influence_radius, positions), _lit(0.0, positions)
+        obstacles.discs, _reach(robots, s, positions), _lit(0.0, positions)
     )
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
-    fx, fy = _force_on(i, 0, snapshot, robots, work, cells, grid, s)
+    state = _fresh_state(robots.shape[0])
+    fx, fy = _force_on(i, 0, snapshot, robots, obstacles.route, state, work, cells, grid, s)
     return fx, fy
 
 
@@ -449,13 +521,13 @@ def step(
     s = scalars[0]  # the scenario's record
     n_robots = positions.shape[0]
     work, cells, grid = obstacle_layout(
-        obstacles.discs, _lit(s.influence_radius, positions), _lit(0.0, positions)
+        obstacles.discs, _reach(robots, s, positions), _lit(0.0, positions)
     )
+    state = _fresh_state(n_robots)
     pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
     pair[0] = positions
     out = np.empty((1, n_robots, 2), dtype=force.dtype)
-    escape = np.zeros(n_robots, dtype=np.int64)  # one step: no escape under way
-    _steps(0, 1, pair, out, held, escape, robots, work, cells, grid, s)
+    _steps(0, 1, pair, out, held, robots, obstacles.route, state, work, cells, grid, s)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
@@ -498,10 +570,10 @@ def run(
     """
     s = scalars[0]  # the scenario's record
     work, cells, grid = obstacle_layout(
-        obstacles.discs, _lit(s.influence_radius, trajectory), _lit(0.0, trajectory)
+        obstacles.discs, _reach(robots, s, trajectory), _lit(0.0, trajectory)
     )
     held = np.zeros(robots.shape[0], dtype=np.bool_)
-    escape = np.zeros(robots.shape[0], dtype=np.int64)
+    state = np.zeros((robots.shape[0], len(STATE_COLUMNS)))  # a run starts on its route
     for i in range(robots.shape[0]):
         trajectory[0, i, 0] = robots[i].start[0]
         trajectory[0, i, 1] = robots[i].start[1]
@@ -512,7 +584,20 @@ def run(
     stride = 1 if stop else max(n, 1)
     for k0 in range(0, n, stride):
         k1 = min(k0 + stride, n)
-        _steps(k0, k1, trajectory, force, held, escape, robots, work, cells, grid, s)
+        _steps(
+            k0,
+            k1,
+            trajectory,
+            force,
+            held,
+            robots,
+            obstacles.route,
+            state,
+            work,
+            cells,
+            grid,
+            s,
+        )
         if stop and team_settled(trajectory, k1, robots, scalars):
             return k1
     return n

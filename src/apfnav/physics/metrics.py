@@ -5,11 +5,12 @@ Compiled with Numba so that the batch engine evaluates exactly the same code as 
 Collisions are checked on every *segment* between two consecutive positions, not only at the
 sampled points, so a step that jumps over an obstacle is caught:
 
-* against every obstacle's disc of radius ``radius + d_s`` (clearance
-  ``distance(segment, centre) - radius - d_s <= 0`` is a violation);
+* against every obstacle's disc of radius ``radius + r + d_s``, with ``r`` the robot's own
+  radius (0 for the paper's point robots; clearance ``distance(segment, centre) - radius -
+  r - d_s <= 0`` is a violation);
 * between robots that interact (the leader and every follower, a follower and the robot it
-  follows), both moving at the same time along their segments (least distance ``<= d_s``
-  is a violation).
+  follows), both moving at the same time along their segments (least distance between their
+  discs ``<= d_s`` is a violation).
 
 A *violation episode* is a maximal run of consecutive violating segments against the same
 obstacle or robot; each episode is reported with its first segment ``k`` (the step from
@@ -23,7 +24,12 @@ A robot is *stalled* at position ``k`` (window ``W``, threshold ``T``) when eith
 * **oscillation** (the two-point oscillation of Lee, Nam & Hong, 2010, generalised to short
   cycles): it moved at least ``T`` over the last ``W`` steps, yet for some period
   ``2 <= p <= P`` every one of its last ``W + 1`` positions lies within ``tolerance`` of the
-  position ``p`` steps before it.
+  position ``p`` steps before it, or
+* **no progress** (beyond the paper; window ``W_p``, threshold ``T_p``, off by default): over
+  the last ``W_p`` steps it moved at least ``T_p``, yet the distance to its target shrank by
+  less than ``T_p``; a follower counts only while the robot it follows moved less than
+  ``T_p`` over the window (chasing a moving robot at a constant distance is not a stall).
+  A steady approach, however slow, is never taken for it: its progress equals its path.
 
 Defaults: :data:`STALL_WINDOW`, :data:`STALL_THRESHOLD`, :data:`OSCILLATION_PERIOD`,
 :data:`OSCILLATION_TOLERANCE`. With ``tolerance < 2 T / W`` (the defaults) a robot drifting
@@ -46,6 +52,8 @@ from apfnav.physics.schema import (
     METRIC_NAMES,
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
+    PROGRESS_THRESHOLD,
+    PROGRESS_WINDOW,
     STALL_KINDS,
     STALL_THRESHOLD,
     STALL_WINDOW,
@@ -57,6 +65,8 @@ __all__ = [
     "METRIC_NAMES",
     "OSCILLATION_PERIOD",
     "OSCILLATION_TOLERANCE",
+    "PROGRESS_THRESHOLD",
+    "PROGRESS_WINDOW",
     "STALL_KINDS",
     "STALL_THRESHOLD",
     "STALL_WINDOW",
@@ -289,6 +299,40 @@ def _cycle_period(
     return 0
 
 
+@_inline
+def _no_progress(
+    trajectory: NDArray[np.float64],
+    k: int,
+    i: int,
+    robots: Table,
+    scalars: Record,
+) -> bool:
+    # robot i moved at least the progress threshold over the progress window ending at
+    # position k, yet came less than that nearer its target (a follower: while its robot rests)
+    window = scalars.progress_window
+    if window < 1 or k < window:
+        return False
+    threshold = scalars.progress_threshold
+    if _window_path(trajectory, k, i, window) < threshold:
+        return False
+    now, ok = _target_distance(trajectory, k, i, robots, scalars)
+    if ok:
+        return False
+    x = trajectory[k - window, i, 0]
+    y = trajectory[k - window, i, 1]
+    j = robots[i].target
+    if j < 0:
+        then = math.hypot(_lit(scalars.goal[0], x) - x, _lit(scalars.goal[1], x) - y)
+    else:
+        lx = trajectory[k, j, 0]
+        ly = trajectory[k, j, 1]
+        moved = math.hypot(lx - trajectory[k - window, j, 0], ly - trajectory[k - window, j, 1])
+        if moved >= threshold:
+            return False
+        then = math.hypot(lx - x, ly - y)
+    return bool(then - now < threshold)
+
+
 @_jit
 def stall_state(
     trajectory: NDArray[np.float64],
@@ -312,12 +356,13 @@ def stall_state(
         nothing is detected), ``stall_threshold`` (least total displacement over the window
         of a moving robot), ``oscillation_period`` (longest cycle recognised) and
         ``oscillation_tolerance`` (distance within which a position repeats the one ``p``
-        steps before).
+        steps before), and the no-progress test's ``progress_window`` (below 1: off) and
+        ``progress_threshold``.
 
     Returns
     -------
     kind : int
-        0 (not stalled), 1 (standstill) or 2 (oscillation).
+        0 (not stalled), 1 (standstill), 2 (oscillation) or 3 (no progress).
     p : int
         The oscillation's period (0 unless ``kind == 2``).
     at_rest : bool
@@ -332,7 +377,11 @@ def stall_state(
         _, ok = _target_distance(trajectory, k, i, robots, s)
         return (0 if ok else 1), 0, True
     p = _cycle_period(trajectory, k, i, window, s.oscillation_period, s.oscillation_tolerance)
-    return (2 if p > 0 else 0), p, False
+    if p > 0:
+        return 2, p, False
+    if _no_progress(trajectory, k, i, robots, s):
+        return 3, 0, False
+    return 0, 0, False
 
 
 @_jit
@@ -383,10 +432,11 @@ def _scan_violations(
     n_episodes = 0
     min_clear = math.inf
     min_robot = math.inf
+    size = robots[i].radius
     for k in range(trajectory.shape[0] - 1):
         for m in range(discs.shape[0]):
             d2 = _obstacle_d2(trajectory, k, i, discs, m)
-            radius = discs[m].radius
+            radius = discs[m].radius + size
             boundary = radius + d_s
             reach = max(min_clear, 0.0) + boundary
             if d2 > reach * reach * _SAFE:
@@ -404,9 +454,10 @@ def _scan_violations(
         for r in range(trajectory.shape[1]):
             if not _interacts(robots, i, r):
                 continue
-            c = _robot_distance(trajectory, k, i, r)
+            sizes = size + robots[r].radius
+            c = _robot_distance(trajectory, k, i, r) - sizes
             min_robot = min(min_robot, c)
-            if c <= d_s and (k == 0 or _robot_distance(trajectory, k - 1, i, r) > d_s):
+            if c <= d_s and (k == 0 or _robot_distance(trajectory, k - 1, i, r) - sizes > d_s):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
                     events[n_episodes, 1] = -2 - r
@@ -531,6 +582,12 @@ def compute(
             while q - 1 - p >= 0 and _repeats(trajectory, q - 1, i, p, oscillation_tolerance):
                 q -= 1
             stalled_at = q - p
+        elif kind == 3:
+            window = s.progress_window
+            k = last
+            while k - 1 >= window and _no_progress(trajectory, k - 1, i, robots, s):
+                k -= 1
+            stalled_at = k - window
         out[i, 0] = reached_at
         out[i, 1] = 1.0 if at_target else 0.0
         out[i, 2] = min_clear

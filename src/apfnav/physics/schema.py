@@ -12,6 +12,8 @@ __all__ = [
     "METRIC_NAMES",
     "OSCILLATION_PERIOD",
     "OSCILLATION_TOLERANCE",
+    "PROGRESS_THRESHOLD",
+    "PROGRESS_WINDOW",
     "STALL_KINDS",
     "STALL_THRESHOLD",
     "STALL_WINDOW",
@@ -26,9 +28,14 @@ STALL_THRESHOLD = 1e-2
 OSCILLATION_PERIOD = 4
 #: Default distance within which a position counts as a repeat of one ``p`` steps before.
 OSCILLATION_TOLERANCE = 1e-3
+#: Default progress window, in iterations: 0, the no-progress test is off (it would relabel
+#: paper scenario 2's classic run, whose leader is pushed away from the goal, as stalled).
+PROGRESS_WINDOW = 0
+#: Default progress threshold: least net approach to the target over the progress window.
+PROGRESS_THRESHOLD = 0.1
 
 #: Kinds of stall, by the code in the ``stall_kind`` column.
-STALL_KINDS = (None, "standstill", "oscillation")
+STALL_KINDS = (None, "standstill", "oscillation", "no_progress")
 
 #: Columns of the per-robot metrics table returned by :func:`apfnav.physics.metrics.compute`.
 METRIC_NAMES = (
@@ -42,7 +49,7 @@ METRIC_NAMES = (
     "stalled_at",  # start of the final stall or oscillation (-1: not stalled at the end)
     "min_robot_distance",  # least distance to the robot followed / followers (inf: none)
     "n_violations",  # number of violation episodes (obstacles and robots)
-    "stall_kind",  # 0 none, 1 standstill, 2 oscillation (see STALL_KINDS)
+    "stall_kind",  # 0 none, 1 standstill, 2 oscillation, 3 no progress (see STALL_KINDS)
     "oscillation_period",  # period of the final oscillation (0: none)
 )
 _COL = {name: i for i, name in enumerate(METRIC_NAMES)}

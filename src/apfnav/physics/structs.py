@@ -33,18 +33,25 @@ from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.schema import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
+    PROGRESS_THRESHOLD,
+    PROGRESS_WINDOW,
     STALL_THRESHOLD,
     STALL_WINDOW,
 )
 
 __all__ = [
     "DISC",
+    "GATE_OFF",
+    "NO_ROUTE",
     "OSCILLATION_PERIOD",
     "OSCILLATION_TOLERANCE",
+    "PROGRESS_THRESHOLD",
+    "PROGRESS_WINDOW",
     "ROBOT",
     "SCALARS",
     "STALL_THRESHOLD",
     "STALL_WINDOW",
+    "WAYPOINT",
     "Obstacles",
     "obstacles_of",
     "rows",
@@ -53,6 +60,8 @@ __all__ = [
     "table",
 ]
 
+#: ``gate_cos`` meaning "no gating" (see :mod:`apfnav.physics.steer`).
+GATE_OFF = -2.0
 
 _REQUIRED = object()
 #: Default of each field that has one, by table dtype (see :func:`table`).
@@ -73,13 +82,14 @@ def _define(*fields: tuple[str, Any, tuple[int, ...], Any]) -> np.dtype[Any]:
 #: One robot: its ``start`` position, the robot it follows (``target``, ``-1`` for the leader,
 #: which goes to the goal; an index local to its scenario), its attractive gain ``k_a``, the
 #: ``min_distance`` ``l_s`` below which a follower's attraction is off, and its speed limit
-#: ``max_step`` (``inf``: none).
+#: ``max_step`` (``inf``: none), and (beyond the paper) the ``radius`` of its disc (0: a point).
 ROBOT = _define(
     ("start", np.float64, (2,), _REQUIRED),
     ("target", np.int64, (), _REQUIRED),
     ("k_a", np.float64, (), 1.0),
     ("min_distance", np.float64, (), 0.0),
     ("max_step", np.float64, (), math.inf),
+    ("radius", np.float64, (), 0.0),
 )
 
 #: One disc obstacle: its ``centre`` and ``radius``.
@@ -96,6 +106,12 @@ DISC = _define(
 #: equal either way), the stall and oscillation detection (see :mod:`apfnav.physics.metrics`;
 #: with ``stop_at_stall`` the run stops once the team has settled) and the number of
 #: ``iterations`` (read by the batch engine; a single run takes it from its output arrays).
+#: Beyond the paper (:mod:`apfnav.physics.steer`, :mod:`apfnav.physics.escape`,
+#: :mod:`apfnav.physics.guide`): ``side`` may also be ``SIDE_AUTO`` (2); ``gate_cos`` (the
+#: cosine of the gate angle, :data:`GATE_OFF` for none), ``goal_scaling``, the ``escape`` rule
+#: (0 none, 1 switch, 2 follow) with its ``escape_window`` and ``escape_progress``, the
+#: guide's ``lookahead`` (0: no guide) and the no-progress detector's ``progress_window`` and
+#: ``progress_threshold``.
 SCALARS = _define(
     ("goal", np.float64, (2,), _REQUIRED),
     ("tolerance", np.float64, (), _REQUIRED),
@@ -112,6 +128,14 @@ SCALARS = _define(
     ("oscillation_tolerance", np.float64, (), OSCILLATION_TOLERANCE),
     ("stop_at_stall", np.bool_, (), False),
     ("iterations", np.int64, (), 0),
+    ("gate_cos", np.float64, (), GATE_OFF),
+    ("goal_scaling", np.bool_, (), False),
+    ("escape", np.int64, (), 0),
+    ("escape_window", np.int64, (), 1),
+    ("escape_progress", np.float64, (), 0.0),
+    ("lookahead", np.float64, (), 0.0),
+    ("progress_window", np.int64, (), PROGRESS_WINDOW),
+    ("progress_threshold", np.float64, (), PROGRESS_THRESHOLD),
     # the literature's baselines (apfnav.physics.baselines), not the paper's method: the
     # obstacle ``law`` (0 the paper's, 1 tangential field of gain ``k_t``, 2 Khatib's FIRAS
     # with the conic/quadratic attraction turning quadratic within ``d_star`` of the goal)
@@ -125,6 +149,13 @@ SCALARS = _define(
 )
 
 
+#: One way point of the grid guide's route (beyond the paper, :mod:`apfnav.physics.guide`):
+#: not an obstacle, but a per-scenario table packed the same way, so it travels with them.
+WAYPOINT = _define(("point", np.float64, (2,), _REQUIRED))
+#: The route of a run without a guide.
+NO_ROUTE: NDArray[Any] = np.zeros(0, dtype=WAYPOINT)
+
+
 class Obstacles(NamedTuple):
     """The obstacles of a scenario, one table per kind.
 
@@ -136,9 +167,13 @@ class Obstacles(NamedTuple):
     ----------
     discs : ndarray of DISC, shape (M,)
         Disc obstacles.
+    route : ndarray of WAYPOINT, shape (P,)
+        The grid guide's route, start first, goal last (beyond the paper; empty without a
+        guide). Not an obstacle: it is packed with them because it is a per-scenario table.
     """
 
     discs: NDArray[Any]
+    route: NDArray[Any] = NO_ROUTE
 
 
 def table(dtype: np.dtype[Any], n: int, **columns: Any) -> NDArray[Any]:
@@ -272,4 +307,5 @@ def obstacles_of(tables: Obstacles, offsets: Obstacles, b: int) -> Obstacles:
         Views of its rows.
     """
     d = offsets.discs
-    return Obstacles(tables.discs[d[b] : d[b + 1]])
+    w = offsets.route
+    return Obstacles(tables.discs[d[b] : d[b + 1]], tables.route[w[b] : w[b + 1]])

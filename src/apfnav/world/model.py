@@ -27,11 +27,14 @@ from pydantic import (
     Strict,
     ValidationError,
     field_validator,
+    model_validator,
 )
 
 from apfnav.physics.schema import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
+    PROGRESS_THRESHOLD,
+    PROGRESS_WINDOW,
     STALL_THRESHOLD,
     STALL_WINDOW,
 )
@@ -46,6 +49,7 @@ __all__ = [
     "Forces",
     "Goal",
     "Obstacle",
+    "Options",
     "Robot",
     "Scenario",
     "ScenarioError",
@@ -190,6 +194,10 @@ class Robot(_Frozen):
     follows: RobotName | None = None
     min_distance: NonNegative = 0.0
     max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    #: Radius of the robot's disc (beyond the paper, whose robots are points: default 0).
+    #: Clearance, collisions and the repulsion use the distance between the robot's disc
+    #: and the obstacle's disc (and between two robots' discs).
+    radius: NonNegative = 0.0
 
     _max_step = field_validator("max_step", mode="before")(_none_is_infinite)
 
@@ -207,8 +215,12 @@ class Detection(_Frozen):
     ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
     over the window, default 0.01) define a standstill; ``oscillation_period`` (longest
     cycle, default 4; below 2 disables it) and ``oscillation_tolerance`` (default 1e-3) an
-    oscillation. With ``stop_at_stall`` the run ends at the first iteration where some robot
-    is stalled and every robot is stalled or at rest.
+    oscillation. ``progress_window`` (iterations; default 0, off, as in the paper) and
+    ``progress_threshold`` (distance, default 0.1) define a robot that makes no progress: it
+    moved at least the threshold over the window, yet came less than the threshold nearer
+    its target (beyond the paper; ``stall_kind = "no_progress"``). With ``stop_at_stall``
+    the run ends at the first iteration where some robot is stalled and every robot is
+    stalled or at rest.
     """
 
     stall_window: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = STALL_WINDOW
@@ -216,6 +228,32 @@ class Detection(_Frozen):
     oscillation_period: Annotated[int, Strict(), Field(ge=0, le=1_000)] = OSCILLATION_PERIOD
     oscillation_tolerance: NonNegative = OSCILLATION_TOLERANCE
     stop_at_stall: Annotated[bool, Strict()] = False
+    progress_window: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = PROGRESS_WINDOW
+    progress_threshold: NonNegative = PROGRESS_THRESHOLD
+
+
+class Options(_Frozen):
+    """Parameters of the methods beyond the paper (``side = "auto"``, ``gate``,
+    ``goal_scaling``, ``escape``, ``guide``); see the README, "Methods beyond the paper".
+
+    ``gate_angle`` (degrees, default 30): with ``gate = "aligned"`` the perpendicular force
+    of an obstacle is full when the obstacle lies exactly on the way to the target, fades
+    linearly in the cosine to zero at this angle off it, and is off for an obstacle farther
+    than the target. ``escape_window`` (iterations) and ``escape_progress`` (distance): with
+    an ``escape`` rule, a leader that came less than ``escape_progress`` nearer the goal over
+    the last window is stuck; 0 (the default) means automatic: ``escape_progress`` is 4% of
+    the leader's start–goal distance and ``escape_window`` the iterations it takes to travel
+    15 times that at full speed. ``guide_cell`` (default 0: 1/200 of the scene's larger
+    side), ``guide_lookahead`` (default 0: four cells) and ``guide_margin`` (default 0, extra
+    inflation) shape the grid guide of ``guide = "grid"``.
+    """
+
+    gate_angle: Annotated[float, Strict(), Field(gt=0.0, le=90.0)] = 30.0
+    escape_window: Annotated[int, Strict(), Field(ge=0, le=1_000_000)] = 0
+    escape_progress: NonNegative = 0.0
+    guide_cell: NonNegative = 0.0
+    guide_lookahead: NonNegative = 0.0
+    guide_margin: NonNegative = 0.0
 
 
 class Baseline(_Frozen):
@@ -254,15 +292,48 @@ class Scenario(_Frozen):
     description: Annotated[str, Strict()] = ""
     version: Annotated[int, Strict(), Field(ge=1)] = 1
     iterations: Annotated[int, Strict(), Field(gt=0, le=10_000_000)] = 100
+    #: Length of the run in seconds, instead of ``iterations`` (exactly one of the two may
+    #: be given): ``iterations = ceil(duration / dt)``.
+    duration: Annotated[float | None, Field(default=None, gt=0.0, le=LIMIT)] = None
     method: Literal["classic", "perpendicular"] = "perpendicular"
-    side: Literal["right", "left"] = "right"
+    #: ``"auto"`` (beyond the paper) picks the side per obstacle and step from the geometry.
+    side: Literal["right", "left", "auto"] = "right"
+    #: ``"aligned"`` (beyond the paper) turns the perpendicular force on only near alignment.
+    gate: Literal["always", "aligned"] = "always"
+    #: Beyond the paper: what a leader stuck despite the method does (``"switch"`` sides or
+    #: ``"follow"`` the boundary; see :mod:`apfnav.physics.escape`).
+    escape: Literal["none", "switch", "follow"] = "none"
+    #: Beyond the paper: scale each obstacle's force by ``ρ_g / (ρ_g + d)`` (goals near
+    #: obstacles become reachable; see :mod:`apfnav.physics.steer`).
+    goal_scaling: Annotated[bool, Strict()] = False
+    #: ``"grid"`` (beyond the paper): the attraction tracks a shortest path on a grid.
+    guide: Literal["none", "grid"] = "none"
     dt: Positive = 1.0
     forces: Forces = Forces()
     goal: Goal
     robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
     detection: Detection = Detection()
+    options: Options = Options()
     baseline: Baseline = Baseline()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _duration_or_iterations(cls, data: Any) -> Any:
+        # exactly one of iterations and duration; a duration sets iterations
+        if not isinstance(data, Mapping) or data.get("duration") is None:
+            return data
+        if data.get("iterations") is not None:
+            raise ValueError("give either 'iterations' or 'duration', not both")
+        duration, dt = data["duration"], data.get("dt", 1.0)
+        number = (int, float)
+        ok = isinstance(duration, number) and isinstance(dt, number) and not isinstance(dt, bool)
+        if ok and math.isfinite(duration) and math.isfinite(dt) and duration > 0 and dt > 0:
+            steps = duration / dt
+            near = round(steps)
+            n = near if abs(steps - near) <= 1e-9 * max(1.0, steps) else math.ceil(steps)
+            return {**data, "iterations": max(1, min(int(n), 10_000_001))}
+        return data
 
     @property
     def leader(self) -> Robot:
@@ -292,8 +363,13 @@ class Scenario(_Frozen):
         Scenario
             A new, re-validated scenario.
         """
-        data = self.model_dump()
-        data.update({k: v for k, v in changes.items() if v is not None})
+        data = self._source_dump()
+        changes = {k: v for k, v in changes.items() if v is not None}
+        if "iterations" in changes:
+            data.pop("duration", None)
+        if "duration" in changes:
+            data.pop("iterations", None)
+        data.update(changes)
         return parse_scenario(data, source=f"{self.name} (overridden)")
 
     def parameters(self) -> dict[str, Any]:
@@ -321,6 +397,15 @@ class Scenario(_Frozen):
         # pydantic writes and reads the JSON (infinities as null, the shortest repr of every
         # float, so each reads back exactly): several times faster than a walk in Python
         data: dict[str, Any] = pydantic_core.from_json(self.model_dump_json())
+        if self.duration is not None:  # a scenario given by its duration records that
+            data.pop("iterations")
+        return data
+
+    def _source_dump(self) -> dict[str, Any]:
+        # every field; a scenario given by its duration records that, not the iterations
+        data = self.model_dump()
+        if self.duration is not None:
+            data.pop("iterations")
         return data
 
 
@@ -333,6 +418,7 @@ _MODELS: dict[str, type[BaseModel]] = {
     "detection": Detection,
     "forces": Forces,
     "goal": Goal,
+    "options": Options,
     "robots": Robot,
     "obstacles": Obstacle,
 }
@@ -464,21 +550,26 @@ def _check_geometry(s: Scenario, source: str) -> None:
         )
     d_s = s.forces.safety_distance
     starts = np.array([r.start for r in s.robots], dtype=np.float64)
+    sizes = np.array([r.radius for r in s.robots], dtype=np.float64)
     if n_obstacles:
         centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
         radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
         g = np.asarray(s.goal.position)
-        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius <= d_s)
+        r_leader = s.leader.radius
+        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius - r_leader <= d_s)
         if inside.size:
             j = int(inside[0])
+            size = f" + leader radius {r_leader}" if r_leader else ""
             fail(
-                f"the goal lies inside obstacles[{j}] (radius {radius[j]} + safety distance {d_s})",
+                f"the goal lies inside obstacles[{j}] (radius {radius[j]}{size} + safety"
+                f" distance {d_s})",
                 "goal.position",
             )
         chunk = max(1, 10**6 // n_obstacles)
         for lo in range(0, n_robots, chunk):
             rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
-            hit = np.argwhere(np.hypot(rel[..., 0], rel[..., 1]) - radius <= d_s)
+            gap = np.hypot(rel[..., 0], rel[..., 1]) - radius - sizes[lo : lo + chunk, None]
+            hit = np.argwhere(gap <= d_s)
             if hit.size:
                 i, j = lo + int(hit[0, 0]), int(hit[0, 1])
                 fail(
@@ -493,7 +584,7 @@ def _check_geometry(s: Scenario, source: str) -> None:
         if i != leader:
             others.append(leader)
         for j in sorted(set(others)):
-            if math.dist(starts[i], starts[j]) <= d_s:
+            if math.dist(starts[i], starts[j]) - sizes[i] - sizes[j] <= d_s:
                 fail(
                     f"robot {r.name!r} starts within the safety distance ({d_s}) of robot"
                     f" {s.robots[j].name!r}",
