@@ -68,7 +68,7 @@ def measure(scenarios: int, chunk: int = 16384, workers: int = 2) -> Row:
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            dashboard_address=":0",
         )
         client = Client(cluster)
         client.run(lambda: __import__("apfnav.sweep.rows"))  # import on every worker

@@ -199,7 +199,7 @@ class _DaskClient:
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            dashboard_address=":0",
         )
         self.client = Client(self.cluster)
         return self.client
