@@ -269,3 +269,20 @@ def test_cli_bench_on_a_folder_of_world_files(tmp_path: Path) -> None:
         assert (record["barn_score"] > 0) == record["success"]
     rows = json.loads((out / "summary.json").read_text("utf-8"))
     assert all(r["barn_score"] is not None for r in rows)
+
+
+def test_cli_bench_writes_vector_figures_and_the_html_report(tmp_path: Path) -> None:
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "b"
+    args = ["bench", "peers", "--methods", "classic,perpendicular-right", "--out", str(out)]
+    assert main([*args, "--format", "svg", "--html"]) == 0
+    figure = out / "peers-success.svg"
+    assert ET.parse(figure).getroot().tag == "{http://www.w3.org/2000/svg}svg"
+    assert not list(out.glob("*.png"))
+    page = (out / "report.html").read_text("utf-8")
+    # self-contained: the summary rows and the suite's figure are in the page itself
+    assert page.count("perpendicular-right") >= 1 and "peers" in page
+    assert "data:image/svg+xml;base64," in page
+    assert "http://" not in page.replace("http://www.w3.org", "")
+    assert main([*args, "--format", "gif"]) == 2

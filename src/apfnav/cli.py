@@ -831,6 +831,15 @@ def _names(value: str | None, known: Sequence[str], what: str, hint: str) -> lis
     default=None,
     help="Run only the first K cases of each suite.",
 )
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["png", "svg", "pdf"]),
+    default="png",
+    show_default=True,
+    help="Format of the figures.",
+)
+@click.option("--html", is_flag=True, help="Also write the HTML report, OUT/report.html.")
 def bench_cmd(
     suites: tuple[str, ...],
     methods: str | None,
@@ -838,6 +847,8 @@ def bench_cmd(
     seed: int,
     worlds: str | None,
     limit: int | None,
+    fmt: str,
+    html: bool,
 ) -> None:
     """Run benchmark SUITES with every method and write what they measured.
 
@@ -852,7 +863,8 @@ def bench_cmd(
     for name in suites:
         _names(name, list(SUITES), "suite", "'SUITE'")
     chosen = _names(methods, list(METHODS), "method", "'--methods'")
-    _check_outputs([str(Path(out_dir) / "summary.json")])
+    outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
+    _check_outputs([str(p) for p in outputs])
     try:  # every suite is built once here, so that a bad world file fails before any run
         total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
     except ScenarioError as err:
@@ -869,7 +881,12 @@ def bench_cmd(
                 worlds=worlds,
                 limit=limit,
                 progress=bar.update,
+                fmt=fmt,
             )
+            if html:
+                from apfnav.viz.report import write_report
+
+                result.files.append(write_report([out_dir], outputs[-1]))
         except OSError as err:
             raise InputError(f"{out_dir}: cannot write: {err.strerror or err}") from None
     for row in result.summary:

@@ -169,13 +169,15 @@ def run(
     limit: int | None = None,
     progress: Callable[[int], object] | None = None,
     threads: int | None = None,
+    fmt: str = "png",
 ) -> BenchResult:
     """Run every case of every suite with every method; optionally write the outputs.
 
     Each (suite, method) is one :func:`apfnav.simulate_batch` call. With ``out`` the folder
     receives ``SUITE.jsonl`` per suite, ``summary.json``, ``summary.csv``, ``summary.md``,
     ``SUITE-success.png`` (success rate per method with 95% Wilson intervals) and
-    ``SUITE-worst.png`` (the worst runs, paths over the obstacles), each written atomically.
+    ``SUITE-worst.png`` (the worst runs, paths over the obstacles), each written atomically
+    (``.svg`` or ``.pdf`` instead with ``fmt``).
 
     Parameters
     ----------
@@ -195,6 +197,8 @@ def run(
         Called with the number of runs finished after each batch (as ``tqdm.update``).
     threads : int, optional
         Threads of the batch engine (default: Numba's).
+    fmt : {"png", "svg", "pdf"}, optional
+        Format of the figures (default ``"png"``).
 
     Returns
     -------
@@ -232,11 +236,13 @@ def run(
             if progress is not None:
                 progress(len(cases))
         runs[suite] = [by_method[m][i] for i in range(len(cases)) for m in names]
-    files = [] if out is None else _write(Path(out), runs, rows)
+    files = [] if out is None else _write(Path(out), runs, rows, fmt)
     return BenchResult(runs=runs, summary=rows, files=files)
 
 
-def _write(folder: Path, runs: dict[str, list[Run]], rows: list[dict[str, Any]]) -> list[Path]:
+def _write(
+    folder: Path, runs: dict[str, list[Run]], rows: list[dict[str, Any]], fmt: str = "png"
+) -> list[Path]:
     from apfnav.viz import benchfig
 
     files = []
@@ -247,11 +253,11 @@ def _write(folder: Path, runs: dict[str, list[Run]], rows: list[dict[str, Any]])
         suite_rows = [r for r in rows if r["suite"] == suite]
         origins = {r["method"]: METHODS[r["method"]].origin for r in suite_rows}
         files.append(
-            benchfig.save_success_figure(suite_rows, folder / f"{suite}-success.png", origins)
+            benchfig.save_success_figure(suite_rows, folder / f"{suite}-success.{fmt}", origins)
         )
         worst = worst_runs(suite_runs)
         if worst:
-            files.append(benchfig.save_gallery(worst, folder / f"{suite}-worst.png"))
+            files.append(benchfig.save_gallery(worst, folder / f"{suite}-worst.{fmt}"))
     return files
 
 
