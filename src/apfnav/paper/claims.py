@@ -334,7 +334,7 @@ def _claims_scenario_1(classic: Result, right: Result) -> list[Claim]:
         "it stalls on the line before the first obstacle, about"
         f" {_STALL_GAP_REFERENCE:g} units before it (reference runs;"
         f" ±{_STALL_GAP_TOLERANCE:g})",
-        f"{_f(gap)} before obstacles[{first}] at {tuple(s.obstacles[first].position)};"
+        f"{_f(gap)} before obstacles[{first}] at {tuple(s.obstacles[first].position or ())};"
         f" lateral offset {float(across):g}",
         gap > 0.0
         and abs(gap - _STALL_GAP_REFERENCE) <= _STALL_GAP_TOLERANCE

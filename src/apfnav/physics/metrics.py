@@ -38,6 +38,12 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.geometry import (
+    _point_segment_d2,
+    point_segment_distance,
+    segment_pair_distance,
+)
+
 __all__ = [
     "METRIC_NAMES",
     "OSCILLATION_PERIOD",
@@ -85,94 +91,6 @@ _COL = {name: i for i, name in enumerate(METRIC_NAMES)}
 
 _jit = numba.njit(cache=True, nogil=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
-
-
-@_inline
-def _point_segment_d2(
-    ax: float, ay: float, bx: float, by: float, cx: float, cy: float, start: bool
-) -> float:
-    # Squared distance from c to the segment a-b, never above the end b's own (nor, with
-    # `start`, the end a's). Along a path the end a of a segment is the end b of the one
-    # before, with the very same bits, so only the first segment needs `start`.
-    ex = bx - ax
-    ey = by - ay
-    wx = cx - ax
-    wy = cy - ay
-    ee = ex * ex + ey * ey
-    t = 0.0
-    if ee > 0.0:
-        t = (wx * ex + wy * ey) / ee
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-    dx = wx - t * ex
-    dy = wy - t * ey
-    vx = cx - bx
-    vy = cy - by
-    d2 = dx * dx + dy * dy
-    b2 = vx * vx + vy * vy
-    d2 = b2 if b2 < d2 else d2
-    if start:
-        a2 = wx * wx + wy * wy
-        d2 = a2 if a2 < d2 else d2
-    return d2
-
-
-@_inline
-def point_segment_distance(
-    ax: float, ay: float, bx: float, by: float, cx: float, cy: float
-) -> float:
-    """Least distance from point ``c`` to the segment ``a``–``b`` (compiled scalar).
-
-    Never larger than the distance from ``c`` to either endpoint computed directly as
-    ``sqrt(dx * dx + dy * dy)``, rounding included: the least of the squared distances to
-    the nearest interior point and to both endpoints is taken before the square root.
-
-    Parameters
-    ----------
-    ax, ay, bx, by : float
-        The segment's ends ``a`` and ``b`` (equal ends: the distance to that point).
-    cx, cy : float
-        The point ``c``.
-
-    Returns
-    -------
-    float
-        The distance.
-    """
-    return float(math.sqrt(_point_segment_d2(ax, ay, bx, by, cx, cy, True)))
-
-
-@_inline
-def segment_pair_distance(
-    a0x: float,
-    a0y: float,
-    a1x: float,
-    a1y: float,
-    b0x: float,
-    b0y: float,
-    b1x: float,
-    b1y: float,
-) -> float:
-    """Least distance between two robots moving at the same time along ``a0→a1``, ``b0→b1``.
-
-    Both move linearly over the same step, so their difference moves along the segment
-    ``(a0 - b0) → (a1 - b1)``; the answer is that segment's distance to the origin.
-
-    Parameters
-    ----------
-    a0x, a0y, a1x, a1y : float
-        Start and end of the first robot's step.
-    b0x, b0y, b1x, b1y : float
-        Start and end of the second robot's step.
-
-    Returns
-    -------
-    float
-        The least distance during the step.
-    """
-    return float(point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0))
 
 
 # --------------------------------------------------------------------------------------------

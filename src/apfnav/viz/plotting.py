@@ -57,8 +57,11 @@ class PathArtists:
         Start and end markers of each robot, by name.
     obstacles : list of Artist
         One per obstacle, in scenario order: a ``Circle`` of radius ``radius +
-        safety_distance`` centred on the obstacle, or a point marker (``Line2D``) when that
-        radius is 0.
+        safety_distance`` centred on the obstacle (a moving one: at its start), a point
+        marker (``Line2D``) when that radius is 0, or a ``Polygon`` patch of a polygon's
+        vertices (its safety distance is not drawn).
+    tracks : dict of int to Line2D
+        The track of each moving obstacle, by its index: its centre at every step.
     goal : Line2D
         The goal marker.
     tolerance : Circle
@@ -72,6 +75,7 @@ class PathArtists:
     starts: dict[str, Line2D] = field(default_factory=dict)
     ends: dict[str, Line2D] = field(default_factory=dict)
     obstacles: list[Artist] = field(default_factory=list)
+    tracks: dict[int, Line2D] = field(default_factory=dict)
     goal: Line2D | None = None
     tolerance: Circle | None = None
     legend: Legend | None = None
@@ -214,23 +218,44 @@ def plot_paths(
     PathArtists
         The artists drawn.
     """
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Polygon
 
     ax = _axes(ax)
     out = PathArtists(ax=ax)
     s = result.scenario
     d_s = s.forces.safety_distance
+    times = np.arange(result.trajectory.shape[0]) * s.dt
     for j, o in enumerate(s.obstacles):
         label = "obstacle" if j == 0 else "_nolegend_"
         r = o.radius + d_s
         artist: Artist
+        if o.vertices is not None:
+            artist = Polygon(
+                o.vertices, closed=True, facecolor=_OBSTACLE_COLOUR, edgecolor="0.1", alpha=0.6
+            )
+            artist.set_label(label)
+            ax.add_patch(artist)
+            out.obstacles.append(artist)
+            continue
+        track = o.track(times)
+        if o.kind == "moving":
+            (out.tracks[j],) = ax.plot(
+                track[:, 0],
+                track[:, 1],
+                color=_OBSTACLE_COLOUR,
+                linestyle=":",
+                linewidth=1.2,
+                label="obstacle track" if not out.tracks else "_nolegend_",
+                zorder=2,
+            )
+        centre = (float(track[0, 0]), float(track[0, 1]))
         if r > 0.0:
             artist = Circle(
-                o.position, r, facecolor=_OBSTACLE_COLOUR, edgecolor="0.1", alpha=0.6, label=label
+                centre, r, facecolor=_OBSTACLE_COLOUR, edgecolor="0.1", alpha=0.6, label=label
             )
             ax.add_patch(artist)
         else:
-            artist = _marker(ax, o.position, "o", 7, _OBSTACLE_COLOUR, label, 2)
+            artist = _marker(ax, centre, "o", 7, _OBSTACLE_COLOUR, label, 2)
         out.obstacles.append(artist)
     goal = s.goal
     out.tolerance = Circle(

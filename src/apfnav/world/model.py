@@ -11,12 +11,14 @@ and the reason.
 from __future__ import annotations
 
 import difflib
+import itertools
 import math
 import reprlib
 from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -46,6 +48,7 @@ __all__ = [
     "Robot",
     "Scenario",
     "ScenarioError",
+    "Team",
     "parse_scenario",
 ]
 
@@ -149,7 +152,15 @@ class Goal(_Frozen):
 
 
 class Robot(_Frozen):
-    """One robot of the team: the leader, or a follower of another robot."""
+    """One robot of the team: the leader, or a follower of another robot.
+
+    ``kinematics`` is ``"holonomic"`` (the paper's point robot, ``q += dt·F``, the default)
+    or ``"unicycle"`` (beyond the paper: heading, speed and turn-rate limits, see
+    :mod:`apfnav.physics.unicycle`), which needs ``max_speed`` and ``max_turn_rate``.
+    ``heading`` is the initial heading (radians); unset, the robot starts facing its target.
+    ``offset = [forward, left]`` (followers) places the follower's target point in the frame
+    of the robot it follows (beyond the paper; default ``[0, 0]``: the robot itself).
+    """
 
     name: Name
     role: Literal["leader", "follower"]
@@ -158,15 +169,104 @@ class Robot(_Frozen):
     follows: Name | None = None
     min_distance: NonNegative = 0.0
     max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    kinematics: Literal["holonomic", "unicycle"] = "holonomic"
+    heading: Finite | None = None
+    max_speed: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    max_turn_rate: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    max_accel: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    offset: Position = (0.0, 0.0)
 
-    _max_step = field_validator("max_step", mode="before")(_none_is_infinite)
+    _limits = field_validator("max_step", "max_speed", "max_turn_rate", "max_accel", mode="before")(
+        _none_is_infinite
+    )
+
+
+def _vertices(v: list[tuple[float, float]] | None) -> list[tuple[float, float]] | None:
+    # a simple polygon, counter-clockwise, the closing vertex dropped (shapely checks it)
+    if v is None:
+        return None
+    from shapely import Polygon
+    from shapely.geometry.polygon import orient
+    from shapely.validation import explain_validity
+
+    points = list(v)
+    if len(points) > 1 and points[0] == points[-1]:
+        points.pop()
+    if len(points) < 3:
+        raise ValueError(f"a polygon needs at least 3 distinct vertices (got {len(points)})")
+    for k, (a, b) in enumerate(zip(points, points[1:] + points[:1], strict=True)):
+        if a == b:
+            raise ValueError(f"vertex {k} is repeated")
+    polygon = Polygon(points)
+    if not polygon.is_valid:
+        raise ValueError(f"not a simple polygon: {explain_validity(polygon)}")
+    if not polygon.area > 0.0:
+        raise ValueError("the polygon has no area")
+    ring = list(orient(polygon, sign=1.0).exterior.coords)[:-1]
+    return [(float(x), float(y)) for x, y in ring]
+
+
+Waypoint = tuple[NonNegative, Finite, Finite]
 
 
 class Obstacle(_Frozen):
-    """A disc obstacle (the paper's are points: radius 0)."""
+    """An obstacle: a disc (the paper's are points: radius 0) or a polygon.
 
-    position: Position
+    A disc has ``position`` and ``radius``; a polygon has ``vertices`` (beyond the paper; a
+    simple polygon, normalised to counter-clockwise order on load). A disc may move (beyond
+    the paper): at constant ``velocity`` from ``position``, or along ``waypoints``
+    ``[[t, x, y], ...]`` (piecewise linear in time, holding the first and last positions
+    before and after), instead of ``position``.
+    """
+
+    position: Position | None = None
     radius: NonNegative = 0.0
+    vertices: Annotated[
+        list[Position] | None, Field(min_length=3, max_length=100_000), AfterValidator(_vertices)
+    ] = None
+    velocity: Position | None = None
+    waypoints: Annotated[list[Waypoint] | None, Field(min_length=1, max_length=1_000_000)] = None
+
+    @property
+    def kind(self) -> Literal["disc", "polygon", "moving"]:
+        """``"disc"`` (static), ``"polygon"`` or ``"moving"`` (a disc with a motion)."""
+        if self.vertices is not None:
+            return "polygon"
+        if self.velocity is not None or self.waypoints is not None:
+            return "moving"
+        return "disc"
+
+    def track(self, times: Any) -> NDArray[np.float64]:
+        """Positions of a disc at the given times, ``(len(times), 2)``.
+
+        Parameters
+        ----------
+        times : array_like
+            Times (the step ``k`` of a run is at ``k·dt``).
+
+        Returns
+        -------
+        ndarray
+            The centre at each time (constant for a static disc).
+        """
+        t = np.asarray(times, dtype=np.float64).reshape(-1)
+        if self.waypoints is not None:
+            w = np.array(self.waypoints, dtype=np.float64).reshape(-1, 3)
+            return np.stack([np.interp(t, w[:, 0], w[:, 1]), np.interp(t, w[:, 0], w[:, 2])], -1)
+        assert self.position is not None
+        x, y = self.position
+        vx, vy = self.velocity if self.velocity is not None else (0.0, 0.0)
+        return np.stack([x + t * vx, y + t * vy], -1)
+
+
+class Team(_Frozen):
+    """Team options beyond the paper.
+
+    ``follower_repulsion`` (default false, as eq 13): followers also repel each other, with
+    the obstacle law of a point, so that a formation does not collide.
+    """
+
+    follower_repulsion: Annotated[bool, Strict()] = False
 
 
 class Detection(_Frozen):
@@ -210,6 +310,7 @@ class Scenario(_Frozen):
     robots: Annotated[list[Robot], Field(min_length=1, max_length=10_000)]
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
     detection: Detection = Detection()
+    team: Team = Team()
 
     @property
     def leader(self) -> Robot:
@@ -278,6 +379,7 @@ _MODELS: dict[str, type[BaseModel]] = {
     "goal": Goal,
     "robots": Robot,
     "obstacles": Obstacle,
+    "team": Team,
 }
 
 
@@ -401,28 +503,32 @@ def _check_geometry(s: Scenario, source: str) -> None:
         )
     d_s = s.forces.safety_distance
     starts = np.array([r.start for r in s.robots], dtype=np.float64)
-    if n_obstacles:
-        centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
-        radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
+    discs = [j for j, o in enumerate(s.obstacles) if o.kind != "polygon"]
+    if discs:
+        centres = np.concatenate([s.obstacles[j].track([0.0]) for j in discs])
+        radius = np.array([s.obstacles[j].radius for j in discs], dtype=np.float64)
+        static = np.array([s.obstacles[j].kind == "disc" for j in discs])
         g = np.asarray(s.goal.position)
-        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius <= d_s)
+        inside = np.flatnonzero((np.hypot(*(g - centres).T) - radius <= d_s) & static)
         if inside.size:
-            j = int(inside[0])
+            j = discs[int(inside[0])]
             fail(
-                f"the goal lies inside obstacles[{j}] (radius {radius[j]} + safety distance {d_s})",
+                f"the goal lies inside obstacles[{j}] (radius {s.obstacles[j].radius}"
+                f" + safety distance {d_s})",
                 "goal.position",
             )
-        chunk = max(1, 10**6 // n_obstacles)
+        chunk = max(1, 10**6 // len(discs))
         for lo in range(0, n_robots, chunk):
             rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
             hit = np.argwhere(np.hypot(rel[..., 0], rel[..., 1]) - radius <= d_s)
             if hit.size:
-                i, j = lo + int(hit[0, 0]), int(hit[0, 1])
+                i, j = lo + int(hit[0, 0]), discs[int(hit[0, 1])]
                 fail(
                     f"robot {s.robots[i].name!r} starts inside the safety distance of"
                     f" obstacles[{j}]",
                     f"robots[{i}].start",
                 )
+    _check_polygons(s, fail)
     index = {r.name: i for i, r in enumerate(s.robots)}
     leader = s.leader_index
     for i, r in enumerate(s.robots):
@@ -436,6 +542,81 @@ def _check_geometry(s: Scenario, source: str) -> None:
                     f" {s.robots[j].name!r}",
                     f"robots[{i}].start",
                 )
+
+
+def _check_polygons(s: Scenario, fail: Any) -> None:
+    polygons = [(j, o.vertices) for j, o in enumerate(s.obstacles) if o.vertices is not None]
+    if not polygons:
+        return
+    from shapely import Point, Polygon
+
+    d_s = s.forces.safety_distance
+    for j, vertices in polygons:
+        shape = Polygon(vertices)
+        if shape.contains(Point(s.goal.position)) or (
+            shape.exterior.distance(Point(s.goal.position)) <= d_s
+        ):
+            fail(
+                f"the goal lies inside obstacles[{j}] (a polygon, + safety distance {d_s})",
+                "goal.position",
+            )
+        for i, r in enumerate(s.robots):
+            if shape.contains(Point(r.start)) or shape.exterior.distance(Point(r.start)) <= d_s:
+                fail(
+                    f"robot {r.name!r} starts inside the safety distance of obstacles[{j}]",
+                    f"robots[{i}].start",
+                )
+
+
+def _check_kinds(s: Scenario, source: str) -> None:
+    # which fields go together: per robot its kinematics, per obstacle its kind and motion
+    def fail(reason: str, field: str) -> None:
+        raise ScenarioError(reason, field=field, source=source)
+
+    for i, r in enumerate(s.robots):
+        if r.kinematics == "holonomic":
+            for key in ("max_speed", "max_turn_rate", "max_accel"):
+                if getattr(r, key) < math.inf:
+                    fail(
+                        f"only a unicycle has {key} (set kinematics = 'unicycle', or bound a"
+                        " holonomic robot's step with max_step)",
+                        f"robots[{i}].{key}",
+                    )
+        else:
+            for key in ("max_speed", "max_turn_rate"):
+                if not getattr(r, key) < math.inf:
+                    fail(f"a unicycle needs a finite {key}", f"robots[{i}].{key}")
+            if r.max_turn_rate * s.dt > math.pi:
+                fail(
+                    f"max_turn_rate * dt must be at most pi (got {r.max_turn_rate * s.dt:g}):"
+                    " a robot turns at most half a turn per step",
+                    f"robots[{i}].max_turn_rate",
+                )
+        if r.role == "leader" and r.offset != (0.0, 0.0):
+            fail("the leader has no offset (it goes to the goal)", f"robots[{i}].offset")
+    for j, o in enumerate(s.obstacles):
+        where = f"obstacles[{j}]"
+        if o.vertices is not None:
+            for key in ("position", "velocity", "waypoints"):
+                if getattr(o, key) is not None:
+                    fail(
+                        f"a polygon obstacle has no {key} (its vertices place it; moving"
+                        " polygons are not supported)",
+                        f"{where}.{key}",
+                    )
+            if o.radius != 0.0:
+                fail("a polygon obstacle has no radius", f"{where}.radius")
+            continue
+        if o.waypoints is not None:
+            if o.position is not None:
+                fail("give either position or waypoints, not both", f"{where}.position")
+            if o.velocity is not None:
+                fail("give either velocity or waypoints, not both", f"{where}.velocity")
+            times = [w[0] for w in o.waypoints]
+            if any(b <= a for a, b in itertools.pairwise(times)):
+                fail("the waypoints' times must increase strictly", f"{where}.waypoints")
+        elif o.position is None:
+            fail("an obstacle needs position (a disc), vertices or waypoints", f"{where}")
 
 
 def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
@@ -479,5 +660,6 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
     except RecursionError:
         raise ScenarioError("document nested too deeply", source=source) from None
     _check_team(scenario, source)
+    _check_kinds(scenario, source)
     _check_geometry(scenario, source)
     return scenario
