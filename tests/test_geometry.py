@@ -13,9 +13,10 @@ import pytest
 import shapely
 from numpy.typing import NDArray
 
-from apfnav.physics import geometry
+from apfnav.physics import geometry, shapes
 from apfnav.physics.laws import obstacle_force
 from apfnav.physics.polygons import polygon_force
+from apfnav.physics.shapes import MOVER, POLYGON
 
 
 def star_polygon(rng: np.random.Generator, n: int, scale: float = 5.0) -> NDArray[np.float64]:
@@ -168,3 +169,47 @@ def test_polygon_force_mirrors_with_the_other_side() -> None:
     mirrored = np.ascontiguousarray(poly[::-1, ::-1])
     left = polygon_force(q[::-1], mirrored, side="left")
     np.testing.assert_allclose(left, right[::-1], rtol=1e-12)
+
+
+def test_moving_disc_clearance_is_on_the_relative_motion() -> None:
+    # a robot stepping (0,0)->(10,0) and a disc of radius 1 stepping (5,-6)->(5,6): at both
+    # samples they are far apart, but they cross mid-step (both at x = 5 at t = 1/2)
+    trajectory = np.array([[[0.0, 0.0]], [[10.0, 0.0]]])
+    movers = np.zeros(1, dtype=MOVER)
+    movers["radius"] = 1.0
+    tracks = np.array([[5.0, -6.0], [5.0, 6.0]])
+    assert shapes.mover_clearance(trajectory, 0, 0, movers, tracks, 0) == -1.0
+    # against the disc's samples alone (as if it stood still at each) the step is clear
+    for centre in tracks:
+        d = geometry.point_segment_distance(0.0, 0.0, 10.0, 0.0, *centre)
+        assert d - 1.0 == 5.0
+
+
+def test_shapes_force_sums_polygons_then_movers_as_their_own_laws() -> None:
+    square = np.array(SQUARE)
+    tri = np.array([[10.0, 0.0], [12.0, 0.0], [11.0, 2.0]])
+    polygons = np.zeros(2, dtype=POLYGON)
+    polygons["first"] = [0, 4]
+    polygons["count"] = [4, 3]
+    vertices = np.concatenate([square, tri])
+    movers = np.zeros(1, dtype=MOVER)
+    movers["radius"] = 0.5
+    tracks = np.array([[5.0, 5.0], [6.0, 5.0], [7.0, 5.0]])  # one mover, 3 positions
+    q = np.array([5.0, -3.0])
+    kw = {"k_r": 100.0, "safety_distance": 0.0, "epsilon": 1e-3, "influence_radius": math.inf}
+    for k in range(3):
+        fx, fy = shapes.shapes_force(
+            q[0], q[1], k, polygons, vertices, movers, tracks, *kw.values(), 1
+        )
+        expected = (
+            polygon_force(q, square, side="right", **kw)
+            + polygon_force(q, tri, side="right", **kw)
+            + obstacle_force(q, tracks[k], radius=0.5, side="right", **kw)
+        )
+        np.testing.assert_allclose([fx, fy], expected, rtol=1e-14)
+    assert (
+        shapes.polygon_clearance(
+            np.array([[[3.0, 1.0]], [[4.0, 1.0]]]), 0, 0, polygons, vertices, 0
+        )
+        == 1.0
+    )

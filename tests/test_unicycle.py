@@ -68,3 +68,21 @@ def test_every_point_of_the_arc_lies_within_its_bulge_of_the_chord() -> None:
             py = v * s * (math.sin(a / 2) / (a / 2) if a else 1.0) * math.sin(theta + a / 2)
             t = min(max((px * ex + py * ey) / (ex * ex + ey * ey), 0.0), 1.0)
             assert math.hypot(px - t * ex, py - t * ey) <= bulge * (1 + 1e-9) + 1e-15
+
+
+def test_offset_point_in_the_frame_of_the_robot_followed() -> None:
+    import numpy as np
+
+    from apfnav.physics.formation import formation_error, offset_point
+
+    # heading +y: forward is +y, left is -x
+    x, y = offset_point(1.0, 2.0, math.pi / 2, 3.0, 1.0)
+    assert abs(x - 0.0) < 1e-15 and abs(y - 5.0) < 1e-15
+    assert offset_point(1.5, -2.5, 0.3, 0.0, 0.0) == (1.5, -2.5)  # the paper's follower
+    trajectory = np.array([[[0.0, 0.0], [-2.0, 1.0]], [[1.0, 0.0], [-1.0, 2.0]]])
+    heading = np.zeros((2, 2))
+    out = np.empty((2, 2))
+    formation_error(
+        trajectory, heading, np.array([-1, 0]), np.array([[0.0, 0.0], [-2.0, 1.0]]), out
+    )
+    np.testing.assert_array_equal(out, [[0.0, 0.0], [0.0, 1.0]])

@@ -11,7 +11,6 @@ and the reason.
 from __future__ import annotations
 
 import difflib
-import itertools
 import math
 import reprlib
 from collections.abc import Mapping, Sequence
@@ -35,6 +34,7 @@ from apfnav.physics.metrics import (
     STALL_THRESHOLD,
     STALL_WINDOW,
 )
+from apfnav.world.checks import check_kinds, check_polygons, polygon_vertices
 
 __all__ = [
     "LIMIT",
@@ -181,31 +181,6 @@ class Robot(_Frozen):
     )
 
 
-def _vertices(v: list[tuple[float, float]] | None) -> list[tuple[float, float]] | None:
-    # a simple polygon, counter-clockwise, the closing vertex dropped (shapely checks it)
-    if v is None:
-        return None
-    from shapely import Polygon
-    from shapely.geometry.polygon import orient
-    from shapely.validation import explain_validity
-
-    points = list(v)
-    if len(points) > 1 and points[0] == points[-1]:
-        points.pop()
-    if len(points) < 3:
-        raise ValueError(f"a polygon needs at least 3 distinct vertices (got {len(points)})")
-    for k, (a, b) in enumerate(zip(points, points[1:] + points[:1], strict=True)):
-        if a == b:
-            raise ValueError(f"vertex {k} is repeated")
-    polygon = Polygon(points)
-    if not polygon.is_valid:
-        raise ValueError(f"not a simple polygon: {explain_validity(polygon)}")
-    if not polygon.area > 0.0:
-        raise ValueError("the polygon has no area")
-    ring = list(orient(polygon, sign=1.0).exterior.coords)[:-1]
-    return [(float(x), float(y)) for x, y in ring]
-
-
 Waypoint = tuple[NonNegative, Finite, Finite]
 
 
@@ -222,7 +197,9 @@ class Obstacle(_Frozen):
     position: Position | None = None
     radius: NonNegative = 0.0
     vertices: Annotated[
-        list[Position] | None, Field(min_length=3, max_length=100_000), AfterValidator(_vertices)
+        list[Position] | None,
+        Field(min_length=3, max_length=100_000),
+        AfterValidator(polygon_vertices),
     ] = None
     velocity: Position | None = None
     waypoints: Annotated[list[Waypoint] | None, Field(min_length=1, max_length=1_000_000)] = None
@@ -528,7 +505,7 @@ def _check_geometry(s: Scenario, source: str) -> None:
                     f" obstacles[{j}]",
                     f"robots[{i}].start",
                 )
-    _check_polygons(s, fail)
+    check_polygons(s, fail)
     index = {r.name: i for i, r in enumerate(s.robots)}
     leader = s.leader_index
     for i, r in enumerate(s.robots):
@@ -542,81 +519,6 @@ def _check_geometry(s: Scenario, source: str) -> None:
                     f" {s.robots[j].name!r}",
                     f"robots[{i}].start",
                 )
-
-
-def _check_polygons(s: Scenario, fail: Any) -> None:
-    polygons = [(j, o.vertices) for j, o in enumerate(s.obstacles) if o.vertices is not None]
-    if not polygons:
-        return
-    from shapely import Point, Polygon
-
-    d_s = s.forces.safety_distance
-    for j, vertices in polygons:
-        shape = Polygon(vertices)
-        if shape.contains(Point(s.goal.position)) or (
-            shape.exterior.distance(Point(s.goal.position)) <= d_s
-        ):
-            fail(
-                f"the goal lies inside obstacles[{j}] (a polygon, + safety distance {d_s})",
-                "goal.position",
-            )
-        for i, r in enumerate(s.robots):
-            if shape.contains(Point(r.start)) or shape.exterior.distance(Point(r.start)) <= d_s:
-                fail(
-                    f"robot {r.name!r} starts inside the safety distance of obstacles[{j}]",
-                    f"robots[{i}].start",
-                )
-
-
-def _check_kinds(s: Scenario, source: str) -> None:
-    # which fields go together: per robot its kinematics, per obstacle its kind and motion
-    def fail(reason: str, field: str) -> None:
-        raise ScenarioError(reason, field=field, source=source)
-
-    for i, r in enumerate(s.robots):
-        if r.kinematics == "holonomic":
-            for key in ("max_speed", "max_turn_rate", "max_accel"):
-                if getattr(r, key) < math.inf:
-                    fail(
-                        f"only a unicycle has {key} (set kinematics = 'unicycle', or bound a"
-                        " holonomic robot's step with max_step)",
-                        f"robots[{i}].{key}",
-                    )
-        else:
-            for key in ("max_speed", "max_turn_rate"):
-                if not getattr(r, key) < math.inf:
-                    fail(f"a unicycle needs a finite {key}", f"robots[{i}].{key}")
-            if r.max_turn_rate * s.dt > math.pi:
-                fail(
-                    f"max_turn_rate * dt must be at most pi (got {r.max_turn_rate * s.dt:g}):"
-                    " a robot turns at most half a turn per step",
-                    f"robots[{i}].max_turn_rate",
-                )
-        if r.role == "leader" and r.offset != (0.0, 0.0):
-            fail("the leader has no offset (it goes to the goal)", f"robots[{i}].offset")
-    for j, o in enumerate(s.obstacles):
-        where = f"obstacles[{j}]"
-        if o.vertices is not None:
-            for key in ("position", "velocity", "waypoints"):
-                if getattr(o, key) is not None:
-                    fail(
-                        f"a polygon obstacle has no {key} (its vertices place it; moving"
-                        " polygons are not supported)",
-                        f"{where}.{key}",
-                    )
-            if o.radius != 0.0:
-                fail("a polygon obstacle has no radius", f"{where}.radius")
-            continue
-        if o.waypoints is not None:
-            if o.position is not None:
-                fail("give either position or waypoints, not both", f"{where}.position")
-            if o.velocity is not None:
-                fail("give either velocity or waypoints, not both", f"{where}.velocity")
-            times = [w[0] for w in o.waypoints]
-            if any(b <= a for a, b in itertools.pairwise(times)):
-                fail("the waypoints' times must increase strictly", f"{where}.waypoints")
-        elif o.position is None:
-            fail("an obstacle needs position (a disc), vertices or waypoints", f"{where}")
 
 
 def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
@@ -660,6 +562,6 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
     except RecursionError:
         raise ScenarioError("document nested too deeply", source=source) from None
     _check_team(scenario, source)
-    _check_kinds(scenario, source)
+    check_kinds(scenario, source)
     _check_geometry(scenario, source)
     return scenario
