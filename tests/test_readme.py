@@ -80,9 +80,26 @@ def test_console_blocks_show_the_real_output(
 
 
 def test_the_schema_block_is_a_valid_scenario() -> None:
-    (schema,) = blocks("toml")
+    schema = blocks("toml")[0]
     scenario = parse_scenario(parse_text(schema, "toml", source="README"), source="README")
     assert scenario.name == "paper-2"
     assert [r.role for r in scenario.robots] == ["leader", "follower"]
     assert scenario.robots[1].min_distance == 2.0
     assert scenario.forces.influence_radius == float("inf")
+
+
+@pytest.mark.parametrize("index", range(1, len(blocks("toml"))))
+def test_each_extension_block_validates_in_the_schema_scenario(index: int) -> None:
+    # a fragment's robots replace the schema's of the same name (or join the team), its
+    # obstacles join the schema's, its tables are set
+    base = parse_text(blocks("toml")[0], "toml", source="README")
+    fragment = parse_text(blocks("toml")[index], "toml", source=f"README toml block {index}")
+    assert isinstance(base, dict) and isinstance(fragment, dict) and fragment
+    robots = {r["name"]: r for r in base["robots"]}
+    for robot in fragment.pop("robots", []):
+        robots[robot["name"]] = robot
+    base["robots"] = list(robots.values())
+    base["obstacles"] = base.get("obstacles", []) + fragment.pop("obstacles", [])
+    base.update(fragment)
+    scenario = parse_scenario(base, source=f"README toml block {index}")
+    assert len(scenario.robots) >= 2
