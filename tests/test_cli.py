@@ -146,7 +146,14 @@ def test_list(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0
     assert err == ""
     lines = out.strip().splitlines()
-    assert [line.split()[0] for line in lines] == ["paper-1", "paper-2"]
+    assert [line.split()[0] for line in lines] == [
+        "paper-1",
+        "paper-2",
+        "unicycle-pair",
+        "polygon-corridor",
+        "moving-crossing",
+        "v-formation",
+    ]
     assert all(line.split()[1] == "v1" for line in lines)
     assert "three obstacles" in lines[0]
     assert "four obstacles" in lines[1]
@@ -425,3 +432,24 @@ def test_outputs_that_are_folders_are_refused(
     code, _, err = _run(["batch", "paper-1", "--out", str(tmp_path)], capsys)
     _assert_one_line_error(code, err, str(tmp_path), "is a directory")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "name", ["unicycle-pair", "polygon-corridor", "moving-crossing", "v-formation"]
+)
+def test_new_builtins_run_batch_and_plot(
+    name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out_json, out_png = tmp_path / "r.json", tmp_path / "r.png"
+    code, out, _ = _run(["run", name, "--json", str(out_json), "--plot", str(out_png)], capsys)
+    assert code == 0
+    assert f"{name}: method=perpendicular" in out and "status=reached" in out
+    doc = _strict_json(out_json)
+    assert doc["status"] == "reached"
+    assert out_png.read_bytes().startswith(b"\x89PNG")
+    lines = tmp_path / "b.jsonl"
+    code, out, _ = _run(["batch", name, "--out", str(lines)], capsys)
+    assert code == 0
+    (record,) = [json.loads(line) for line in lines.read_text("utf-8").splitlines()]
+    assert record["status"] == "reached"
+    assert [r["status"] for r in record["robots"]] == [r["status"] for r in doc["robots"]]

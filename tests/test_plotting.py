@@ -181,3 +181,25 @@ def test_save_figure_of_a_pyplot_figure(s2: Result, tmp_path: Path) -> None:
     art = plot_paths(s2)
     out = save_figure(art.ax.figure, tmp_path / "p.png")
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_polygons_and_moving_obstacles_are_drawn_from_the_run() -> None:
+    from matplotlib.patches import Polygon
+
+    corridor = simulate(builtin("polygon-corridor"))
+    art = plot_paths(corridor, figure().add_subplot())
+    assert all(isinstance(a, Polygon) for a in art.obstacles)
+    for artist, obstacle in zip(art.obstacles, corridor.scenario.obstacles, strict=True):
+        assert isinstance(artist, Polygon) and obstacle.vertices is not None
+        np.testing.assert_array_equal(artist.get_xy()[: len(obstacle.vertices)], obstacle.vertices)
+    crossing = simulate(builtin("moving-crossing"))
+    art = plot_paths(crossing, figure().add_subplot())
+    assert sorted(art.tracks) == [0, 1]
+    for j, line in art.tracks.items():
+        np.testing.assert_array_equal(
+            np.column_stack(line.get_data()), crossing.obstacle_positions[f"obstacles[{j}]"]
+        )
+    # each disc is drawn where it starts
+    for artist, track in zip(art.obstacles, crossing.obstacle_positions.values(), strict=True):
+        assert isinstance(artist, Circle)
+        assert tuple(artist.center) == tuple(track[0])

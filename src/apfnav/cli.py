@@ -114,10 +114,11 @@ def _save_plot(result: Result, path: str) -> None:
 
 def _summary_line(robot: RobotResult) -> str:
     reached = "-" if robot.reached_at is None else str(robot.reached_at)
+    target = robot.target if robot.formation_error is None else f"{robot.target}'s offset point"
     return (
         f"{robot.name:<12} {robot.role:<9} {robot.status:<15} reached_at={reached:<5}"
         f" min_clearance={robot.min_clearance:.4g}"
-        f" final_distance={robot.final_distance:.4g} (to {robot.target})"
+        f" final_distance={robot.final_distance:.4g} (to {target})"
     )
 
 
@@ -224,9 +225,10 @@ def run_cmd(
 @cli.command("list")
 def list_cmd() -> None:
     """List the built-in scenarios: name, version and description."""
+    width = max(map(len, BUILTIN))
     for name in BUILTIN:
         s = builtin(name)
-        click.echo(f"{name:<10} v{s.version}  {s.description}")
+        click.echo(f"{name:<{width}}  v{s.version}  {s.description}")
 
 
 @cli.command("reproduce")

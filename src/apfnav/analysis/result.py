@@ -75,6 +75,14 @@ class RobotResult:
     path_ratio : float or None
         Leader only: ``path_length`` over the straight start–goal distance (``None`` for a
         follower, or when the leader starts at the goal).
+    heading : ndarray or None
+        Unicycles only (beyond the paper): the heading at every position, radians,
+        continuous (not wrapped); ``None`` for a holonomic robot.
+    formation_error : ndarray or None
+        Followers with an offset only: the distance to the offset point at every position.
+    formation_error_mean, formation_error_max : float or None
+        Its mean and largest value from the leader's first arrival at the goal on (``None``
+        if the leader never arrives, or without an offset).
     settled_at : int or None
         Followers only: the iteration from which the distance to the robot followed has
         settled at ``min_distance``, within one follower step (``dt * k_a``) above it, see
@@ -100,6 +108,10 @@ class RobotResult:
     stall_kind: str | None = None
     path_ratio: float | None = None
     settled_at: int | None = None
+    heading: NDArray[np.float64] | None = None
+    formation_error: NDArray[np.float64] | None = None
+    formation_error_mean: float | None = None
+    formation_error_max: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON-ready dictionary of the result contract.
@@ -109,9 +121,10 @@ class RobotResult:
         dict
             The attributes above by name, the trajectory as a list of ``[x, y]``, an
             infinite ``min_clearance`` or ``min_robot_distance`` as ``None``, and each
-            violation as ``[step, what]``.
+            violation as ``[step, what]``; ``heading`` only for a unicycle and the
+            ``formation_error`` keys only for a follower with an offset.
         """
-        return {
+        out = {
             "name": self.name,
             "role": self.role,
             "target": self.target,
@@ -130,6 +143,27 @@ class RobotResult:
             "path_ratio": self.path_ratio,
             "settled_at": self.settled_at,
         }
+        if self.heading is not None:
+            out["heading"] = self.heading.tolist()
+        if self.formation_error is not None:
+            out["formation_error"] = self.formation_error.tolist()
+            out["formation_error_mean"] = self.formation_error_mean
+            out["formation_error_max"] = self.formation_error_max
+        return out
+
+
+def _formation_summary(error: NDArray[np.float64] | None, arrived: int | None) -> dict[str, Any]:
+    # the formation error of one follower, and its mean and maximum from the leader's arrival
+    if error is None:
+        return {}
+    if arrived is None:
+        return {"formation_error": error}
+    after = error[arrived:]
+    return {
+        "formation_error": error,
+        "formation_error_mean": float(np.mean(after)),
+        "formation_error_max": float(np.max(after)),
+    }
 
 
 def _finite_or_none(v: float) -> float | None:
@@ -154,6 +188,9 @@ class Result:
         Every violation episode, rows ``(robot, step, what)`` of
         :func:`apfnav.physics.metrics.violations`; if ``None``, only the first one of each robot
         (from the table) is listed.
+    heading : ndarray, shape (iterations + 1, R), optional
+        Every robot's heading per position, as :func:`apfnav.physics.kernel.run` writes it
+        (``None`` when not kept).
     """
 
     scenario: Scenario
@@ -161,6 +198,7 @@ class Result:
     force: NDArray[np.float64]
     metrics: NDArray[np.float64]
     violations: NDArray[np.int64] | None = None
+    heading: NDArray[np.float64] | None = None
 
     @property
     def method(self) -> str:
@@ -182,8 +220,12 @@ class Result:
         """One :class:`RobotResult` per robot, in scenario order."""
         out = []
         names = self.scenario.robot_names
+        order = self.scenario.obstacle_order
         complete = self.iterations > 0 and self.trajectory.shape[0] == self.iterations + 1
         follow = self.leader_follower_distance if complete else {}
+        formation = self.formation_error if complete else {}
+        leader_row = self.metrics[self.scenario.leader_index]
+        arrived = _opt_int(leader_row[column("reached_at")])
         for i, robot in enumerate(self.scenario.robots):
             row = self.metrics[i]
             path_length = float(row[column("path_length")])
@@ -198,7 +240,9 @@ class Result:
             violation = _opt_int(row[column("first_violation")])
             v = int(row[column("violated_obstacle")])
             violated = (
-                None if violation is None else (f"obstacles[{v}]" if v >= 0 else names[-2 - v])
+                None
+                if violation is None
+                else (f"obstacles[{order[v]}]" if v >= 0 else names[-2 - v])
             )
             stalled_at = _opt_int(row[column("stalled_at")])
             at_target = row[column("at_target")] == 1.0
@@ -232,11 +276,20 @@ class Result:
                     stalled_at=stalled_at,
                     min_robot_distance=float(row[column("min_robot_distance")]),
                     violations=[
-                        (k, f"obstacles[{w}]" if w >= 0 else names[-2 - w]) for k, w in events
+                        (k, f"obstacles[{order[w]}]" if w >= 0 else names[-2 - w])
+                        for k, w in events
                     ],
                     stall_kind=STALL_KINDS[int(row[column("stall_kind")])],
                     path_ratio=path_ratio,
                     settled_at=settled_at,
+                    heading=(
+                        self.heading[:, i]
+                        if self.heading is not None
+                        and robot.kinematics == "unicycle"
+                        and self.heading.shape[0] == self.trajectory.shape[0]
+                        else None
+                    ),
+                    **_formation_summary(formation.get(robot.name), arrived),
                 )
             )
         return out
@@ -278,6 +331,68 @@ class Result:
             out[robot.name] = np.asarray(np.hypot(d[:, 0], d[:, 1]))
         return out
 
+    @property
+    def formation_error(self) -> dict[str, NDArray[np.float64]]:
+        """For each follower with an offset, its distance to the offset point, per position.
+
+        Beyond the paper; computed by :func:`apfnav.physics.formation.formation_error` from
+        the trajectory and the headings (empty when no follower has an offset or the
+        headings were not kept).
+        """
+        s = self.scenario
+        if self.heading is None or all(r.offset == (0.0, 0.0) for r in s.robots):
+            return {}
+        from apfnav.physics.formation import formation_error
+
+        index = {n: i for i, n in enumerate(s.robot_names)}
+        target = np.array([-1 if r.follows is None else index[r.follows] for r in s.robots])
+        offset = np.array([r.offset for r in s.robots], dtype=np.float64)
+        out = np.empty(self.heading.shape, dtype=np.float64)
+        formation_error(
+            np.ascontiguousarray(self.trajectory, dtype=np.float64),
+            np.ascontiguousarray(self.heading, dtype=np.float64),
+            target.astype(np.int64),
+            offset,
+            out,
+        )
+        return {r.name: out[:, i] for i, r in enumerate(s.robots) if r.offset != (0.0, 0.0)}
+
+    @property
+    def obstacle_positions(self) -> dict[str, NDArray[np.float64]]:
+        """Each moving obstacle's centre per position, by ``obstacles[j]`` (beyond the paper).
+
+        The same tracks the run saw (:meth:`apfnav.world.model.Obstacle.track` at the times
+        ``k·dt``); empty when no obstacle moves or only part of the run was kept.
+        """
+        s = self.scenario
+        if self.trajectory.shape[0] != self.iterations + 1:
+            return {}  # only part of the run kept
+        times = np.arange(self.trajectory.shape[0], dtype=np.float64) * s.dt
+        return {
+            f"obstacles[{j}]": o.track(times)
+            for j, o in enumerate(s.obstacles)
+            if o.kind == "moving"
+        }
+
+    @property
+    def obstacle_trajectory(self) -> NDArray[np.float64] | None:
+        """Every obstacle's centre per position, ``(positions, M, 2)``, when any moves.
+
+        Static discs stay where they are; a polygon's row is the mean of its vertices. ``None``
+        when no obstacle moves (or only part of the run was kept).
+        """
+        moving = self.obstacle_positions
+        if not moving:
+            return None
+        n = self.trajectory.shape[0]
+        rows = []
+        for j, o in enumerate(self.scenario.obstacles):
+            if o.vertices is not None:
+                rows.append(np.tile(np.mean(np.asarray(o.vertices), axis=0), (n, 1)))
+            else:
+                rows.append(moving.get(f"obstacles[{j}]", o.track(np.zeros(n))))
+        return np.stack(rows, axis=1)
+
     def to_dict(self) -> dict[str, Any]:
         """Return the result as a JSON-ready dictionary (the result contract of the README).
 
@@ -303,6 +418,11 @@ class Result:
             "leader_follower_distance": {
                 k: v.tolist() for k, v in self.leader_follower_distance.items()
             },
+            **(
+                {"obstacle_positions": {k: v.tolist() for k, v in moving.items()}}
+                if (moving := self.obstacle_positions)
+                else {}
+            ),
         }
 
     def to_json(self) -> str:

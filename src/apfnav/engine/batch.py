@@ -95,6 +95,17 @@ def _as_float64_overload(trajectory: Any, scratch: Any) -> Any:
                 out[k, r, 1] = trajectory[k, r, 1]
         return out
 
+    if trajectory.ndim == 2:  # headings
+
+        def upcast2(trajectory: Any, scratch: Any) -> Any:
+            out = scratch[: trajectory.size].reshape(trajectory.shape)
+            for k in range(trajectory.shape[0]):
+                for r in range(trajectory.shape[1]):
+                    out[k, r] = trajectory[k, r]
+            return out
+
+        return upcast2
+
     return upcast
 
 
@@ -108,6 +119,8 @@ class _Outputs(NamedTuple):
     trajectory_offsets: NDArray[np.int64]  # scenario b's kept positions start here
     forces: NDArray[Any]
     force_offsets: NDArray[np.int64]
+    headings: NDArray[Any]  # flat, as the trajectories: one value per kept robot position
+    heading_offsets: NDArray[np.int64]
     metrics: NDArray[np.float64]  # (sum R_b, len(METRIC_NAMES))
     iterations_run: NDArray[np.int64]  # (B,)
 
@@ -134,6 +147,8 @@ def _run_batch(
     traj_off = out.trajectory_offsets
     force_out = out.forces
     force_off = out.force_offsets
+    head_out = out.headings
+    head_off = out.heading_offsets
     table = out.metrics
     n_run = out.iterations_run
     n_sub = (b1 - b0 + _SUB_CHUNK - 1) // _SUB_CHUNK
@@ -147,7 +162,9 @@ def _run_batch(
             need = max(need, (scalars[b].iterations + 1) * n_r * 2)
         scratch_t = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
         scratch_f = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
+        scratch_h = np.empty(need // 2 if mode != _FULL else 0, dtype=traj_out.dtype)
         scratch_64 = np.empty(need if traj_out.itemsize == 4 else 0, dtype=np.float64)
+        scratch_h64 = np.empty(need // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
         for b in range(lo, hi):
             r0 = robot_offsets[b]
             r1 = robot_offsets[b + 1]
@@ -160,13 +177,16 @@ def _run_batch(
             size_f = n * n_r * 2
             t0 = traj_off[b]
             f0 = force_off[b]
+            h0 = head_off[b]
             if mode == _FULL:
                 trajectory = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
                 force = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
+                heading = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
             else:
                 trajectory = scratch_t[:size_t].reshape((n + 1, n_r, 2))
                 force = scratch_f[:size_f].reshape((n, n_r, 2))
-            n = kernel.run(team, world, sc, trajectory, force)
+                heading = scratch_h[: size_t // 2].reshape((n + 1, n_r))
+            n = kernel.run(team, world, sc, trajectory, force, heading)
             n_run[b] = n
             if mode == _EVERY:
                 t_at = t0
@@ -175,6 +195,11 @@ def _run_batch(
                         traj_out[t_at] = trajectory[k, r, 0]
                         traj_out[t_at + 1] = trajectory[k, r, 1]
                         t_at += 2
+                h_at = h0
+                for k in range(0, n + 1, stride):
+                    for r in range(n_r):
+                        head_out[h_at] = heading[k, r]
+                        h_at += 1
                 f_at = f0
                 for k in range(0, n, stride):
                     for r in range(n_r):
@@ -189,6 +214,7 @@ def _run_batch(
                 world,
                 sc,
                 table[r0:r1],
+                _as_float64(heading[: n + 1], scratch_h64),
             )
 
 
@@ -223,6 +249,7 @@ class BatchResult:
     iterations_run: NDArray[np.int64]
     _traj_off: NDArray[np.int64]
     _force_off: NDArray[np.int64]
+    headings: NDArray[np.floating[Any]] | None = None
 
     def __len__(self) -> int:
         return len(self.batch)
@@ -279,6 +306,24 @@ class BatchResult:
         """
         return self._kept(b, "force", self.forces, self._force_off)
 
+    def heading(self, b: int) -> NDArray[Any]:
+        """Kept headings of scenario ``b`` (see :func:`apfnav.physics.kernel.run`).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b)
+            The headings, in the batch's precision.
+        """
+        rows, n_r = self._rows(b, "trajectory")
+        assert self.headings is not None
+        at = int(self._traj_off[b]) // 2
+        return self.headings[at : at + rows * n_r].reshape(rows, n_r)
+
     def metrics_of(self, b: int) -> NDArray[np.float64]:
         """Metrics table of scenario ``b``.
 
@@ -313,13 +358,17 @@ class BatchResult:
         if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
             raise ValueError("result() needs record='full' and a batch built from scenarios")
         trajectory = self.trajectory(b)
+        heading = self.heading(b)
         table = self.metrics_of(b)
         return Result(
             scenario=self.batch.scenarios[b],
             trajectory=trajectory,
             force=self.force(b),
             metrics=table,
-            violations=violation_events(trajectory, to_arrays(self.batch.scenarios[b]), table),
+            violations=violation_events(
+                trajectory, heading, to_arrays(self.batch.scenarios[b]), table
+            ),
+            heading=heading,
         )
 
     def _from_metrics(self, b: int, kept: NDArray[Any] | None = None) -> Result:
@@ -521,6 +570,7 @@ stop_at_stall : optional
     f_off = np.concatenate([[0], np.cumsum(f_len)]).astype(np.int64)
     traj_out = np.empty(int(t_off[-1]), dtype=real)
     force_out = np.empty(int(f_off[-1]), dtype=real)
+    heading_out = np.empty(int(t_off[-1]) // 2, dtype=real)
     table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
     n_run = batch.iterations.copy()
     out = _Outputs(
@@ -531,6 +581,8 @@ stop_at_stall : optional
         trajectory_offsets=t_off,
         forces=force_out,
         force_offsets=f_off,
+        headings=heading_out,
+        heading_offsets=t_off // 2,
         metrics=table,
         iterations_run=n_run,
     )
@@ -558,4 +610,5 @@ stop_at_stall : optional
         iterations_run=n_run,
         _traj_off=t_off,
         _force_off=f_off,
+        headings=None if mode == _METRICS else heading_out,
     )

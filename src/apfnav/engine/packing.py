@@ -259,7 +259,7 @@ class ScenarioBatch:
             obstacles=Obstacles(
                 discs=structs.table(DISC, rad.shape[0], centre=obs[keep], radius=rad)
             ),
-            obstacle_offsets=Obstacles(discs=disc_offsets),
+            obstacle_offsets=Obstacles(disc_offsets, *([np.zeros(n_b + 1, dtype=np.int64)] * 4)),
             scalars=structs.table(
                 SCALARS,
                 n_b,

@@ -11,11 +11,12 @@ from numpy.typing import NDArray
 from apfnav.analysis.result import Result
 from apfnav.physics import kernel, metrics, structs
 from apfnav.physics.laws import side_code
-from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
+from apfnav.physics.structs import DISC, MOVER, POLYGON, ROBOT, SCALARS, Obstacles
 from apfnav.world.scenario import Scenario
 
 __all__ = [
     "ScenarioArrays",
+    "obstacle_tables",
     "resolve",
     "simulate",
     "to_arrays",
@@ -81,15 +82,17 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
                     "k_a": r.k_a,
                     "min_distance": r.min_distance,
                     "max_step": r.max_step,
+                    "unicycle": r.kinematics == "unicycle",
+                    "heading": heading,
+                    "max_speed": r.max_speed,
+                    "max_turn_rate": r.max_turn_rate,
+                    "max_accel": r.max_accel,
+                    "offset": r.offset,
                 }
-                for r in robots
+                for r, heading in zip(robots, scenario.initial_headings(), strict=True)
             ),
         ),
-        obstacles=Obstacles(
-            discs=structs.rows(
-                DISC, ({"centre": o.position, "radius": o.radius} for o in scenario.obstacles)
-            )
-        ),
+        obstacles=obstacle_tables(scenario),
         scalars=structs.rows(
             SCALARS,
             [
@@ -108,9 +111,50 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
                     "oscillation_tolerance": det.oscillation_tolerance,
                     "stop_at_stall": det.stop_at_stall,
                     "iterations": scenario.iterations,
+                    "follower_repulsion": scenario.team.follower_repulsion,
+                    "frames": any(r.offset != (0.0, 0.0) for r in robots),
                 }
             ],
         ),
+    )
+
+
+def obstacle_tables(scenario: Scenario) -> Obstacles:
+    """A scenario's obstacles as the compiled tables, one per kind.
+
+    Static discs, polygons (with their vertex table) and moving discs (with their tracks
+    over every position ``k`` at time ``k·dt``), each in scenario order; see
+    :attr:`apfnav.world.model.Scenario.obstacle_order`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    Obstacles
+        The tables.
+    """
+    discs = [o for o in scenario.obstacles if o.kind == "disc"]
+    polygons = [o.vertices for o in scenario.obstacles if o.vertices is not None]
+    movers = [o for o in scenario.obstacles if o.kind == "moving"]
+    counts = [len(v) for v in polygons]
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    times = np.arange(scenario.iterations + 1, dtype=np.float64) * scenario.dt
+    return Obstacles(
+        discs=structs.table(
+            DISC,
+            len(discs),
+            centre=np.array([o.position for o in discs], dtype=np.float64).reshape(-1, 2),
+            radius=[o.radius for o in discs],
+        ),
+        polygons=structs.table(POLYGON, len(polygons), first=first, count=counts),
+        vertices=np.array([p for v in polygons for p in v], dtype=np.float64).reshape(-1, 2),
+        movers=structs.table(MOVER, len(movers), radius=[o.radius for o in movers]),
+        tracks=np.concatenate([o.track(times) for o in movers]).reshape(-1, 2)
+        if movers
+        else np.zeros((0, 2)),
     )
 
 
@@ -238,22 +282,28 @@ def simulate(
     n_robots = a.robots.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
-    n = kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force)
+    heading = np.empty((a.iterations + 1, n_robots), dtype=np.float64)
+    n = kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force, heading)
     trajectory = trajectory[: n + 1]
     force = force[:n]
+    heading = heading[: n + 1]
     table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
-    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars, table)
+    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars, table, heading)
     return Result(
         scenario=scenario,
         trajectory=trajectory,
         force=force,
         metrics=table,
-        violations=violation_events(trajectory, a, table),
+        violations=violation_events(trajectory, heading, a, table),
+        heading=heading,
     )
 
 
 def violation_events(
-    trajectory: NDArray[np.floating], arrays: ScenarioArrays, table: NDArray[np.float64]
+    trajectory: NDArray[np.floating],
+    heading: NDArray[np.floating],
+    arrays: ScenarioArrays,
+    table: NDArray[np.float64],
 ) -> NDArray[np.int64]:
     """Every violation episode of a run, or an empty table when its metrics count none.
 
@@ -261,6 +311,8 @@ def violation_events(
     ----------
     trajectory : ndarray, shape (iterations + 1, R, 2)
         The positions (float32 positions are checked in float64, as the metrics are).
+    heading : ndarray, shape (iterations + 1, R)
+        The headings.
     arrays : ScenarioArrays
         The scenario's arrays.
     table : ndarray, shape (R, len(METRIC_NAMES))
@@ -275,5 +327,11 @@ def violation_events(
         return np.empty((0, 3), dtype=np.int64)
     positions = np.asarray(trajectory, dtype=np.float64)
     return np.asarray(
-        metrics.violations(positions, arrays.robots, arrays.obstacles, arrays.scalars)
+        metrics.violations(
+            positions,
+            arrays.robots,
+            arrays.obstacles,
+            arrays.scalars,
+            np.asarray(heading, dtype=np.float64),
+        )
     )

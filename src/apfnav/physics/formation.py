@@ -10,12 +10,14 @@ and then the point is exactly that robot's position.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
+import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["formation_error", "offset_point"]
+__all__ = ["formation_error", "headings_or_initial", "offset_point"]
 
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -88,3 +90,55 @@ def formation_error(
                 offset[i, 1],
             )
             out[k, i] = math.hypot(trajectory[k, i, 0] - px, trajectory[k, i, 1] - py)
+
+
+def headings_or_initial(
+    heading: NDArray[np.floating] | None, robots: Any, positions: int, like: NDArray[np.floating]
+) -> NDArray[np.floating]:
+    """``heading`` itself, or (``None``) every robot's initial heading at every position.
+
+    Compiled code calls it so that ``heading`` may be left out: a run or a measure of holonomic
+    robots without offsets never reads anything but the initial headings.
+
+    Parameters
+    ----------
+    heading : ndarray, shape (positions, R), or None
+        The headings.
+    robots : ndarray of ROBOT
+        The team (its ``heading`` field).
+    positions : int
+        Number of positions.
+    like : ndarray
+        An array of the precision wanted.
+
+    Returns
+    -------
+    ndarray, shape (positions, R)
+        The headings.
+    """
+    if heading is not None:
+        return heading
+    out = np.empty((positions, robots.shape[0]), dtype=like.dtype)
+    for k in range(positions):
+        for r in range(robots.shape[0]):
+            out[k, r] = robots[r].heading
+    return out
+
+
+@numba.extending.overload(headings_or_initial, inline="always")
+def _headings_overload(heading: Any, robots: Any, positions: Any, like: Any) -> Any:
+    if isinstance(heading, numba.types.NoneType | numba.types.Omitted):
+
+        def initial(heading: Any, robots: Any, positions: Any, like: Any) -> Any:
+            out = np.empty((positions, robots.shape[0]), dtype=like.dtype)
+            for k in range(positions):
+                for r in range(robots.shape[0]):
+                    out[k, r] = robots[r].heading
+            return out
+
+        return initial
+
+    def given(heading: Any, robots: Any, positions: Any, like: Any) -> Any:
+        return heading
+
+    return given

@@ -58,10 +58,13 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.formation import headings_or_initial, offset_point
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
 from apfnav.physics.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
 from apfnav.physics.metrics import team_settled
+from apfnav.physics.shapes import shapes_force
 from apfnav.physics.structs import Obstacles
+from apfnav.physics.unicycle import arc_step, unicycle_command
 
 __all__ = [
     "robot_force",
@@ -163,7 +166,9 @@ def _force_on(
     i: int,
     k: int,
     trajectory: NDArray[np.floating],
+    heading: NDArray[np.floating],
     robots: Table,
+    obstacles: Obstacles,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
@@ -178,16 +183,36 @@ def _force_on(
     if j < 0:
         fx, fy = _attraction_xy(_lit(scalars.goal[0], qx) - qx, _lit(scalars.goal[1], qx) - qy, k_a)
     else:
-        fx, fy = _follower_attraction_xy(
-            trajectory[k, j, 0] - qx,
-            trajectory[k, j, 1] - qy,
-            k_a,
-            _lit(robot.min_distance, qx),
+        # the offset point in the frame of the robot followed (itself for a zero offset)
+        px, py = offset_point(
+            trajectory[k, j, 0],
+            trajectory[k, j, 1],
+            heading[k, j],
+            _lit(robot.offset[0], qx),
+            _lit(robot.offset[1], qx),
         )
+        fx, fy = _follower_attraction_xy(px - qx, py - qy, k_a, _lit(robot.min_distance, qx))
     ox, oy = _obstacle_sum(qx, qy, work, cells, grid, scalars)
     fx += ox
     fy += oy
-    if j < 0:
+    if obstacles.polygons.shape[0] > 0 or obstacles.movers.shape[0] > 0:
+        ox, oy = shapes_force(
+            qx,
+            qy,
+            k,
+            obstacles.polygons,
+            obstacles.vertices,
+            obstacles.movers,
+            obstacles.tracks,
+            _lit(scalars.k_r, qx),
+            _lit(scalars.safety_distance, qx),
+            _lit(scalars.epsilon, qx),
+            _lit(scalars.influence_radius, qx),
+            scalars.side,
+        )
+        fx += ox
+        fy += oy
+    if j < 0 or scalars.follower_repulsion:
         k_r = _lit(scalars.k_r, qx)
         d_s = _lit(scalars.safety_distance, qx)
         eps = _lit(scalars.epsilon, qx)
@@ -195,7 +220,9 @@ def _force_on(
         side = scalars.side
         zero = _lit(0.0, qx)
         for r in range(trajectory.shape[1]):
-            if r != i:
+            # the leader: every other robot (eq 12); a follower, with follower_repulsion
+            # (beyond the paper): every other follower
+            if r != i and (j < 0 or robots[r].target >= 0):
                 ox, oy = _obstacle_force_xy(
                     qx - trajectory[k, r, 0],
                     qy - trajectory[k, r, 1],
@@ -216,14 +243,18 @@ def _advance(
     k: int,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
+    heading: NDArray[np.floating],
+    speed: NDArray[np.floating],
     held: NDArray[np.bool_],
     robots: Table,
+    obstacles: Obstacles,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
     scalars: Record,
 ) -> None:
-    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
+    # One synchronous step: trajectory[k] -> trajectory[k + 1], heading[k] -> heading[k + 1],
+    # force[k].
     dt = _lit(scalars.dt, trajectory)
     tol = _lit(scalars.tolerance, trajectory)
     goal_x = _lit(scalars.goal[0], trajectory)
@@ -231,6 +262,8 @@ def _advance(
     for i in range(trajectory.shape[1]):
         qx = trajectory[k, i, 0]
         qy = trajectory[k, i, 1]
+        theta = heading[k, i]
+        heading[k + 1, i] = theta
         if robots[i].target < 0 and not held[i]:
             gx = goal_x - qx
             gy = goal_y - qy
@@ -241,13 +274,33 @@ def _advance(
             force[k, i, 1] = 0.0
             trajectory[k + 1, i, 0] = qx
             trajectory[k + 1, i, 1] = qy
+            speed[i] = 0.0
             continue
-        fx, fy = _force_on(i, k, trajectory, robots, work, cells, grid, scalars)
+        fx, fy = _force_on(i, k, trajectory, heading, robots, obstacles, work, cells, grid, scalars)
         force[k, i, 0] = fx
         force[k, i, 1] = fy
+        lim = _lit(robots[i].max_step, qx)
+        if robots[i].unicycle:
+            # beyond the paper: the controller, then the exact arc (apfnav.physics.unicycle)
+            v, omega = unicycle_command(
+                fx,
+                fy,
+                theta,
+                speed[i],
+                dt,
+                _lit(robots[i].max_speed, qx),
+                _lit(robots[i].max_turn_rate, qx),
+                _lit(robots[i].max_accel, qx),
+                lim,
+            )
+            nx, ny, nth = arc_step(qx, qy, theta, v, omega, dt)
+            speed[i] = v
+            trajectory[k + 1, i, 0] = nx
+            trajectory[k + 1, i, 1] = ny
+            heading[k + 1, i] = nth
+            continue
         sx = dt * fx
         sy = dt * fy
-        lim = _lit(robots[i].max_step, qx)
         if lim < math.inf:
             n = math.sqrt(sx * sx + sy * sy)
             if n > lim:
@@ -255,6 +308,8 @@ def _advance(
                 sy = sy * (lim / n)
         trajectory[k + 1, i, 0] = qx + sx
         trajectory[k + 1, i, 1] = qy + sy
+        if scalars.frames and (sx != 0.0 or sy != 0.0):
+            heading[k + 1, i] = math.atan2(sy, sx)  # a holonomic robot's direction of travel
 
 
 @_loop_jit
@@ -263,8 +318,11 @@ def _steps(
     k1: int,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
+    heading: NDArray[np.floating],
+    speed: NDArray[np.floating],
     held: NDArray[np.bool_],
     robots: Table,
+    obstacles: Obstacles,
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
@@ -272,7 +330,20 @@ def _steps(
 ) -> None:
     # Iterations k0 .. k1 - 1: the time loop shared by run and step.
     for k in range(k0, k1):
-        _advance(k, trajectory, force, held, robots, work, cells, grid, scalars)
+        _advance(
+            k,
+            trajectory,
+            force,
+            heading,
+            speed,
+            held,
+            robots,
+            obstacles,
+            work,
+            cells,
+            grid,
+            scalars,
+        )
 
 
 @_jit
@@ -310,7 +381,10 @@ def robot_force(
         obstacles.discs, _lit(s.influence_radius, positions), _lit(0.0, positions)
     )
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
-    fx, fy = _force_on(i, 0, snapshot, robots, work, cells, grid, s)
+    heading = np.empty((1, positions.shape[0]), dtype=positions.dtype)
+    for r in range(positions.shape[0]):
+        heading[0, r] = robots[r].heading
+    fx, fy = _force_on(i, 0, snapshot, heading, robots, obstacles, work, cells, grid, s)
     return fx, fy
 
 
@@ -354,7 +428,11 @@ def step(
     pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
     pair[0] = positions
     out = np.empty((1, n_robots, 2), dtype=force.dtype)
-    _steps(0, 1, pair, out, held, robots, work, cells, grid, s)
+    heading = np.empty((2, n_robots), dtype=positions.dtype)
+    for r in range(n_robots):
+        heading[0, r] = robots[r].heading
+    speed = np.zeros(n_robots, dtype=positions.dtype)
+    _steps(0, 1, pair, out, heading, speed, held, robots, obstacles, work, cells, grid, s)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
@@ -366,6 +444,7 @@ def run(
     scalars: Table,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
+    heading: NDArray[np.floating] | None = None,
 ) -> int:
     """Run ``force.shape[0]`` iterations from the robots' start; fill ``trajectory`` and ``force``.
 
@@ -388,6 +467,10 @@ def run(
         precision of the run.
     force : ndarray, shape (N, R, 2)
         Written: the total force on every robot at each step.
+    heading : ndarray, shape (N + 1, R), optional
+        Written (when given): every robot's heading at every position (radians, continuous,
+        not wrapped): a unicycle's pose; a holonomic robot's direction of travel when some
+        follower has an offset (the scalars' ``frames``), else its initial heading.
 
     Returns
     -------
@@ -400,9 +483,12 @@ def run(
         obstacles.discs, _lit(s.influence_radius, trajectory), _lit(0.0, trajectory)
     )
     held = np.zeros(robots.shape[0], dtype=np.bool_)
+    speed = np.zeros(robots.shape[0], dtype=trajectory.dtype)
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     for i in range(robots.shape[0]):
         trajectory[0, i, 0] = robots[i].start[0]
         trajectory[0, i, 1] = robots[i].start[1]
+        h[0, i] = robots[i].heading
     n: int = force.shape[0]
     stop = s.stop_at_stall and s.stall_window > 0
     # without an early stop the whole run is one call of the time loop; with one, a call
@@ -410,7 +496,7 @@ def run(
     stride = 1 if stop else max(n, 1)
     for k0 in range(0, n, stride):
         k1 = min(k0 + stride, n)
-        _steps(k0, k1, trajectory, force, held, robots, work, cells, grid, s)
-        if stop and team_settled(trajectory, k1, robots, scalars):
+        _steps(k0, k1, trajectory, force, h, speed, held, robots, obstacles, work, cells, grid, s)
+        if stop and team_settled(trajectory, k1, robots, scalars, h):
             return k1
     return n

@@ -39,7 +39,14 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.formation import headings_or_initial, offset_point
+from apfnav.physics.geometry import (
+    _point_segment_d2,
+    point_segment_distance,
+    segment_pair_distance,
+)
 from apfnav.physics.laws import _lit
+from apfnav.physics.shapes import mover_clearance, polygon_clearance
 from apfnav.physics.structs import (
     OSCILLATION_PERIOD,
     OSCILLATION_TOLERANCE,
@@ -47,6 +54,7 @@ from apfnav.physics.structs import (
     STALL_WINDOW,
     Obstacles,
 )
+from apfnav.physics.unicycle import arc_bulge
 
 __all__ = [
     "METRIC_NAMES",
@@ -91,94 +99,6 @@ Table = NDArray[Any]  # a structured array of apfnav.physics.structs
 Record = Any  # one record of such a table
 
 
-@_inline
-def _point_segment_d2(
-    ax: float, ay: float, bx: float, by: float, cx: float, cy: float, start: bool
-) -> float:
-    # Squared distance from c to the segment a-b, never above the end b's own (nor, with
-    # `start`, the end a's). Along a path the end a of a segment is the end b of the one
-    # before, with the very same bits, so only the first segment needs `start`.
-    ex = bx - ax
-    ey = by - ay
-    wx = cx - ax
-    wy = cy - ay
-    ee = ex * ex + ey * ey
-    t = 0.0
-    if ee > 0.0:
-        t = (wx * ex + wy * ey) / ee
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-    dx = wx - t * ex
-    dy = wy - t * ey
-    vx = cx - bx
-    vy = cy - by
-    d2 = dx * dx + dy * dy
-    b2 = vx * vx + vy * vy
-    d2 = b2 if b2 < d2 else d2
-    if start:
-        a2 = wx * wx + wy * wy
-        d2 = a2 if a2 < d2 else d2
-    return d2
-
-
-@_inline
-def point_segment_distance(
-    ax: float, ay: float, bx: float, by: float, cx: float, cy: float
-) -> float:
-    """Least distance from point ``c`` to the segment ``a``–``b`` (compiled scalar).
-
-    Never larger than the distance from ``c`` to either endpoint computed directly as
-    ``sqrt(dx * dx + dy * dy)``, rounding included: the least of the squared distances to
-    the nearest interior point and to both endpoints is taken before the square root.
-
-    Parameters
-    ----------
-    ax, ay, bx, by : float
-        The segment's ends ``a`` and ``b`` (equal ends: the distance to that point).
-    cx, cy : float
-        The point ``c``.
-
-    Returns
-    -------
-    float
-        The distance.
-    """
-    return float(math.sqrt(_point_segment_d2(ax, ay, bx, by, cx, cy, True)))
-
-
-@_inline
-def segment_pair_distance(
-    a0x: float,
-    a0y: float,
-    a1x: float,
-    a1y: float,
-    b0x: float,
-    b0y: float,
-    b1x: float,
-    b1y: float,
-) -> float:
-    """Least distance between two robots moving at the same time along ``a0→a1``, ``b0→b1``.
-
-    Both move linearly over the same step, so their difference moves along the segment
-    ``(a0 - b0) → (a1 - b1)``; the answer is that segment's distance to the origin.
-
-    Parameters
-    ----------
-    a0x, a0y, a1x, a1y : float
-        Start and end of the first robot's step.
-    b0x, b0y, b1x, b1y : float
-        Start and end of the second robot's step.
-
-    Returns
-    -------
-    float
-        The least distance during the step.
-    """
-    return float(point_segment_distance(a0x - b0x, a0y - b0y, a1x - b1x, a1y - b1y, 0.0, 0.0))
-
-
 # --------------------------------------------------------------------------------------------
 # Compiled building blocks (shared by compute, violations and the early stop of the kernel)
 # --------------------------------------------------------------------------------------------
@@ -190,6 +110,30 @@ def _interacts(robots: Table, i: int, r: int) -> bool:
         return False
     j = robots[i].target
     return bool(j < 0 or r == j or robots[r].target == i)
+
+
+@_inline
+def _meets(robots: Table, scalars: Record, i: int, r: int) -> bool:
+    # interacts, or both followers repelling each other (follower_repulsion, beyond the paper)
+    if _interacts(robots, i, r):
+        return True
+    return bool(
+        scalars.follower_repulsion and r != i and robots[i].target >= 0 and robots[r].target >= 0
+    )
+
+
+@_inline
+def _bulge(
+    trajectory: NDArray[np.float64], heading: NDArray[np.float64], k: int, i: int, robots: Table
+) -> float:
+    # how far a unicycle's arc of step k can stray from its chord (0 for a holonomic robot)
+    if not robots[i].unicycle:
+        return 0.0
+    chord = math.hypot(
+        trajectory[k + 1, i, 0] - trajectory[k, i, 0],
+        trajectory[k + 1, i, 1] - trajectory[k, i, 1],
+    )
+    return float(arc_bulge(chord, heading[k + 1, i] - heading[k, i]))
 
 
 @_inline
@@ -239,20 +183,29 @@ def _robot_distance(trajectory: NDArray[np.float64], k: int, i: int, r: int) -> 
 @_inline
 def _target_distance(
     trajectory: NDArray[np.float64],
+    heading: NDArray[np.float64],
     k: int,
     i: int,
     robots: Table,
     scalars: Record,
 ) -> tuple[float, bool]:
     # distance of robot i at position k to its target, and whether it is within tolerance
-    # (in the trajectory's precision: the early stop of a float32 run reads it)
+    # (in the trajectory's precision: the early stop of a float32 run reads it); a
+    # follower's target is its offset point (the robot followed itself for a zero offset)
     x = trajectory[k, i, 0]
     y = trajectory[k, i, 1]
     j = robots[i].target
     if j < 0:
         dist = math.hypot(_lit(scalars.goal[0], x) - x, _lit(scalars.goal[1], x) - y)
         return dist, dist <= _lit(scalars.tolerance, x)
-    dist = math.hypot(trajectory[k, j, 0] - x, trajectory[k, j, 1] - y)
+    px, py = offset_point(
+        trajectory[k, j, 0],
+        trajectory[k, j, 1],
+        heading[k, j],
+        _lit(robots[i].offset[0], x),
+        _lit(robots[i].offset[1], x),
+    )
+    dist = math.hypot(px - x, py - y)
     return dist, dist <= _lit(robots[i].min_distance, x)
 
 
@@ -310,6 +263,7 @@ def stall_state(
     i: int,
     robots: Table,
     scalars: Table,
+    heading: NDArray[np.float64] | None = None,
 ) -> tuple[int, int, bool]:
     """Whether robot ``i`` is stalled at position ``k`` (see the module docstring).
 
@@ -327,6 +281,9 @@ def stall_state(
         of a moving robot), ``oscillation_period`` (longest cycle recognised) and
         ``oscillation_tolerance`` (distance within which a position repeats the one ``p``
         steps before).
+    heading : ndarray, shape (N + 1, R), optional
+        The robots' headings (the frames of the followers' offsets), as
+        :func:`apfnav.physics.kernel.run` writes them; default: the initial headings.
 
     Returns
     -------
@@ -342,8 +299,9 @@ def stall_state(
     window = s.stall_window
     if window < 1 or k < window:
         return 0, 0, False
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     if _window_path(trajectory, k, i, window) < s.stall_threshold:
-        _, ok = _target_distance(trajectory, k, i, robots, s)
+        _, ok = _target_distance(trajectory, h, k, i, robots, s)
         return (0 if ok else 1), 0, True
     p = _cycle_period(trajectory, k, i, window, s.oscillation_period, s.oscillation_tolerance)
     return (2 if p > 0 else 0), p, False
@@ -355,6 +313,7 @@ def team_settled(
     k: int,
     robots: Table,
     scalars: Table,
+    heading: NDArray[np.float64] | None = None,
 ) -> bool:
     """True when, at position ``k``, some robot is stalled and every robot is stalled or at rest.
 
@@ -364,7 +323,7 @@ def team_settled(
 
     Parameters
     ----------
-    trajectory, k, robots, scalars
+    trajectory, k, robots, scalars, heading
         As in :func:`stall_state`, for every robot.
 
     Returns
@@ -373,8 +332,9 @@ def team_settled(
         Whether the team has settled at position ``k``.
     """
     any_stalled = False
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     for i in range(trajectory.shape[1]):
-        kind, _, at_rest = stall_state(trajectory, k, i, robots, scalars)
+        kind, _, at_rest = stall_state(trajectory, k, i, robots, scalars, h)
         if kind > 0:
             any_stalled = True
         elif not at_rest:
@@ -385,42 +345,94 @@ def team_settled(
 @_inline
 def _scan_violations(
     trajectory: NDArray[np.float64],
+    heading: NDArray[np.float64],
     robots: Table,
-    discs: Table,
-    d_s: float,
+    obstacles: Obstacles,
+    scalars: Record,
     i: int,
     events: NDArray[np.int64],
 ) -> tuple[int, float, float]:
     # Every segment of robot i against every obstacle and every robot it interacts with.
     # Writes the first events.shape[0] violation episodes (segment, what) into events, with
-    # what = obstacle index or -2 - robot; returns (episodes, min_clearance, min_robot_dist).
+    # what = obstacle index (discs, then polygons, then movers) or -2 - robot; returns
+    # (episodes, min_clearance, min_robot_dist). A unicycle's clearance is its chord's less
+    # the arc's bulge.
+    d_s = scalars.safety_distance
+    discs = obstacles.discs
+    polygons = obstacles.polygons
+    movers = obstacles.movers
+    n_discs = discs.shape[0]
+    n_polygons = polygons.shape[0]
     n_episodes = 0
     min_clear = math.inf
     min_robot = math.inf
     for k in range(trajectory.shape[0] - 1):
-        for m in range(discs.shape[0]):
+        bulge = _bulge(trajectory, heading, k, i, robots)
+        for m in range(n_discs):
             d2 = _obstacle_d2(trajectory, k, i, discs, m)
             radius = discs[m].radius
-            boundary = radius + d_s
+            boundary = radius + d_s + bulge
             reach = max(min_clear, 0.0) + boundary
             if d2 > reach * reach * _SAFE:
                 continue  # neither a new least clearance nor a violation: skip the root
-            c = math.sqrt(d2) - radius - d_s
+            c = math.sqrt(d2) - radius - d_s - bulge
             min_clear = min(min_clear, c)
             if c <= 0.0 and (
                 k == 0
-                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, discs, m)) - radius - d_s > 0.0
+                or math.sqrt(_obstacle_d2(trajectory, k - 1, i, discs, m))
+                - radius
+                - d_s
+                - _bulge(trajectory, heading, k - 1, i, robots)
+                > 0.0
             ):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
                     events[n_episodes, 1] = m
                 n_episodes += 1
+        for p in range(n_polygons):
+            c = polygon_clearance(trajectory, k, i, polygons, obstacles.vertices, p) - d_s - bulge
+            min_clear = min(min_clear, c)
+            if c <= 0.0 and (
+                k == 0
+                or polygon_clearance(trajectory, k - 1, i, polygons, obstacles.vertices, p)
+                - d_s
+                - _bulge(trajectory, heading, k - 1, i, robots)
+                > 0.0
+            ):
+                if n_episodes < events.shape[0]:
+                    events[n_episodes, 0] = k
+                    events[n_episodes, 1] = n_discs + p
+                n_episodes += 1
+        for m in range(movers.shape[0]):
+            c = mover_clearance(trajectory, k, i, movers, obstacles.tracks, m) - d_s - bulge
+            min_clear = min(min_clear, c)
+            if c <= 0.0 and (
+                k == 0
+                or mover_clearance(trajectory, k - 1, i, movers, obstacles.tracks, m)
+                - d_s
+                - _bulge(trajectory, heading, k - 1, i, robots)
+                > 0.0
+            ):
+                if n_episodes < events.shape[0]:
+                    events[n_episodes, 0] = k
+                    events[n_episodes, 1] = n_discs + n_polygons + m
+                n_episodes += 1
         for r in range(trajectory.shape[1]):
-            if not _interacts(robots, i, r):
+            if not _meets(robots, scalars, i, r):
                 continue
-            c = _robot_distance(trajectory, k, i, r)
+            c = (
+                _robot_distance(trajectory, k, i, r)
+                - bulge
+                - _bulge(trajectory, heading, k, r, robots)
+            )
             min_robot = min(min_robot, c)
-            if c <= d_s and (k == 0 or _robot_distance(trajectory, k - 1, i, r) > d_s):
+            if c <= d_s and (
+                k == 0
+                or _robot_distance(trajectory, k - 1, i, r)
+                - _bulge(trajectory, heading, k - 1, i, robots)
+                - _bulge(trajectory, heading, k - 1, r, robots)
+                > d_s
+            ):
                 if n_episodes < events.shape[0]:
                     events[n_episodes, 0] = k
                     events[n_episodes, 1] = -2 - r
@@ -434,6 +446,7 @@ def violations(
     robots: Table,
     obstacles: Obstacles,
     scalars: Table,
+    heading: NDArray[np.float64] | None = None,
 ) -> NDArray[np.int64]:
     """Every violation episode of every robot, as rows ``(robot, segment, what)``.
 
@@ -441,7 +454,7 @@ def violations(
 
     Parameters
     ----------
-    trajectory, robots, obstacles, scalars
+    trajectory, robots, obstacles, scalars, heading
         As in :func:`compute`.
 
     Returns
@@ -455,17 +468,16 @@ def violations(
     n_robots = trajectory.shape[1]
     counts = np.zeros(n_robots, dtype=np.int64)
     none = np.empty((0, 2), dtype=np.int64)
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     for i in range(n_robots):
-        counts[i], _, _ = _scan_violations(
-            trajectory, robots, obstacles.discs, s.safety_distance, i, none
-        )
+        counts[i], _, _ = _scan_violations(trajectory, h, robots, obstacles, s, i, none)
     out = np.empty((counts.sum(), 3), dtype=np.int64)
     row = 0
     for i in range(n_robots):
         if counts[i] == 0:
             continue
         events = np.empty((counts[i], 2), dtype=np.int64)
-        _scan_violations(trajectory, robots, obstacles.discs, s.safety_distance, i, events)
+        _scan_violations(trajectory, h, robots, obstacles, s, i, events)
         for e in range(counts[i]):
             out[row, 0] = i
             out[row, 1] = events[e, 0]
@@ -481,6 +493,7 @@ def compute(
     obstacles: Obstacles,
     scalars: Table,
     out: NDArray[np.float64],
+    heading: NDArray[np.float64] | None = None,
 ) -> None:
     """Fill ``out`` with the metrics of one trajectory, a row per robot.
 
@@ -499,6 +512,9 @@ def compute(
         As in :func:`apfnav.physics.kernel.run`.
     out : ndarray of float64, shape (R, len(METRIC_NAMES))
         Written: the metrics, columns :data:`METRIC_NAMES`.
+    heading : ndarray of float64, shape (N + 1, R), optional
+        Headings, as :func:`apfnav.physics.kernel.run` writes them (the unicycles' arcs and
+        the followers' offset points need them); default: the initial headings.
 
     Returns
     -------
@@ -508,11 +524,12 @@ def compute(
     s = scalars[0]  # the scenario's record
     n1 = trajectory.shape[0]
     last = n1 - 1
+    h = headings_or_initial(heading, robots, n1, trajectory)
     for i in range(trajectory.shape[1]):
         reached_at = -1
         path = 0.0
         for k in range(n1):
-            _, ok = _target_distance(trajectory, k, i, robots, s)
+            _, ok = _target_distance(trajectory, h, k, i, robots, s)
             if ok:
                 reached_at = k
                 break
@@ -521,14 +538,14 @@ def compute(
                 trajectory[k + 1, i, 0] - trajectory[k, i, 0],
                 trajectory[k + 1, i, 1] - trajectory[k, i, 1],
             )
-        final, at_target = _target_distance(trajectory, last, i, robots, s)
+        final, at_target = _target_distance(trajectory, h, last, i, robots, s)
         # collisions: the first episode, and how many
         first = np.full((1, 2), -1, dtype=np.int64)
         n_episodes, min_clear, min_robot = _scan_violations(
-            trajectory, robots, obstacles.discs, s.safety_distance, i, first
+            trajectory, h, robots, obstacles, s, i, first
         )
         # stall at the end, and where it began
-        kind, p, _ = stall_state(trajectory, last, i, robots, scalars)
+        kind, p, _ = stall_state(trajectory, last, i, robots, scalars, h)
         stall_window = s.stall_window
         stall_threshold = s.stall_threshold
         oscillation_tolerance = s.oscillation_tolerance

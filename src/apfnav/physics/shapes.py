@@ -29,13 +29,9 @@ from numpy.typing import NDArray
 from apfnav.physics.geometry import segment_pair_distance, segment_polygon_distance
 from apfnav.physics.laws import _lit, _obstacle_force_xy
 from apfnav.physics.polygons import _polygon_force_xy
+from apfnav.physics.structs import MOVER, POLYGON
 
 __all__ = ["MOVER", "POLYGON", "mover_clearance", "polygon_clearance", "shapes_force"]
-
-#: One polygon: its vertices are rows ``first`` to ``first + count - 1`` of the vertex table.
-POLYGON = np.dtype([("first", np.int64), ("count", np.int64)], align=True)
-#: One moving disc: its ``radius`` (its centre per position is in the track table).
-MOVER = np.dtype([("radius", np.float64)], align=True)
 
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
 

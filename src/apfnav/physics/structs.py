@@ -28,8 +28,10 @@ from numpy.typing import NDArray
 
 __all__ = [
     "DISC",
+    "MOVER",
     "OSCILLATION_PERIOD",
     "OSCILLATION_TOLERANCE",
+    "POLYGON",
     "ROBOT",
     "SCALARS",
     "STALL_THRESHOLD",
@@ -71,12 +73,24 @@ def _define(*fields: tuple[str, Any, tuple[int, ...], Any]) -> np.dtype[Any]:
 #: which goes to the goal; an index local to its scenario), its attractive gain ``k_a``, the
 #: ``min_distance`` ``l_s`` below which a follower's attraction is off, and its speed limit
 #: ``max_step`` (``inf``: none).
+#: Beyond the paper: ``unicycle`` (``False``: holonomic, the paper's ``q += dt·F``) with its
+#: ``max_speed``, ``max_turn_rate`` and ``max_accel`` (``inf``: none; see
+#: :mod:`apfnav.physics.unicycle`), the initial ``heading`` (radians: a unicycle's pose, a
+#: holonomic robot's frame until it first moves) and the follower's ``offset``
+#: ``(forward, left)`` in the frame of the robot it follows (see
+#: :mod:`apfnav.physics.formation`).
 ROBOT = _define(
     ("start", np.float64, (2,), _REQUIRED),
     ("target", np.int64, (), _REQUIRED),
     ("k_a", np.float64, (), 1.0),
     ("min_distance", np.float64, (), 0.0),
     ("max_step", np.float64, (), math.inf),
+    ("unicycle", np.bool_, (), False),
+    ("heading", np.float64, (), 0.0),
+    ("max_speed", np.float64, (), math.inf),
+    ("max_turn_rate", np.float64, (), math.inf),
+    ("max_accel", np.float64, (), math.inf),
+    ("offset", np.float64, (2,), 0.0),
 )
 
 #: One disc obstacle: its ``centre`` and ``radius``.
@@ -84,6 +98,18 @@ DISC = _define(
     ("centre", np.float64, (2,), _REQUIRED),
     ("radius", np.float64, (), 0.0),
 )
+
+#: One polygon obstacle (beyond the paper): its vertices are rows ``first`` to
+#: ``first + count - 1`` of the ``vertices`` table of :class:`Obstacles` (see
+#: :mod:`apfnav.physics.shapes`).
+POLYGON = _define(
+    ("first", np.int64, (), _REQUIRED),
+    ("count", np.int64, (), _REQUIRED),
+)
+
+#: One moving disc (beyond the paper): its ``radius``; its centre at every position is in
+#: the ``tracks`` table of :class:`Obstacles` (see :mod:`apfnav.physics.shapes`).
+MOVER = _define(("radius", np.float64, (), 0.0))
 
 #: The scalars of one scenario: the ``goal`` and its ``tolerance`` (the leader stops once
 #: within it), the repulsion ``k_r``, ``safety_distance``, ``epsilon``, ``influence_radius``
@@ -93,6 +119,10 @@ DISC = _define(
 #: equal either way), the stall and oscillation detection (see :mod:`apfnav.physics.metrics`;
 #: with ``stop_at_stall`` the run stops once the team has settled) and the number of
 #: ``iterations`` (read by the batch engine; a single run takes it from its output arrays).
+#: Beyond the paper: ``follower_repulsion`` (followers repel each other, and are checked
+#: against each other) and ``frames`` (some follower has an offset: the holonomic robots'
+#: directions of travel are tracked as their headings; otherwise a holonomic robot's heading
+#: stays at its initial value, which nothing reads).
 SCALARS = _define(
     ("goal", np.float64, (2,), _REQUIRED),
     ("tolerance", np.float64, (), _REQUIRED),
@@ -109,6 +139,8 @@ SCALARS = _define(
     ("oscillation_tolerance", np.float64, (), OSCILLATION_TOLERANCE),
     ("stop_at_stall", np.bool_, (), False),
     ("iterations", np.int64, (), 0),
+    ("follower_repulsion", np.bool_, (), False),
+    ("frames", np.bool_, (), False),
 )
 
 
@@ -119,13 +151,27 @@ class Obstacles(NamedTuple):
     kind holds each table's offsets (``B + 1`` int64 each): scenario ``b``'s discs are rows
     ``offsets.discs[b]:offsets.discs[b + 1]`` (see :func:`obstacles_of`).
 
+    Every kind but the discs is empty unless given.
+
     Attributes
     ----------
     discs : ndarray of DISC, shape (M,)
         Disc obstacles.
+    polygons : ndarray of POLYGON, shape (P,)
+        Polygon obstacles; their vertices are rows of ``vertices``.
+    vertices : ndarray of float64, shape (V, 2)
+        The polygons' vertices, counter-clockwise, each polygon's rows together.
+    movers : ndarray of MOVER, shape (Q,)
+        Moving discs.
+    tracks : ndarray of float64, shape (Q * (N + 1), 2)
+        Mover ``m``'s centre at position ``k`` is row ``m * (N + 1) + k``.
     """
 
     discs: NDArray[Any]
+    polygons: NDArray[Any] = np.zeros(0, dtype=POLYGON)
+    vertices: NDArray[Any] = np.zeros((0, 2))
+    movers: NDArray[Any] = np.zeros(0, dtype=MOVER)
+    tracks: NDArray[Any] = np.zeros((0, 2))
 
 
 def table(dtype: np.dtype[Any], n: int, **columns: Any) -> NDArray[Any]:
@@ -259,4 +305,14 @@ def obstacles_of(tables: Obstacles, offsets: Obstacles, b: int) -> Obstacles:
         Views of its rows.
     """
     d = offsets.discs
-    return Obstacles(tables.discs[d[b] : d[b + 1]])
+    p = offsets.polygons
+    v = offsets.vertices
+    m = offsets.movers
+    t = offsets.tracks
+    return Obstacles(
+        tables.discs[d[b] : d[b + 1]],
+        tables.polygons[p[b] : p[b + 1]],
+        tables.vertices[v[b] : v[b + 1]],
+        tables.movers[m[b] : m[b + 1]],
+        tables.tracks[t[b] : t[b + 1]],
+    )

@@ -302,8 +302,9 @@ def _move_obstacles(scene: SceneArtists, centres: NDArray[np.float64]) -> None:
     for artist, c in zip(scene.obstacles, centres, strict=True):
         if hasattr(artist, "set_center"):
             artist.set_center((float(c[0]), float(c[1])))
-        else:
-            artist.set_data([c[0]], [c[1]])  # type: ignore[attr-defined]
+        elif hasattr(artist, "set_data"):
+            artist.set_data([c[0]], [c[1]])
+        # a polygon does not move
 
 
 def _background(ax: Axes, result: Result, bounds: tuple[float, float, float, float]) -> None:

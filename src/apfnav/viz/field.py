@@ -30,6 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from apfnav.physics import laws
+from apfnav.physics.geometry import polygon_contains, polygon_distance
+from apfnav.physics.polygons import polygon_force
 from apfnav.viz.plotting import figure, plot_scene, robot_colour, save_figure
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -154,7 +156,11 @@ def force_field(
         leader = snap[scenario.robot_names.index(me.follows)]
         total = laws.follower_attraction(q, leader, k_a=me.k_a, min_distance=me.min_distance)
     for o in scenario.obstacles:
-        total = total + laws.obstacle_force(q, o.position, radius=o.radius, **repel)
+        if o.vertices is not None:  # beyond the paper: a polygon
+            total = total + polygon_force(q, o.vertices, **repel)
+        else:  # a disc; a moving one where it is at time 0
+            centre = o.track([0.0])[0]
+            total = total + laws.obstacle_force(q, centre, radius=o.radius, **repel)
     if me.follows is None and teammates:  # the leader is repelled by its teammates too
         for r in range(len(scenario.robots)):
             if r != i:
@@ -203,7 +209,19 @@ def potential_field(
         leader = snap[scenario.robot_names.index(me.follows)]
         total = laws.attraction_potential(q, leader, k_a=me.k_a)
         undefined |= np.hypot(*np.moveaxis(q - leader, -1, 0)) < me.min_distance
-    sources = [(o.position, o.radius) for o in scenario.obstacles]
+    sources = [
+        (tuple(o.track([0.0])[0]), o.radius) for o in scenario.obstacles if o.vertices is None
+    ]
+    for o in scenario.obstacles:  # beyond the paper: polygons, d from the nearest boundary point
+        if o.vertices is not None:
+            vertices = np.asarray(o.vertices, dtype=np.float64)
+            flat = q.reshape(-1, 2)
+            d = np.array([polygon_distance(vertices, x, y) for x, y in flat]).reshape(q.shape[:-1])
+            inside = np.array(
+                [polygon_contains(vertices, 0, len(vertices), x, y) for x, y in flat]
+            ).reshape(q.shape[:-1])
+            total = total + f.k_r / (d - f.safety_distance + f.epsilon)
+            undefined |= (d <= f.safety_distance) | inside
     if me.follows is None and teammates:
         sources += [(tuple(snap[r]), 0.0) for r in range(len(snap)) if r != i]
     for centre, radius in sources:
@@ -264,7 +282,10 @@ def scene_bounds(
         ``(x_min, x_max, y_min, y_max)``.
     """
     pts = [np.asarray(scenario.goal.position)[None, :]]
-    pts += [np.asarray([o.position]) for o in scenario.obstacles]
+    pts += [
+        np.asarray(o.vertices) if o.vertices is not None else o.track([0.0])
+        for o in scenario.obstacles
+    ]
     pts += [p.reshape(-1, 2) for p in paths]
     allp = np.concatenate(pts)
     lo, hi = allp.min(axis=0), allp.max(axis=0)

@@ -300,6 +300,43 @@ class Scenario(_Frozen):
         return next(i for i, r in enumerate(self.robots) if r.role == "leader")
 
     @property
+    def obstacle_order(self) -> list[int]:
+        """Indices of :attr:`obstacles` in the order of the compiled tables.
+
+        The static discs, then the polygons, then the moving discs, each in scenario order;
+        an obstacle index ``m`` reported by :mod:`apfnav.physics.metrics` is
+        ``obstacles[obstacle_order[m]]``.
+        """
+        kinds = [o.kind for o in self.obstacles]
+        return [
+            j for kind in ("disc", "polygon", "moving") for j, k in enumerate(kinds) if k == kind
+        ]
+
+    def initial_headings(self) -> list[float]:
+        """Each robot's initial heading (radians): its ``heading``, or toward its target.
+
+        A robot without ``heading`` faces its target at the start (the goal for the leader,
+        the start of the robot it follows for a follower; 0 when it starts on it).
+
+        Returns
+        -------
+        list of float
+            One per robot.
+        """
+        index = {r.name: i for i, r in enumerate(self.robots)}
+        out = []
+        for r in self.robots:
+            if r.heading is not None:
+                out.append(r.heading)
+                continue
+            tx, ty = (
+                self.goal.position if r.follows is None else self.robots[index[r.follows]].start
+            )
+            dx, dy = tx - r.start[0], ty - r.start[1]
+            out.append(math.atan2(dy, dx) if (dx, dy) != (0.0, 0.0) else 0.0)
+        return out
+
+    @property
     def robot_names(self) -> list[str]:
         """Names of the robots, in order."""
         return [r.name for r in self.robots]

@@ -1,4 +1,4 @@
-"""Built-in scenarios: the paper's, by name and version."""
+"""Built-in scenarios: the paper's and those beyond it, by name and version."""
 
 from __future__ import annotations
 
@@ -9,7 +9,15 @@ from apfnav.world.scenario import Scenario, parse_scenario, parse_text
 __all__ = ["BUILTIN", "builtin"]
 
 #: Names of the built-in scenarios, and their files in the package.
-BUILTIN: dict[str, str] = {"paper-1": "paper-1.toml", "paper-2": "paper-2.toml"}
+BUILTIN: dict[str, str] = {
+    "paper-1": "paper-1.toml",
+    "paper-2": "paper-2.toml",
+    # beyond the paper: robots and worlds
+    "unicycle-pair": "unicycle-pair.toml",
+    "polygon-corridor": "polygon-corridor.toml",
+    "moving-crossing": "moving-crossing.toml",
+    "v-formation": "v-formation.toml",
+}
 
 
 def builtin(name: str) -> Scenario:
@@ -18,7 +26,8 @@ def builtin(name: str) -> Scenario:
     Parameters
     ----------
     name : str
-        One of :data:`BUILTIN` (``"paper-1"``, ``"paper-2"``).
+        One of :data:`BUILTIN` (``"paper-1"``, ``"paper-2"``, ``"unicycle-pair"``,
+        ``"polygon-corridor"``, ``"moving-crossing"``, ``"v-formation"``).
 
     Returns
     -------
