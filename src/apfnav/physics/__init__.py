@@ -1,6 +1,7 @@
 """The compiled physics: the world as named tables (:mod:`apfnav.physics.structs`), the force
 laws, the time loop, the spatial index and the compiled measures (clearance, violations,
-stalls), with Numba's cache handling. Imports NumPy and Numba only.
+stalls), with Numba's cache handling; beyond the paper, the planar geometry, polygon and moving
+obstacles, unicycle kinematics and formation offsets. Imports NumPy and Numba only.
 
 Importing any module of this subpackage first runs this file, which puts apfnav's cache
 stamp in place (:mod:`apfnav.physics._cache`) and the compile notice

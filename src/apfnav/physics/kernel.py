@@ -402,7 +402,8 @@ def step(
 
     A leader within the goal tolerance is marked ``held`` and keeps its position (its
     recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
-    scaled down to it. The same code as one iteration of :func:`run`. Compiled.
+    scaled down to it. The same code as one iteration of :func:`run`; a step has no memory, so
+    every robot starts it at the heading of its table row and a unicycle at speed 0. Compiled.
 
     Parameters
     ----------
