@@ -80,7 +80,7 @@ def test_console_blocks_show_the_real_output(
 
 
 def test_the_schema_block_is_a_valid_scenario() -> None:
-    schema = blocks("toml")[0]
+    schema = blocks("toml")[0]  # the scenario schema (then the extension examples, a sweep)
     scenario = parse_scenario(parse_text(schema, "toml", source="README"), source="README")
     assert scenario.name == "paper-2"
     assert [r.role for r in scenario.robots] == ["leader", "follower"]
@@ -88,12 +88,21 @@ def test_the_schema_block_is_a_valid_scenario() -> None:
     assert scenario.forces.influence_radius == float("inf")
 
 
-@pytest.mark.parametrize("index", range(1, len(blocks("toml"))))
+def _fragments() -> list[str]:
+    # the extension examples of "Robots and worlds beyond the paper": robots, obstacles, team
+    return [
+        b
+        for b in blocks("toml")[1:]
+        if b.lstrip().startswith(("[[robots]]", "[[obstacles]]", "[team]"))
+    ]
+
+
+@pytest.mark.parametrize("index", range(1, len(_fragments()) + 1))
 def test_each_extension_block_validates_in_the_schema_scenario(index: int) -> None:
     # a fragment's robots replace the schema's of the same name (or join the team), its
     # obstacles join the schema's, its tables are set
     base = parse_text(blocks("toml")[0], "toml", source="README")
-    fragment = parse_text(blocks("toml")[index], "toml", source=f"README toml block {index}")
+    fragment = parse_text(_fragments()[index - 1], "toml", source=f"README toml block {index}")
     assert isinstance(base, dict) and isinstance(fragment, dict) and fragment
     robots = {r["name"]: r for r in base["robots"]}
     for robot in fragment.pop("robots", []):
@@ -103,3 +112,12 @@ def test_each_extension_block_validates_in_the_schema_scenario(index: int) -> No
     base.update(fragment)
     scenario = parse_scenario(base, source=f"README toml block {index}")
     assert len(scenario.robots) >= 2
+
+
+def test_the_sweep_block_is_a_valid_sweep_spec() -> None:
+    from apfnav.sweep import parse_spec
+
+    (text,) = [b for b in blocks("toml")[1:] if b not in _fragments()]
+    spec = parse_spec(parse_text(text, "toml", source="README"), source="README")
+    assert spec.total == 3 * 2 * 4 * 2  # k_r levels x disc counts x repeat x methods
+    assert [a.path for a in spec.axes] == ["forces.k_r", "robots[0].start", "obstacles"]

@@ -4,17 +4,22 @@ Every command is reachable as ``main(argv)``, which returns the exit code instea
 0 on success (``run`` succeeds whenever the simulation ran, whatever the robots' status: the
 status is in its output), 1 when ``reproduce`` finds a claim of the paper not met, 2 on bad
 input: a scenario that does not load, an unknown option or value, an output file that cannot
-be written. Bad input is reported on one line of standard error (naming the file, the field
-and the reason) with no traceback, and no output file is written.
+or must not be written (checked, every one, before anything runs), a run too large for the
+memory limit, a replay that differs with ``--strict``. Bad input is reported on one line of
+standard error (naming the file, the field and the reason) with no traceback, and no output
+file is written. A signal ends a command with ``128 + signal`` (130 Ctrl-C, 143 SIGTERM, 129
+SIGHUP) and one line, its temporary files removed; 141 when the reader of the standard output
+left (``| head``); 70 is an internal error (a bug), also one line.
 """
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import os
 import signal
+import stat
 import sys
-import threading
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -23,11 +28,16 @@ from typing import Any
 import click
 
 from apfnav._version import __version__
+from apfnav.analysis.replay import differences, version_note
 from apfnav.analysis.result import Result, RobotResult
+from apfnav.io.paths import OutputPathError, check_outputs, same_file
+from apfnav.io.signals import Interrupted, exit_code, exit_on_signals, signal_name
+from apfnav.world.files import Document, load_document
+from apfnav.world.model import MAX_DOCUMENT_BYTES
 from apfnav.world.registry import BUILTIN, builtin
-from apfnav.world.scenario import Scenario, ScenarioError, load_scenario
+from apfnav.world.scenario import Scenario, ScenarioError
 
-__all__ = ["cli", "main", "resolve_scenario"]
+__all__ = ["cli", "main", "resolve_document", "resolve_scenario"]
 
 
 class InputError(click.ClickException):
@@ -63,34 +73,61 @@ def resolve_scenario(arg: str) -> Scenario:
     >>> resolve_scenario("paper-2").robot_names
     ['leader', 'follower']
     """
-    path = Path(arg)
-    if path.exists():
-        return load_scenario(path)
-    if arg in BUILTIN:
-        return builtin(arg)
-    if not path.suffix:
-        close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
-        hint = f"did you mean {close[0]!r}? " if close else ""
-        raise ScenarioError(
-            f"no such file, and no built-in scenario of that name; {hint}"
-            f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
-            source=arg,
-        )
-    return load_scenario(path)
+    return resolve_document(arg).scenario
 
 
-def _check_writable(path: str) -> None:
-    """Refuse, before any work is done, an output path that cannot be written.
+def resolve_document(arg: str) -> Document:
+    """As :func:`resolve_scenario`, with what a result file recorded (for the replay check).
 
-    So that a run with several outputs never writes one and then fails on the next.
+    A built-in name always means the built-in scenario, even if a file or folder of that
+    name exists (write ``./paper-1`` for the file).
+
+    Parameters
+    ----------
+    arg : str
+        ``paper-1``, ``paper-2`` or the path of a scenario or result file.
+
+    Returns
+    -------
+    Document
+        The scenario and, for a result file, its record.
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`resolve_scenario`.
     """
-    folder = Path(path).parent  # a path that is itself a folder: click's dir_okay=False
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent  # missing folders are created on writing
-    if not folder.is_dir():
-        raise InputError(f"{path}: cannot write the file: {folder} is not a folder")
-    if not os.access(folder, os.W_OK):
-        raise InputError(f"{path}: cannot write the file: {folder} is not writable")
+    if arg in BUILTIN:
+        return Document(builtin(arg))
+    if arg == "":
+        raise ScenarioError("an empty scenario argument", source="''")
+    path = Path(arg)
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        if not path.suffix:
+            close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise ScenarioError(
+                f"no such file, and no built-in scenario of that name; {hint}"
+                f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
+                source=arg,
+            ) from None
+    except OSError:
+        pass  # load_document names the reason
+    return load_document(path)
+
+
+def _check_outputs(outputs: Sequence[str | None], inputs: Sequence[str] = ()) -> None:
+    """Refuse, before any work is done, outputs that cannot or must not be written.
+
+    So that a run with several outputs never writes one and then fails on the next, and
+    never overwrites one of its inputs (see :func:`apfnav.io.paths.check_outputs`).
+    """
+    try:
+        check_outputs([o for o in outputs if o is not None], inputs=inputs)
+    except OutputPathError as err:
+        raise InputError(str(err)) from None
 
 
 def _write_output(write: Callable[[Result, str], object], result: Result, path: str) -> None:
@@ -110,6 +147,58 @@ def _save_plot(result: Result, path: str) -> None:
     from apfnav.viz.plotting import save_paths_figure
 
     save_paths_figure(result, path)
+
+
+def _warn(message: str) -> None:
+    click.echo(f"apfnav: warning: {message}", err=True)
+
+
+def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None:
+    """Compare a rerun result file with what it recorded (the replay contract)."""
+    if doc.recorded is None:
+        return
+    notes = []
+    version = version_note(doc.recorded)
+    if version:
+        notes.append(version)
+    if doc.head_only and _written_by_save(arg):
+        same = _same_text(arg, result.to_json())
+        if not same:
+            notes.append(
+                "the rerun differs from the recorded result (a large file: compared as text)"
+            )
+    elif not doc.head_only:
+        diff = differences(doc.recorded, result)
+        if diff:
+            more = " and more" if len(diff) > 1 else ""
+            notes.append(f"the rerun differs from the recorded result in {diff[0]}{more}")
+    for note in notes:
+        if strict:
+            raise InputError(f"{arg}: {note} (--strict)")
+        _warn(f"{arg}: {note}")
+
+
+def _written_by_save(path: str) -> bool:
+    # Result.to_json's layout (a batch line is one line: it is not compared as text)
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(32).startswith(b'{\n "apfnav_version": ')
+    except OSError:
+        return False
+
+
+def _same_text(path: str, text: str) -> bool:
+    data = text.encode("utf-8")
+    try:
+        with open(path, "rb") as fh:
+            at = 0
+            while chunk := fh.read(2**20):
+                if data[at : at + len(chunk)] != chunk:
+                    return False
+                at += len(chunk)
+    except OSError:
+        return False
+    return at == len(data)
 
 
 def _summary_line(robot: RobotResult) -> str:
@@ -176,6 +265,12 @@ def cli() -> None:
     help="Write a figure of the paths to this file (format by suffix: .png, .svg or .pdf).",
 )
 @_stop_option
+@click.option(
+    "--strict",
+    is_flag=True,
+    help="Rerunning a result file: exit 2 if the rerun differs from what it recorded"
+    " (otherwise a warning).",
+)
 def run_cmd(
     scenario: str,
     method: str | None,
@@ -184,6 +279,7 @@ def run_cmd(
     json_out: str | None,
     plot_out: str | None,
     stop_at_stall: bool | None,
+    strict: bool,
 ) -> None:
     """Simulate SCENARIO and print one summary line per robot.
 
@@ -192,23 +288,36 @@ def run_cmd(
     robot's status, the iteration it first reached its target, its least clearance to an
     obstacle (minus the safety distance) and its final distance to its target.
     """
-    from apfnav.engine.simulate import simulate
+    from apfnav.engine.memory import (
+        JSON_BYTES_PER_POSITION,
+        JSON_MEMORY_PER_POSITION,
+        check_memory,
+        human_bytes,
+    )
+    from apfnav.engine.simulate import resolve, run_bytes, simulate
 
-    if plot_out:
+    _check_outputs([json_out, plot_out], inputs=[scenario])
+    if plot_out is not None:
         _check_figure_suffix(plot_out, "--plot")
-    for out in (json_out, plot_out):
-        if out:
-            _check_writable(out)
     try:
-        s = resolve_scenario(scenario)
-        result = simulate(
-            s,
+        doc = resolve_document(scenario)
+        s = resolve(
+            doc.scenario,
             method=method,  # type: ignore[arg-type]
             side=side,  # type: ignore[arg-type]
             iterations=iterations,
             stop_at_stall=stop_at_stall,
         )
-    except ScenarioError as err:
+        if json_out is not None:
+            positions = len(s.robots) * (s.iterations + 1)
+            check_memory(
+                run_bytes(s) + positions * JSON_MEMORY_PER_POSITION,
+                f"a run of {len(s.robots)} robots x {s.iterations} iterations with --json (the"
+                f" file would weigh about {human_bytes(positions * JSON_BYTES_PER_POSITION)})",
+                "drop --json, or use 'apfnav batch --record every:K' or '--record metrics'",
+            )
+        result = simulate(s)
+    except (ScenarioError, ValueError) as err:
         raise InputError(str(err)) from None
     click.echo(
         f"{s.name}: method={result.method} side={result.side or '-'}"
@@ -216,9 +325,11 @@ def run_cmd(
     )
     for robot in result.robots:
         click.echo(_summary_line(robot))
-    if json_out:
+    if s is doc.scenario:  # no override: a result file must rerun to itself
+        _check_replay(scenario, doc, result, strict)
+    if json_out is not None:
         _write_output(_save_json, result, json_out)
-    if plot_out:
+    if plot_out is not None:
         _write_output(_save_plot, result, plot_out)
 
 
@@ -250,10 +361,18 @@ def list_cmd() -> None:
 )
 def reproduce_cmd(out_dir: str, fmt: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
-    from apfnav.paper.reproduce import FIGURES, reproduce
+    from apfnav.paper.reproduce import FIGURES, output_names, reproduce
 
-    with _progress(len(FIGURES) + 2, "reproducing") as bar:
-        table = reproduce(Path(out_dir), fmt=fmt, progress=bar.update)
+    if out_dir == "":
+        raise InputError("'': an empty output folder")
+    _check_outputs([str(Path(out_dir) / name) for name in output_names(fmt)])
+    try:
+        with _progress(len(FIGURES) + 2, "reproducing") as bar:
+            table = reproduce(Path(out_dir), fmt=fmt, progress=bar.update)
+    except OSError as err:
+        raise InputError(
+            f"{err.filename or out_dir}: cannot write: {err.strerror or err}"
+        ) from None
     click.echo(table.to_markdown())
     if not table.all_passed:
         raise click.exceptions.Exit(1)
@@ -297,8 +416,14 @@ def _is_result_json(source: str) -> bool:
     import json
 
     path = Path(source)
-    if path.suffix.lower() != ".json" or not path.is_file():
+    try:
+        info = os.stat(path)
+    except OSError:
+        return False  # resolve_scenario reports it
+    if path.suffix.lower() != ".json" or not stat.S_ISREG(info.st_mode):
         return False
+    if info.st_size > MAX_DOCUMENT_BYTES:
+        return False  # too large to read whole: its parameters are run (apfnav.world.files)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError):
@@ -363,7 +488,7 @@ def animate_cmd(
         raise click.BadParameter(str(err), param_hint="'--out'") from None
     except MissingWriterError as err:
         raise InputError(str(err)) from None
-    _check_writable(out_path)
+    _check_outputs([out_path], inputs=[source])
     result = _load_run(source, method=method, side=side, iterations=iterations)
     frames = len(frame_indices(result.trajectory.shape[0], every))
     with _progress(frames, "animating") as bar:
@@ -422,8 +547,8 @@ def field_cmd(
     """Draw the potential and the force field of SCENARIO, classic and perpendicular."""
     from apfnav.viz.field import save_field_figure
 
+    _check_outputs([out_path], inputs=[source])
     _check_figure_suffix(out_path, "--out")
-    _check_writable(out_path)
     scenario = _load_run(source).scenario if _is_result_json(source) else None
     try:
         scenario = scenario or resolve_scenario(source)
@@ -467,7 +592,7 @@ def report_cmd(sources: tuple[str, ...], out_path: str, title: str, no_animation
 
     if Path(out_path).suffix.lower() not in (".html", ".htm"):
         raise click.BadParameter(f"{out_path!r} is not an .html file", param_hint="'--out'")
-    _check_writable(out_path)
+    _check_outputs([out_path], inputs=list(sources))
     with _progress(len(sources), "reading") as bar:
         try:
             write_report(
@@ -487,30 +612,44 @@ def _usage_line(err: click.UsageError) -> str:
     return f"{command}: error: {message} (see '{command} --help')"
 
 
-def _exit_on_sigterm() -> None:
-    """Turn SIGTERM into ``SystemExit`` so that an interrupted write removes its temporary file."""
-
-    def handler(signum: int, frame: object) -> None:
-        raise SystemExit(128 + signum)
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, handler)
-
-
 _SCENARIO_SUFFIXES = (".toml", ".yaml", ".yml", ".json")
 
 
-def _expand_scenario_args(args: Sequence[str]) -> list[str]:
-    # files and built-in names as given; a folder: its scenario files; a glob: its matches
+def _is_dir(path: str) -> bool:
+    try:
+        return stat.S_ISDIR(os.stat(path).st_mode)
+    except OSError:
+        return False
+
+
+def _expand_scenario_args(args: Sequence[str], output: str) -> list[str]:
+    """Files and built-in names as given; a folder: its scenario files; a glob: its matches.
+
+    An output that a rerun would pick up as a scenario (a scenario suffix in a folder given,
+    or a match of a glob given) is refused, so that a batch never reads its own output.
+    """
+    import fnmatch
     import glob
 
     found: list[str] = []
+    out_suffix = Path(output).suffix.lower()
     for arg in args:
-        if Path(arg).is_dir():
-            found += sorted(
-                str(p) for p in Path(arg).iterdir() if p.suffix.lower() in _SCENARIO_SUFFIXES
-            )
-        elif glob.has_magic(arg) and not Path(arg).exists():
+        if arg not in BUILTIN and _is_dir(arg):
+            try:
+                names = [str(p) for p in Path(arg).iterdir()]
+            except OSError as err:
+                raise InputError(f"{arg}: cannot list the folder: {err.strerror or err}") from None
+            if out_suffix in _SCENARIO_SUFFIXES and same_file(Path(output).parent, arg):
+                raise InputError(
+                    f"{output}: a {out_suffix} file in the scenario folder {arg} would be read"
+                    " as a scenario by the next batch; write it elsewhere or name it .jsonl"
+                )
+            found += sorted(p for p in names if Path(p).suffix.lower() in _SCENARIO_SUFFIXES)
+        elif glob.has_magic(arg) and not os.path.lexists(arg):
+            if fnmatch.fnmatch(os.path.normpath(output), os.path.normpath(arg)):
+                raise InputError(
+                    f"{output}: matches the scenario pattern {arg}; write it elsewhere"
+                )
             matches = sorted(glob.glob(arg))
             if not matches:
                 raise InputError(f"{arg}: no scenario file matches")
@@ -562,31 +701,31 @@ def batch_cmd(
     from apfnav.engine.batch import parse_record, simulate_batch
 
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
-    _check_writable(out_path)
+    names = _expand_scenario_args(scenarios, output=out_path)
+    _check_outputs([out_path], inputs=names)
     try:
         parse_record(record)
-        names = _expand_scenario_args(scenarios)
         loaded = [
             resolve_scenario(arg)
             for arg in tqdm(names, desc="loading", unit="file", file=sys.stderr, disable=quiet)
         ]
+        if not loaded:
+            raise InputError("no scenario given (the folders hold no scenario files)")
+        with tqdm(
+            total=len(loaded), desc="simulating", unit="scenario", file=sys.stderr, disable=quiet
+        ) as bar:
+            result = simulate_batch(
+                loaded,
+                record=record,
+                dtype=dtype,  # type: ignore[arg-type]
+                method=method,  # type: ignore[arg-type]
+                side=side,  # type: ignore[arg-type]
+                iterations=iterations,
+                stop_at_stall=stop_at_stall,
+                progress=bar.update,
+            )
     except (ScenarioError, ValueError) as err:
         raise InputError(str(err)) from None
-    if not loaded:
-        raise InputError("no scenario given (the folders hold no scenario files)")
-    with tqdm(
-        total=len(loaded), desc="simulating", unit="scenario", file=sys.stderr, disable=quiet
-    ) as bar:
-        result = simulate_batch(
-            loaded,
-            record=record,
-            dtype=dtype,  # type: ignore[arg-type]
-            method=method,  # type: ignore[arg-type]
-            side=side,  # type: ignore[arg-type]
-            iterations=iterations,
-            stop_at_stall=stop_at_stall,
-            progress=bar.update,
-        )
     try:
         result.save_jsonl(out_path)
     except OSError as err:
@@ -594,6 +733,254 @@ def batch_cmd(
     counts = Counter(result.status(b) for b in range(len(result)))
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     click.echo(f"{len(result)} scenarios -> {out_path}: {summary}")
+
+
+def _names(value: str | None, known: Sequence[str], what: str, hint: str) -> list[str] | None:
+    # a comma-separated list of known names; an unknown one is bad input, with a hint
+    if value is None:
+        return None
+    names = [v.strip() for v in value.split(",") if v.strip()]
+    if not names:
+        raise click.BadParameter(f"no {what} given", param_hint=hint)
+    for name in names:
+        if name not in known:
+            close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+            close_hint = f"did you mean {close[0]!r}? " if close else ""
+            raise click.BadParameter(
+                f"no {what} {name!r}; {close_hint}{what}s: {', '.join(known)}",
+                param_hint=hint,
+            )
+    return names
+
+
+@cli.command("bench")
+@click.argument("suites", nargs=-1, required=True)
+@click.option(
+    "--methods",
+    default=None,
+    metavar="M1,M2,...",
+    help="Comma-separated methods (default: every registered method).",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    default="out/bench",
+    show_default=True,
+    help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures.",
+)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option(
+    "--worlds",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="Folder of BARN world files for the barn suites"
+    " (default: ../shared/benchmarks/barn from the repository).",
+)
+@click.option(
+    "--limit",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Run only the first K cases of each suite.",
+)
+def bench_cmd(
+    suites: tuple[str, ...],
+    methods: str | None,
+    out_dir: str,
+    seed: int,
+    worlds: str | None,
+    limit: int | None,
+) -> None:
+    """Run benchmark SUITES with every method and write what they measured.
+
+    Suites: sarog, near-sarog, gnron, clutter, traps, peers, barn, barn-team. Exits 0 when
+    the runs completed, whatever the success rates.
+    """
+    from tqdm import tqdm
+
+    from apfnav.bench import METHODS, SUITES, build_suite, run
+
+    for name in suites:
+        _names(name, list(SUITES), "suite", "'SUITE'")
+    chosen = _names(methods, list(METHODS), "method", "'--methods'")
+    _check_outputs([str(Path(out_dir) / "summary.json")])
+    try:  # every suite is built once here, so that a bad world file fails before any run
+        total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
+    except ScenarioError as err:
+        raise InputError(str(err)) from None
+    total *= len(chosen or METHODS)
+    quiet = not sys.stderr.isatty()
+    with tqdm(total=total, desc="bench", unit="run", file=sys.stderr, disable=quiet) as bar:
+        try:
+            result = run(
+                list(suites),
+                methods=chosen,
+                out=out_dir,
+                seed=seed,
+                worlds=worlds,
+                limit=limit,
+                progress=bar.update,
+            )
+        except OSError as err:
+            raise InputError(f"{out_dir}: cannot write: {err.strerror or err}") from None
+    for row in result.summary:
+        click.echo(
+            f"{row['suite']:<11} {row['method']:<22} cases={row['cases']:<4}"
+            f" success={100 * row['success_rate']:5.1f}%"
+            f" collided={100 * row['collision_rate']:5.1f}%"
+            f" stuck={100 * row['stuck_rate']:5.1f}%"
+        )
+    click.echo(f"wrote {len(result.files)} files to {out_dir}")
+
+
+# --------------------------------------------------------------------------------------------
+# apfnav sweep: parameter sweeps into a resumable store (the work is in apfnav.sweep)
+# --------------------------------------------------------------------------------------------
+class _SweepGroup(click.Group):
+    """``apfnav sweep SPEC ...`` is ``apfnav sweep run SPEC ...``; ``--status`` is ``status``."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        if args and args[0] == "--status":
+            args = ["status", *args[1:]]
+        elif args and args[0] not in self.commands and args[0] not in ("-h", "--help"):
+            args = ["run", *args]
+        return super().parse_args(ctx, args)
+
+
+@cli.group("sweep", cls=_SweepGroup)
+def sweep_cmd() -> None:
+    """Parameter sweeps: apfnav sweep SPEC --out STORE, status STORE, report STORE.
+
+    `apfnav sweep SPEC --out STORE` is `apfnav sweep run SPEC --out STORE`;
+    `apfnav sweep --status STORE` is `apfnav sweep status STORE`.
+    """
+
+
+def _sweep_call(fn: Callable[[], Any]) -> Any:
+    from apfnav.sweep import SweepError
+
+    try:
+        return fn()
+    except SweepError as err:
+        raise InputError(str(err)) from None
+
+
+@sweep_cmd.command("run")
+@click.argument("spec_path", metavar="SPEC")
+@click.option("--out", "store", required=True, help="The store folder (created, or resumed).")
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Run on a local Dask cluster of N worker processes.",
+)
+@click.option(
+    "--scheduler", default=None, help="Run on the Dask cluster of this scheduler (tcp://host:port)."
+)
+@click.option(
+    "--chunk",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Scenarios per chunk (a new store: default 16384).",
+)
+def sweep_run_cmd(
+    spec_path: str, store: str, workers: int | None, scheduler: str | None, chunk: int | None
+) -> None:
+    """Run the sweep of SPEC into STORE; rerun to resume (only missing chunks run)."""
+    from tqdm import tqdm
+
+    from apfnav import sweep
+
+    if workers is not None and scheduler is not None:
+        raise InputError("--workers and --scheduler: give one of them")
+    spec = _sweep_call(lambda: sweep.load_spec(spec_path))
+    try:
+        before = sweep.open_store(store).scenarios_done()
+    except sweep.SweepError:
+        before = 0  # a new store, or one that run() refuses with its own message
+    bar = tqdm(
+        total=spec.total,
+        initial=before,
+        unit="scenario",
+        file=sys.stderr,
+        disable=not sys.stderr.isatty(),
+    )
+    try:
+        with bar:
+            summary = _sweep_call(
+                lambda: sweep.run(
+                    spec,
+                    store,
+                    workers=workers,
+                    scheduler=scheduler,
+                    chunk=chunk,
+                    progress=bar.update,
+                )
+            )
+    except (KeyboardInterrupt, Interrupted) as err:
+        done = sweep.open_store(store).done() if Path(store, "manifest.json").exists() else set()
+        name = signal_name(err.signum) if isinstance(err, Interrupted) else "SIGINT"
+        click.echo(
+            f"apfnav: interrupted ({name}): {len(done)} chunks stored in {store};"
+            " rerun the same command to resume",
+            err=True,
+        )
+        raise click.exceptions.Exit(exit_code(err)) from None
+    s = summary.store
+    click.echo(
+        f"{store}: {len(s.done())}/{s.chunks} chunks, {s.scenarios_done()}/"
+        f"{s.spec.total} scenarios ({len(summary.ran)} chunks run now,"
+        f" {len(summary.skipped)} already done)"
+    )
+
+
+@sweep_cmd.command("status")
+@click.argument("store")
+def sweep_status_cmd(store: str) -> None:
+    """Print how much of the sweep in STORE is done (done/total)."""
+    from apfnav import sweep
+
+    s = _sweep_call(lambda: sweep.open_store(store))
+    click.echo(
+        f"{store}: {len(s.done())}/{s.chunks} chunks, {s.scenarios_done()}/"
+        f"{s.spec.total} scenarios done (spec sha256 {s.spec.digest[:12]})"
+    )
+
+
+@sweep_cmd.command("report")
+@click.argument("store")
+@click.option(
+    "--out",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Folder for the figures and report.md.",
+)
+@click.option(
+    "--metric",
+    default="success",
+    show_default=True,
+    help="success (rate, Wilson 95% interval) or a column, e.g. leader.path_length.",
+)
+def sweep_report_cmd(store: str, out_dir: str, metric: str) -> None:
+    """Draw the success rate (or a metric) over the axes of the sweep in STORE."""
+    from apfnav.sweep.report import report
+
+    written = _sweep_call(lambda: report(store, out_dir, metric=metric))
+    for path in written:
+        click.echo(f"wrote {path}")
+
+
+def _exit_now(code: int) -> None:
+    """End the process at once with ``code``.
+
+    An interrupted compiled loop may still run in its worker thread, and the interpreter's
+    clean-up would then take seconds for nothing: every output is settled by now.
+    """
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+        sys.stderr.flush()
+    os._exit(code)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -616,11 +1003,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     0
     """
     if argv is None:
-        _exit_on_sigterm()
+        exit_on_signals()
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         # Not standalone, click returns (not raises) the code of an Exit raised in a command.
         code = cli.main(args=args, prog_name="apfnav", standalone_mode=False)
+    except (KeyboardInterrupt, Interrupted) as e:
+        name = signal_name(e.signum) if isinstance(e, Interrupted) else "SIGINT"
+        click.echo(
+            f"apfnav: interrupted ({name}); no output written by the interrupted step", err=True
+        )
+        if argv is None:  # the apfnav command: end now (its temporary files are already gone)
+            _exit_now(exit_code(e))
+        return exit_code(e)
+    except BrokenPipeError:  # ``apfnav run ... | head``: the reader left
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+    except SystemExit:
+        # click's own handling of a closed pipe: it quiets the streams, then exits 1
+        if type(sys.stdout).__name__ == "_PacifyFlushWrapper":
+            return 128 + signal.SIGPIPE
+        raise
+    except MemoryError:
+        click.echo("apfnav: error: out of memory", err=True)
+        return 2
+    except OSError as e:
+        where = f"{e.filename}: " if e.filename else ""
+        click.echo(f"apfnav: error: {where}{e.strerror or e}", err=True)
+        return 2
     except click.exceptions.Exit as e:
         return int(e.exit_code)
     except click.UsageError as e:
@@ -632,7 +1043,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except click.ClickException as e:
         e.show()
         return e.exit_code
-    except click.exceptions.Abort:
-        click.echo("apfnav: aborted", err=True)
-        return 1
+    except click.exceptions.Abort:  # click's own handling of Ctrl-C at a prompt
+        click.echo("apfnav: interrupted (SIGINT)", err=True)
+        return 128 + signal.SIGINT
+    except Exception as e:  # a bug: still one line, never a traceback
+        message = " ".join(str(e).split())[:300]
+        click.echo(
+            f"apfnav: internal error (a bug, please report it): {type(e).__name__}: {message}",
+            err=True,
+        )
+        return 70
     return code if isinstance(code, int) else 0

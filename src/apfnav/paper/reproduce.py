@@ -30,10 +30,40 @@ from apfnav.world.registry import builtin
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-__all__ = ["FIGURES", "RUNS", "Claim", "ClaimTable", "evaluate_claims", "paper_runs", "reproduce"]
+__all__ = [
+    "FIGURES",
+    "RUNS",
+    "Claim",
+    "ClaimTable",
+    "evaluate_claims",
+    "output_names",
+    "paper_runs",
+    "reproduce",
+]
 
 #: Files written by :func:`reproduce`, figures first.
 FIGURES = ("fig2.png", "fig3.png", "fig4.png", "fig5.png", "fig6.png")
+
+
+def output_names(fmt: str = "png") -> tuple[str, ...]:
+    """Every file :func:`reproduce` writes with figures in ``fmt``, figures first.
+
+    Parameters
+    ----------
+    fmt : {"png", "svg", "pdf"}, optional
+        Format of the figures.
+
+    Returns
+    -------
+    tuple of str
+        File names, relative to the output folder.
+
+    Examples
+    --------
+    >>> output_names("svg")[0], output_names()[-1]
+    ('fig2.svg', 'claims.csv')
+    """
+    return (*(str(Path(n).with_suffix(f".{fmt}")) for n in FIGURES), "claims.md", "claims.csv")
 
 
 def paper_runs() -> dict[str, Result]:

@@ -58,6 +58,12 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.baselines import (
+    _conic_quadratic_xy,
+    _firas_xy,
+    _random_unit_xy,
+    _tangential_xy,
+)
 from apfnav.physics.formation import headings_or_initial, offset_point
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
 from apfnav.physics.laws import _attraction_xy, _follower_attraction_xy, _lit, _obstacle_force_xy
@@ -67,6 +73,7 @@ from apfnav.physics.structs import Obstacles
 from apfnav.physics.unicycle import arc_step, unicycle_command
 
 __all__ = [
+    "LAW_CODES",
     "robot_force",
     "run",
     "step",
@@ -88,6 +95,37 @@ Record = Any  # one record of such a table
 # --------------------------------------------------------------------------------------------
 # The obstacle sum
 # --------------------------------------------------------------------------------------------
+#: Codes of the obstacle law (``scalars.law``): the paper's ``F_r + F_p`` (eqs 7, 11), the
+#: classic repulsion plus a tangential field, Khatib's FIRAS (:mod:`apfnav.physics.baselines`).
+LAW_CODES = {"paper": 0, "tangential": 1, "khatib": 2}
+
+
+@_inline
+def _law_xy(
+    rx: float,
+    ry: float,
+    radius: float,
+    k_r: float,
+    d_s: float,
+    eps: float,
+    infl: float,
+    side: int,
+    law: int,
+    k_t: float,
+) -> tuple[float, float]:
+    """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen)."""
+    if law == 0:
+        fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, side)
+    elif law == 1:
+        fx, fy = _obstacle_force_xy(rx, ry, radius, k_r, d_s, eps, infl, 0)
+        tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
+        fx += tx
+        fy += ty
+    else:
+        fx, fy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
+    return fx, fy
+
+
 @_inline
 def _obstacle_sum(
     qx: float,
@@ -103,6 +141,8 @@ def _obstacle_sum(
     eps = _lit(scalars.epsilon, qx)
     infl = _lit(scalars.influence_radius, qx)
     side = scalars.side
+    law = scalars.law
+    k_t = _lit(scalars.k_t, qx)
     zero = _lit(0.0, qx)  # a zero of the run's precision
     x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
     y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
@@ -129,8 +169,8 @@ def _obstacle_sum(
         span = (b - start + LANES - 1) // LANES * LANES
         for t in range(span):  # the law over obstacles: vectorised
             p = start + t
-            fx, fy = _obstacle_force_xy(
-                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side
+            fx, fy = _law_xy(
+                qx - work[0, p], qy - work[1, p], work[2, p], k_r, d_s, eps, infl, side, law, k_t
             )
             keep = (p >= a) & (p < b)
             work[3, p] = fx if keep else zero
@@ -180,7 +220,14 @@ def _force_on(
     robot = robots[i]
     j = robot.target
     k_a = _lit(robot.k_a, qx)
-    if j < 0:
+    if j < 0 and scalars.law == 2:  # Khatib's baseline: the conic/quadratic attraction
+        fx, fy = _conic_quadratic_xy(
+            _lit(scalars.goal[0], qx) - qx,
+            _lit(scalars.goal[1], qx) - qy,
+            k_a,
+            _lit(scalars.d_star, qx),
+        )
+    elif j < 0:
         fx, fy = _attraction_xy(_lit(scalars.goal[0], qx) - qx, _lit(scalars.goal[1], qx) - qy, k_a)
     else:
         # the offset point in the frame of the robot followed (itself for a zero offset)
@@ -218,12 +265,14 @@ def _force_on(
         eps = _lit(scalars.epsilon, qx)
         infl = _lit(scalars.influence_radius, qx)
         side = scalars.side
+        law = scalars.law
+        k_t = _lit(scalars.k_t, qx)
         zero = _lit(0.0, qx)
         for r in range(trajectory.shape[1]):
             # the leader: every other robot (eq 12); a follower, with follower_repulsion
             # (beyond the paper): every other follower
             if r != i and (j < 0 or robots[r].target >= 0):
-                ox, oy = _obstacle_force_xy(
+                ox, oy = _law_xy(
                     qx - trajectory[k, r, 0],
                     qy - trajectory[k, r, 1],
                     zero,
@@ -232,10 +281,53 @@ def _force_on(
                     eps,
                     infl,
                     side,
+                    law,
+                    k_t,
                 )
                 fx += ox
                 fy += oy
     return fx, fy
+
+
+@_inline
+def _escaping(
+    k: int,
+    i: int,
+    trajectory: NDArray[np.floating],
+    escape: NDArray[np.int64],
+    robots: Table,
+    scalars: Record,
+) -> bool:
+    """The random escape (Barraquand & Latombe, 1991): whether robot ``i`` steps at random.
+
+    On a standstill away from its target (it moved less than ``stall_threshold`` in total
+    over the last ``stall_window`` steps; a follower within ``min_distance`` of the robot it
+    follows is at its target, a leader at the goal is held and never asks), for the next
+    ``random_steps`` steps a push of its free speed ``k_a`` in a seeded random direction
+    (:func:`apfnav.physics.baselines.random_direction` of ``seed`` and ``k * R + i``) is
+    added to the field's force, then the field alone acts
+    again. A baseline, not the paper's method.
+    """
+    if escape[i] == 0:
+        w = scalars.stall_window
+        if w <= 0 or k < w:
+            return False
+        moved = 0.0
+        for m in range(k - w, k):
+            dx = trajectory[m + 1, i, 0] - trajectory[m, i, 0]
+            dy = trajectory[m + 1, i, 1] - trajectory[m, i, 1]
+            moved += math.sqrt(dx * dx + dy * dy)
+        if moved >= scalars.stall_threshold:
+            return False
+        j = robots[i].target
+        if j >= 0:
+            lx = trajectory[k, j, 0] - trajectory[k, i, 0]
+            ly = trajectory[k, j, 1] - trajectory[k, i, 1]
+            if math.sqrt(lx * lx + ly * ly) <= robots[i].min_distance:
+                return False
+        escape[i] = scalars.random_steps
+    escape[i] -= 1
+    return True
 
 
 @_inline
@@ -246,6 +338,7 @@ def _advance(
     heading: NDArray[np.floating],
     speed: NDArray[np.floating],
     held: NDArray[np.bool_],
+    escape: NDArray[np.int64],
     robots: Table,
     obstacles: Obstacles,
     work: NDArray[np.floating],
@@ -254,7 +347,8 @@ def _advance(
     scalars: Record,
 ) -> None:
     # One synchronous step: trajectory[k] -> trajectory[k + 1], heading[k] -> heading[k + 1],
-    # force[k].
+    # force[k]. escape[i] counts the random-escape steps robot i has still to take (the
+    # baseline's rule, see _escaping).
     dt = _lit(scalars.dt, trajectory)
     tol = _lit(scalars.tolerance, trajectory)
     goal_x = _lit(scalars.goal[0], trajectory)
@@ -277,6 +371,11 @@ def _advance(
             speed[i] = 0.0
             continue
         fx, fy = _force_on(i, k, trajectory, heading, robots, obstacles, work, cells, grid, scalars)
+        if scalars.random_steps > 0 and _escaping(k, i, trajectory, escape, robots, scalars):
+            k_a = _lit(robots[i].k_a, qx)
+            ux, uy = _random_unit_xy(scalars.seed, k * trajectory.shape[1] + i)
+            fx += k_a * _lit(ux, qx)  # the field still acts: a random push, not a blind step
+            fy += k_a * _lit(uy, qx)
         force[k, i, 0] = fx
         force[k, i, 1] = fy
         lim = _lit(robots[i].max_step, qx)
@@ -321,6 +420,7 @@ def _steps(
     heading: NDArray[np.floating],
     speed: NDArray[np.floating],
     held: NDArray[np.bool_],
+    escape: NDArray[np.int64],
     robots: Table,
     obstacles: Obstacles,
     work: NDArray[np.floating],
@@ -337,6 +437,7 @@ def _steps(
             heading,
             speed,
             held,
+            escape,
             robots,
             obstacles,
             work,
@@ -433,7 +534,8 @@ def step(
     for r in range(n_robots):
         heading[0, r] = robots[r].heading
     speed = np.zeros(n_robots, dtype=positions.dtype)
-    _steps(0, 1, pair, out, heading, speed, held, robots, obstacles, work, cells, grid, s)
+    escape = np.zeros(n_robots, dtype=np.int64)  # one step: no escape under way
+    _steps(0, 1, pair, out, heading, speed, held, escape, robots, obstacles, work, cells, grid, s)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
@@ -486,6 +588,7 @@ def run(
     held = np.zeros(robots.shape[0], dtype=np.bool_)
     speed = np.zeros(robots.shape[0], dtype=trajectory.dtype)
     h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
+    escape = np.zeros(robots.shape[0], dtype=np.int64)
     for i in range(robots.shape[0]):
         trajectory[0, i, 0] = robots[i].start[0]
         trajectory[0, i, 1] = robots[i].start[1]
@@ -497,7 +600,22 @@ def run(
     stride = 1 if stop else max(n, 1)
     for k0 in range(0, n, stride):
         k1 = min(k0 + stride, n)
-        _steps(k0, k1, trajectory, force, h, speed, held, robots, obstacles, work, cells, grid, s)
+        _steps(
+            k0,
+            k1,
+            trajectory,
+            force,
+            h,
+            speed,
+            held,
+            escape,
+            robots,
+            obstacles,
+            work,
+            cells,
+            grid,
+            s,
+        )
         if stop and team_settled(trajectory, k1, robots, scalars, h):
             return k1
     return n
