@@ -105,6 +105,32 @@ def test_the_block_beyond_the_paper_is_a_valid_scenario_that_reaches() -> None:
     assert result.leader.reached_at_time == result.leader.reached_at * 0.05  # type: ignore[operator]
 
 
+def _fragments() -> list[str]:
+    # the extension examples of "Robots and worlds beyond the paper": robots, obstacles, team
+    return [
+        b
+        for b in blocks("toml")[1:]
+        if b.lstrip().startswith(("[[robots]]", "[[obstacles]]", "[team]"))
+    ]
+
+
+@pytest.mark.parametrize("index", range(1, len(_fragments()) + 1))
+def test_each_extension_block_validates_in_the_schema_scenario(index: int) -> None:
+    # a fragment's robots replace the schema's of the same name (or join the team), its
+    # obstacles join the schema's, its tables are set
+    base = parse_text(_toml_block('name = "paper-2"'), "toml", source="README")
+    fragment = parse_text(_fragments()[index - 1], "toml", source=f"README toml block {index}")
+    assert isinstance(base, dict) and isinstance(fragment, dict) and fragment
+    robots = {r["name"]: r for r in base["robots"]}
+    for robot in fragment.pop("robots", []):
+        robots[robot["name"]] = robot
+    base["robots"] = list(robots.values())
+    base["obstacles"] = base.get("obstacles", []) + fragment.pop("obstacles", [])
+    base.update(fragment)
+    scenario = parse_scenario(base, source=f"README toml block {index}")
+    assert len(scenario.robots) >= 2
+
+
 def test_the_sweep_block_is_a_valid_sweep_spec() -> None:
     from apfnav.sweep import parse_spec
 

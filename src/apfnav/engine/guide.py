@@ -29,6 +29,7 @@ APF alone).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -89,6 +90,12 @@ def _blocked(
     grow = _inflation(scenario)
     h = xs[1] - xs[0] if xs.size > 1 else 1.0
     for o in scenario.obstacles:
+        if o.vertices is not None:  # a polygon: the cells within `grow` of it (or inside)
+            blocked |= _polygon_blocked(o.vertices, grow, xs, ys)
+            continue
+        if o.kind == "moving":
+            continue  # the route is a static map: a moving disc is left to the local field
+        assert o.position is not None
         reach = o.radius + grow
         ox, oy = o.position
         ix0, ix1 = np.searchsorted(xs, [ox - reach - h, ox + reach + h])
@@ -96,6 +103,17 @@ def _blocked(
         gx, gy = np.meshgrid(xs[ix0:ix1] - ox, ys[iy0:iy1] - oy)
         blocked[iy0:iy1, ix0:ix1] |= np.hypot(gx, gy) <= reach
     return blocked
+
+
+def _polygon_blocked(
+    vertices: Any, grow: float, xs: NDArray[np.float64], ys: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    # the cells whose centre lies inside the polygon or within `grow` of it (shapely)
+    import shapely
+
+    gx, gy = np.meshgrid(xs, ys)
+    near = shapely.distance(shapely.Polygon(vertices), shapely.points(gx, gy)) <= grow
+    return np.asarray(near, dtype=bool)
 
 
 def _balance(scenario: Scenario) -> float:

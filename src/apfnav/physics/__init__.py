@@ -1,6 +1,7 @@
 """The compiled physics: the world as named tables (:mod:`apfnav.physics.structs`), the force
 laws, the time loop, the spatial index and the compiled measures (clearance, violations,
-stalls), with Numba's cache handling. Imports NumPy and Numba only.
+stalls), with Numba's cache handling; beyond the paper, the planar geometry, polygon and moving
+obstacles, unicycle kinematics and formation offsets. Imports NumPy and Numba only.
 
 Importing this package loads nothing: :mod:`apfnav.physics.schema` (the metric columns and
 the stall defaults) is plain Python and is read by the scenario model without the compiler.

@@ -65,6 +65,7 @@ from apfnav.physics.baselines import (
     _tangential_xy,
 )
 from apfnav.physics.escape import LAST, MODE, PLACE, RANDOM, STATE_COLUMNS, _update
+from apfnav.physics.formation import headings_or_initial, offset_point
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
 from apfnav.physics.guide import _aim
 from apfnav.physics.laws import (
@@ -74,8 +75,10 @@ from apfnav.physics.laws import (
     _obstacle_turn_force_xy,
 )
 from apfnav.physics.metrics import team_settled
+from apfnav.physics.shapes import shapes_force
 from apfnav.physics.steer import _follow_xy, _goal_scale, _turn
 from apfnav.physics.structs import GATE_OFF, Obstacles
+from apfnav.physics.unicycle import arc_step, unicycle_command
 
 __all__ = [
     "LAW_CODES",
@@ -232,8 +235,9 @@ def _force_on(
     i: int,
     k: int,
     trajectory: NDArray[np.floating],
+    heading: NDArray[np.floating],
     robots: Table,
-    route: Table,
+    obstacles: Obstacles,
     state: NDArray[np.float64],
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
@@ -251,6 +255,7 @@ def _force_on(
     if j < 0:
         tx = _lit(scalars.goal[0], qx)
         ty = _lit(scalars.goal[1], qx)
+        route = obstacles.route
         if scalars.lookahead > 0.0 and route.shape[0] > 0:
             px, py, place = _aim(qx, qy, route, int(state[i, PLACE]), scalars.lookahead)
             state[i, PLACE] = place
@@ -261,8 +266,14 @@ def _force_on(
         else:
             fx, fy = _attraction_xy(tx - qx, ty - qy, k_a)
     else:
-        tx = trajectory[k, j, 0]
-        ty = trajectory[k, j, 1]
+        # the offset point in the frame of the robot followed (itself for a zero offset)
+        tx, ty = offset_point(
+            trajectory[k, j, 0],
+            trajectory[k, j, 1],
+            heading[k, j],
+            _lit(robot.offset[0], qx),
+            _lit(robot.offset[1], qx),
+        )
         fx, fy = _follower_attraction_xy(tx - qx, ty - qy, k_a, _lit(robot.min_distance, qx))
     side = scalars.side
     gate_cos = _lit(scalars.gate_cos, qx)
@@ -281,13 +292,36 @@ def _force_on(
         fx, fy = _follow_xy(ox, oy, k_a, mode)
     fx += ox
     fy += oy
-    if j < 0:
+    if obstacles.polygons.shape[0] > 0 or obstacles.movers.shape[0] > 0:
+        # beyond the paper: polygons and moving discs (apfnav.physics.shapes), the paper's law
+        # with the scenario's fixed side (the auto side turns right here; no gate, goal
+        # scaling or escape rule), the boundaries nearer by the robot's radius
+        ox, oy = shapes_force(
+            qx,
+            qy,
+            k,
+            obstacles.polygons,
+            obstacles.vertices,
+            obstacles.movers,
+            obstacles.tracks,
+            _lit(scalars.k_r, qx),
+            _lit(scalars.safety_distance, qx),
+            _lit(scalars.epsilon, qx),
+            _lit(scalars.influence_radius, qx),
+            scalars.side if -1 <= scalars.side <= 1 else 1,
+            size,
+        )
+        fx += ox
+        fy += oy
+    if j < 0 or scalars.follower_repulsion:
         k_r = _lit(scalars.k_r, qx)
         d_s = _lit(scalars.safety_distance, qx)
         eps = _lit(scalars.epsilon, qx)
         infl = _lit(scalars.influence_radius, qx)
         for r in range(trajectory.shape[1]):
-            if r != i:
+            # the leader: every other robot (eq 12); a follower, with follower_repulsion
+            # (beyond the paper): every other follower
+            if r != i and (j < 0 or robots[r].target >= 0):
                 rx = qx - trajectory[k, r, 0]
                 ry = qy - trajectory[k, r, 1]
                 rad = size + _lit(robots[r].radius, qx)
@@ -346,16 +380,19 @@ def _advance(
     k: int,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
+    heading: NDArray[np.floating],
+    speed: NDArray[np.floating],
     held: NDArray[np.bool_],
     robots: Table,
-    route: Table,
+    obstacles: Obstacles,
     state: NDArray[np.float64],
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
     grid: NDArray[np.float64],
     scalars: Record,
 ) -> None:
-    # One synchronous step: trajectory[k] -> trajectory[k + 1], force[k].
+    # One synchronous step: trajectory[k] -> trajectory[k + 1], heading[k] -> heading[k + 1],
+    # force[k].
     dt = _lit(scalars.dt, trajectory)
     tol = _lit(scalars.tolerance, trajectory)
     goal_x = _lit(scalars.goal[0], trajectory)
@@ -363,6 +400,8 @@ def _advance(
     for i in range(trajectory.shape[1]):
         qx = trajectory[k, i, 0]
         qy = trajectory[k, i, 1]
+        theta = heading[k, i]
+        heading[k + 1, i] = theta
         if robots[i].target < 0 and not held[i]:
             gx = goal_x - qx
             gy = goal_y - qy
@@ -373,6 +412,7 @@ def _advance(
             force[k, i, 1] = 0.0
             trajectory[k + 1, i, 0] = qx
             trajectory[k + 1, i, 1] = qy
+            speed[i] = 0.0
             continue
         if scalars.escape > 0 and robots[i].target < 0:
             _update(
@@ -386,7 +426,9 @@ def _advance(
                 scalars.escape_window,
                 _lit(scalars.escape_progress, qx),
             )
-        fx, fy = _force_on(i, k, trajectory, robots, route, state, work, cells, grid, scalars)
+        fx, fy = _force_on(
+            i, k, trajectory, heading, robots, obstacles, state, work, cells, grid, scalars
+        )
         if scalars.random_steps > 0 and _escaping(k, i, trajectory, state, robots, scalars):
             k_a = _lit(robots[i].k_a, qx)
             ux, uy = _random_unit_xy(scalars.seed, k * trajectory.shape[1] + i)
@@ -394,9 +436,28 @@ def _advance(
             fy += k_a * _lit(uy, qx)
         force[k, i, 0] = fx
         force[k, i, 1] = fy
+        lim = _lit(robots[i].max_step, qx)
+        if robots[i].unicycle:
+            # beyond the paper: the controller, then the exact arc (apfnav.physics.unicycle)
+            v, omega = unicycle_command(
+                fx,
+                fy,
+                theta,
+                speed[i],
+                dt,
+                _lit(robots[i].max_speed, qx),
+                _lit(robots[i].max_turn_rate, qx),
+                _lit(robots[i].max_accel, qx),
+                lim,
+            )
+            nx, ny, nth = arc_step(qx, qy, theta, v, omega, dt)
+            speed[i] = v
+            trajectory[k + 1, i, 0] = nx
+            trajectory[k + 1, i, 1] = ny
+            heading[k + 1, i] = nth
+            continue
         sx = dt * fx
         sy = dt * fy
-        lim = _lit(robots[i].max_step, qx)
         if lim < math.inf:
             n = math.sqrt(sx * sx + sy * sy)
             if n > lim:
@@ -404,6 +465,8 @@ def _advance(
                 sy = sy * (lim / n)
         trajectory[k + 1, i, 0] = qx + sx
         trajectory[k + 1, i, 1] = qy + sy
+        if scalars.frames and (sx != 0.0 or sy != 0.0):
+            heading[k + 1, i] = math.atan2(sy, sx)  # a holonomic robot's direction of travel
 
 
 @_loop_jit
@@ -412,9 +475,11 @@ def _steps(
     k1: int,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
+    heading: NDArray[np.floating],
+    speed: NDArray[np.floating],
     held: NDArray[np.bool_],
     robots: Table,
-    route: Table,
+    obstacles: Obstacles,
     state: NDArray[np.float64],
     work: NDArray[np.floating],
     cells: NDArray[np.int64],
@@ -423,7 +488,21 @@ def _steps(
 ) -> None:
     # Iterations k0 .. k1 - 1: the time loop shared by run and step.
     for k in range(k0, k1):
-        _advance(k, trajectory, force, held, robots, route, state, work, cells, grid, scalars)
+        _advance(
+            k,
+            trajectory,
+            force,
+            heading,
+            speed,
+            held,
+            robots,
+            obstacles,
+            state,
+            work,
+            cells,
+            grid,
+            scalars,
+        )
 
 
 @_jit
@@ -482,7 +561,10 @@ def robot_force(
     )
     snapshot = positions.copy().reshape((1, positions.shape[0], 2))
     state = _fresh_state(robots.shape[0])
-    fx, fy = _force_on(i, 0, snapshot, robots, obstacles.route, state, work, cells, grid, s)
+    heading = np.empty((1, positions.shape[0]), dtype=positions.dtype)
+    for r in range(positions.shape[0]):
+        heading[0, r] = robots[r].heading
+    fx, fy = _force_on(i, 0, snapshot, heading, robots, obstacles, state, work, cells, grid, s)
     return fx, fy
 
 
@@ -500,7 +582,8 @@ def step(
 
     A leader within the goal tolerance is marked ``held`` and keeps its position (its
     recorded force is zero) from then on. A step longer than the robot's ``max_step`` is
-    scaled down to it. The same code as one iteration of :func:`run`. Compiled.
+    scaled down to it. The same code as one iteration of :func:`run`; a step has no memory, so
+    every robot starts it at the heading of its table row and a unicycle at speed 0. Compiled.
 
     Parameters
     ----------
@@ -527,7 +610,11 @@ def step(
     pair = np.empty((2, n_robots, 2), dtype=positions.dtype)
     pair[0] = positions
     out = np.empty((1, n_robots, 2), dtype=force.dtype)
-    _steps(0, 1, pair, out, held, robots, obstacles.route, state, work, cells, grid, s)
+    heading = np.empty((2, n_robots), dtype=positions.dtype)
+    for r in range(n_robots):
+        heading[0, r] = robots[r].heading
+    speed = np.zeros(n_robots, dtype=positions.dtype)
+    _steps(0, 1, pair, out, heading, speed, held, robots, obstacles, state, work, cells, grid, s)
     new_positions[:] = pair[1]
     force[:] = out[0]
 
@@ -539,6 +626,7 @@ def run(
     scalars: Table,
     trajectory: NDArray[np.floating],
     force: NDArray[np.floating],
+    heading: NDArray[np.floating] | None = None,
 ) -> int:
     """Run ``force.shape[0]`` iterations from the robots' start; fill ``trajectory`` and ``force``.
 
@@ -561,6 +649,10 @@ def run(
         precision of the run.
     force : ndarray, shape (N, R, 2)
         Written: the total force on every robot at each step.
+    heading : ndarray, shape (N + 1, R), optional
+        Written (when given): every robot's heading at every position (radians, continuous,
+        not wrapped): a unicycle's pose; a holonomic robot's direction of travel when some
+        follower has an offset (the scalars' ``frames``), else its initial heading.
 
     Returns
     -------
@@ -574,9 +666,12 @@ def run(
     )
     held = np.zeros(robots.shape[0], dtype=np.bool_)
     state = np.zeros((robots.shape[0], len(STATE_COLUMNS)))  # a run starts on its route
+    speed = np.zeros(robots.shape[0], dtype=trajectory.dtype)
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     for i in range(robots.shape[0]):
         trajectory[0, i, 0] = robots[i].start[0]
         trajectory[0, i, 1] = robots[i].start[1]
+        h[0, i] = robots[i].heading
     n: int = force.shape[0]
     stop = s.stop_at_stall and s.stall_window > 0
     # without an early stop the whole run is one call of the time loop; with one, a call
@@ -589,15 +684,17 @@ def run(
             k1,
             trajectory,
             force,
+            h,
+            speed,
             held,
             robots,
-            obstacles.route,
+            obstacles,
             state,
             work,
             cells,
             grid,
             s,
         )
-        if stop and team_settled(trajectory, k1, robots, scalars):
+        if stop and team_settled(trajectory, k1, robots, scalars, h):
             return k1
     return n

@@ -136,12 +136,18 @@ def plot_run(run: GalleryRun, ax: Axes) -> list[Any]:
 
     s = run.case.scenario
     d_s = s.forces.safety_distance
-    discs = [Circle(o.position, max(o.radius + d_s, 1e-9)) for o in s.obstacles]
+    discs = [
+        Circle(tuple(o.track([0.0])[0]), max(o.radius + d_s, 1e-9))
+        for o in s.obstacles
+        if o.vertices is None
+    ]
     if discs:
         ax.add_collection(
             PatchCollection(discs, facecolor="0.55", edgecolor="0.2", alpha=0.6, linewidth=0.3)
         )
-        points = np.array([o.position for o in s.obstacles if o.radius + d_s == 0.0])
+        points = np.array(
+            [o.position for o in s.obstacles if o.radius + d_s == 0.0 and o.vertices is None]
+        )
         if points.size:
             ax.plot(points[:, 0], points[:, 1], "o", color="0.4", markersize=4)
     g = s.goal

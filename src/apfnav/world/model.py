@@ -19,6 +19,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import pydantic_core
+from numpy.typing import NDArray
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -38,6 +39,7 @@ from apfnav.physics.schema import (
     STALL_THRESHOLD,
     STALL_WINDOW,
 )
+from apfnav.world.checks import check_kinds, check_polygons, polygon_vertices
 
 __all__ = [
     "LIMIT",
@@ -53,6 +55,7 @@ __all__ = [
     "Robot",
     "Scenario",
     "ScenarioError",
+    "Team",
     "check_float32",
     "is_result",
     "parse_scenario",
@@ -185,7 +188,15 @@ class Goal(_Frozen):
 
 
 class Robot(_Frozen):
-    """One robot of the team: the leader, or a follower of another robot."""
+    """One robot of the team: the leader, or a follower of another robot.
+
+    ``kinematics`` is ``"holonomic"`` (the paper's point robot, ``q += dt·F``, the default)
+    or ``"unicycle"`` (beyond the paper: heading, speed and turn-rate limits, see
+    :mod:`apfnav.physics.unicycle`), which needs ``max_speed`` and ``max_turn_rate``.
+    ``heading`` is the initial heading (radians); unset, the robot starts facing its target.
+    ``offset = [forward, left]`` (followers) places the follower's target point in the frame
+    of the robot it follows (beyond the paper; default ``[0, 0]``: the robot itself).
+    """
 
     name: RobotName
     role: Literal["leader", "follower"]
@@ -198,15 +209,81 @@ class Robot(_Frozen):
     #: Clearance, collisions and the repulsion use the distance between the robot's disc
     #: and the obstacle's disc (and between two robots' discs).
     radius: NonNegative = 0.0
+    kinematics: Literal["holonomic", "unicycle"] = "holonomic"
+    heading: Finite | None = None
+    max_speed: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    max_turn_rate: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    max_accel: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    offset: Position = (0.0, 0.0)
 
-    _max_step = field_validator("max_step", mode="before")(_none_is_infinite)
+    _limits = field_validator("max_step", "max_speed", "max_turn_rate", "max_accel", mode="before")(
+        _none_is_infinite
+    )
+
+
+Waypoint = tuple[NonNegative, Finite, Finite]
 
 
 class Obstacle(_Frozen):
-    """A disc obstacle (the paper's are points: radius 0)."""
+    """An obstacle: a disc (the paper's are points: radius 0) or a polygon.
 
-    position: Position
+    A disc has ``position`` and ``radius``; a polygon has ``vertices`` (beyond the paper; a
+    simple polygon, normalised to counter-clockwise order on load). A disc may move (beyond
+    the paper): at constant ``velocity`` from ``position``, or along ``waypoints``
+    ``[[t, x, y], ...]`` (piecewise linear in time, holding the first and last positions
+    before and after), instead of ``position``.
+    """
+
+    position: Position | None = None
     radius: NonNegative = 0.0
+    vertices: Annotated[
+        list[Position] | None,
+        Field(min_length=3, max_length=100_000),
+        AfterValidator(polygon_vertices),
+    ] = None
+    velocity: Position | None = None
+    waypoints: Annotated[list[Waypoint] | None, Field(min_length=1, max_length=1_000_000)] = None
+
+    @property
+    def kind(self) -> Literal["disc", "polygon", "moving"]:
+        """``"disc"`` (static), ``"polygon"`` or ``"moving"`` (a disc with a motion)."""
+        if self.vertices is not None:
+            return "polygon"
+        if self.velocity is not None or self.waypoints is not None:
+            return "moving"
+        return "disc"
+
+    def track(self, times: Any) -> NDArray[np.float64]:
+        """Positions of a disc at the given times, ``(len(times), 2)``.
+
+        Parameters
+        ----------
+        times : array_like
+            Times (the step ``k`` of a run is at ``k·dt``).
+
+        Returns
+        -------
+        ndarray
+            The centre at each time (constant for a static disc).
+        """
+        t = np.asarray(times, dtype=np.float64).reshape(-1)
+        if self.waypoints is not None:
+            w = np.array(self.waypoints, dtype=np.float64).reshape(-1, 3)
+            return np.stack([np.interp(t, w[:, 0], w[:, 1]), np.interp(t, w[:, 0], w[:, 2])], -1)
+        assert self.position is not None
+        x, y = self.position
+        vx, vy = self.velocity if self.velocity is not None else (0.0, 0.0)
+        return np.stack([x + t * vx, y + t * vy], -1)
+
+
+class Team(_Frozen):
+    """Team options beyond the paper.
+
+    ``follower_repulsion`` (default false, as eq 13): followers also repel each other, with
+    the obstacle law of a point, so that a formation does not collide.
+    """
+
+    follower_repulsion: Annotated[bool, Strict()] = False
 
 
 class Detection(_Frozen):
@@ -315,6 +392,7 @@ class Scenario(_Frozen):
     obstacles: Annotated[list[Obstacle], Field(max_length=1_000_000)] = []
     detection: Detection = Detection()
     options: Options = Options()
+    team: Team = Team()
     baseline: Baseline = Baseline()
 
     @model_validator(mode="before")
@@ -344,6 +422,43 @@ class Scenario(_Frozen):
     def leader_index(self) -> int:
         """Index of the leader in :attr:`robots`."""
         return next(i for i, r in enumerate(self.robots) if r.role == "leader")
+
+    @property
+    def obstacle_order(self) -> list[int]:
+        """Indices of :attr:`obstacles` in the order of the compiled tables.
+
+        The static discs, then the polygons, then the moving discs, each in scenario order;
+        an obstacle index ``m`` reported by :mod:`apfnav.physics.metrics` is
+        ``obstacles[obstacle_order[m]]``.
+        """
+        kinds = [o.kind for o in self.obstacles]
+        return [
+            j for kind in ("disc", "polygon", "moving") for j, k in enumerate(kinds) if k == kind
+        ]
+
+    def initial_headings(self) -> list[float]:
+        """Each robot's initial heading (radians): its ``heading``, or toward its target.
+
+        A robot without ``heading`` faces its target at the start (the goal for the leader,
+        the start of the robot it follows for a follower; 0 when it starts on it).
+
+        Returns
+        -------
+        list of float
+            One per robot.
+        """
+        index = {r.name: i for i, r in enumerate(self.robots)}
+        out = []
+        for r in self.robots:
+            if r.heading is not None:
+                out.append(r.heading)
+                continue
+            tx, ty = (
+                self.goal.position if r.follows is None else self.robots[index[r.follows]].start
+            )
+            dx, dy = tx - r.start[0], ty - r.start[1]
+            out.append(math.atan2(dy, dx) if (dx, dy) != (0.0, 0.0) else 0.0)
+        return out
 
     @property
     def robot_names(self) -> list[str]:
@@ -421,6 +536,7 @@ _MODELS: dict[str, type[BaseModel]] = {
     "options": Options,
     "robots": Robot,
     "obstacles": Obstacle,
+    "team": Team,
 }
 
 
@@ -551,32 +667,35 @@ def _check_geometry(s: Scenario, source: str) -> None:
     d_s = s.forces.safety_distance
     starts = np.array([r.start for r in s.robots], dtype=np.float64)
     sizes = np.array([r.radius for r in s.robots], dtype=np.float64)
-    if n_obstacles:
-        centres = np.array([o.position for o in s.obstacles], dtype=np.float64)
-        radius = np.array([o.radius for o in s.obstacles], dtype=np.float64)
+    discs = [j for j, o in enumerate(s.obstacles) if o.kind != "polygon"]
+    if discs:
+        centres = np.concatenate([s.obstacles[j].track([0.0]) for j in discs])
+        radius = np.array([s.obstacles[j].radius for j in discs], dtype=np.float64)
+        static = np.array([s.obstacles[j].kind == "disc" for j in discs])
         g = np.asarray(s.goal.position)
         r_leader = s.leader.radius
-        inside = np.flatnonzero(np.hypot(*(g - centres).T) - radius - r_leader <= d_s)
+        inside = np.flatnonzero((np.hypot(*(g - centres).T) - radius - r_leader <= d_s) & static)
         if inside.size:
-            j = int(inside[0])
+            j = discs[int(inside[0])]
             size = f" + leader radius {r_leader}" if r_leader else ""
             fail(
-                f"the goal lies inside obstacles[{j}] (radius {radius[j]}{size} + safety"
-                f" distance {d_s})",
+                f"the goal lies inside obstacles[{j}] (radius {s.obstacles[j].radius}{size}"
+                f" + safety distance {d_s})",
                 "goal.position",
             )
-        chunk = max(1, 10**6 // n_obstacles)
+        chunk = max(1, 10**6 // len(discs))
         for lo in range(0, n_robots, chunk):
             rel = starts[lo : lo + chunk, None, :] - centres[None, :, :]
             gap = np.hypot(rel[..., 0], rel[..., 1]) - radius - sizes[lo : lo + chunk, None]
             hit = np.argwhere(gap <= d_s)
             if hit.size:
-                i, j = lo + int(hit[0, 0]), int(hit[0, 1])
+                i, j = lo + int(hit[0, 0]), discs[int(hit[0, 1])]
                 fail(
                     f"robot {s.robots[i].name!r} starts inside the safety distance of"
                     f" obstacles[{j}]",
                     f"robots[{i}].start",
                 )
+    check_polygons(s, fail)
     index = {r.name: i for i, r in enumerate(s.robots)}
     leader = s.leader_index
     for i, r in enumerate(s.robots):
@@ -654,7 +773,14 @@ def check_float32(s: Scenario, *, source: str = "<scenario>") -> None:
     ScenarioError
         If the bound does not hold.
     """
-    points = [s.goal.position, *(r.start for r in s.robots), *(o.position for o in s.obstacles)]
+    horizon = [0.0, s.iterations * s.dt]  # a moving disc's farthest points are its track's ends
+    points = [
+        s.goal.position,
+        *(r.start for r in s.robots),
+        *(p for o in s.obstacles for p in (o.vertices or [])),
+        *(tuple(p) for o in s.obstacles if o.vertices is None for p in o.track(horizon)),
+        *(tuple(w[1:]) for o in s.obstacles for w in (o.waypoints or [])),
+    ]
     extent = max(abs(c) for p in points for c in p) + max(
         (o.radius for o in s.obstacles), default=0.0
     )
@@ -722,5 +848,6 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
     except RecursionError:
         raise ScenarioError("document nested too deeply", source=source) from None
     _check_team(scenario, source)
+    check_kinds(scenario, source)
     _check_geometry(scenario, source)
     return scenario
