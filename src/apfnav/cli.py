@@ -207,10 +207,11 @@ def _same_text(path: str, text: str) -> bool:
 
 def _summary_line(robot: RobotResult) -> str:
     reached = "-" if robot.reached_at is None else str(robot.reached_at)
+    target = robot.target if robot.formation_error is None else f"{robot.target}'s offset point"
     return (
         f"{robot.name:<12} {robot.role:<9} {robot.status:<15} reached_at={reached:<5}"
         f" min_clearance={robot.min_clearance:.4g}"
-        f" final_distance={robot.final_distance:.4g} (to {robot.target})"
+        f" final_distance={robot.final_distance:.4g} (to {target})"
     )
 
 
@@ -359,8 +360,10 @@ def list_cmd() -> None:
     """List the built-in scenarios: name, version and description."""
     from apfnav.world.registry import catalogue
 
-    for entry in catalogue():
-        click.echo(f"{entry.name:<10} v{entry.version}  {entry.description}")
+    entries = catalogue()
+    width = max(len(entry.name) for entry in entries)
+    for entry in entries:
+        click.echo(f"{entry.name:<{width}}  v{entry.version}  {entry.description}")
 
 
 @cli.command("reproduce")

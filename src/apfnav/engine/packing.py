@@ -29,6 +29,7 @@ from apfnav.engine.simulate import (
     robot_records,
     route_records,
     scalar_record,
+    shape_tables,
 )
 from apfnav.physics import structs
 from apfnav.physics.laws import side_code
@@ -138,15 +139,28 @@ class ScenarioBatch:
         discs = [disc_records(s) for s in scenarios]
         settings = [method_setting(s) for s in scenarios]
         routes = [route_records(m) for m in settings]
+        # the polygon, vertex, mover and track tables, each packed with its offsets
+        polygons, vertices, movers, tracks = (
+            structs.stack(kind) for kind in zip(*map(shape_tables, scenarios), strict=True)
+        )
         return cls(
             robots=structs.rows(ROBOT, chain.from_iterable(robots)),
             robot_offsets=_offsets([len(r) for r in robots]),
             obstacles=Obstacles(
                 discs=structs.rows(DISC, chain.from_iterable(discs)),
+                polygons=polygons[0],
+                vertices=vertices[0],
+                movers=movers[0],
+                tracks=tracks[0],
                 route=structs.rows(WAYPOINT, chain.from_iterable(routes)),
             ),
             obstacle_offsets=Obstacles(
-                discs=_offsets([len(d) for d in discs]), route=_offsets([len(r) for r in routes])
+                discs=_offsets([len(d) for d in discs]),
+                polygons=polygons[1],
+                vertices=vertices[1],
+                movers=movers[1],
+                tracks=tracks[1],
+                route=_offsets([len(r) for r in routes]),
             ),
             scalars=structs.rows(
                 SCALARS, [scalar_record(s, m) for s, m in zip(scenarios, settings, strict=True)]
@@ -276,7 +290,7 @@ class ScenarioBatch:
             obstacles=Obstacles(
                 discs=structs.table(DISC, rad.shape[0], centre=obs[keep], radius=rad)
             ),
-            obstacle_offsets=Obstacles(discs=disc_offsets, route=np.zeros(n_b + 1, np.int64)),
+            obstacle_offsets=Obstacles(disc_offsets, *([np.zeros(n_b + 1, dtype=np.int64)] * 5)),
             scalars=structs.table(
                 SCALARS,
                 n_b,

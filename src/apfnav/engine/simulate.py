@@ -15,16 +15,18 @@ from apfnav.engine.memory import check_memory
 from apfnav.engine.methods import MethodSetting, method_setting
 from apfnav.physics import kernel, metrics, structs
 from apfnav.physics.kernel import LAW_CODES
-from apfnav.physics.structs import DISC, ROBOT, SCALARS, WAYPOINT, Obstacles
+from apfnav.physics.structs import DISC, MOVER, POLYGON, ROBOT, SCALARS, WAYPOINT, Obstacles
 from apfnav.world.scenario import Scenario
 
 __all__ = [
     "ScenarioArrays",
     "disc_records",
+    "obstacle_tables",
     "resolve",
     "robot_records",
     "run_bytes",
     "scalar_record",
+    "shape_tables",
     "simulate",
     "to_arrays",
     "violation_events",
@@ -78,10 +80,7 @@ def to_arrays(scenario: Scenario) -> ScenarioArrays:
     m = method_setting(scenario)
     return ScenarioArrays(
         robots=structs.rows(ROBOT, robot_records(scenario)),
-        obstacles=Obstacles(
-            discs=structs.rows(DISC, disc_records(scenario)),
-            route=structs.rows(WAYPOINT, route_records(m)),
-        ),
+        obstacles=obstacle_tables(scenario, m),
         scalars=structs.rows(SCALARS, [scalar_record(scenario, m)]),
     )
 
@@ -112,13 +111,19 @@ def robot_records(scenario: Scenario) -> list[dict[str, Any]]:
             "min_distance": r.min_distance,
             "max_step": r.max_step,
             "radius": r.radius,
+            "unicycle": r.kinematics == "unicycle",
+            "heading": heading,
+            "max_speed": r.max_speed,
+            "max_turn_rate": r.max_turn_rate,
+            "max_accel": r.max_accel,
+            "offset": r.offset,
         }
-        for r in scenario.robots
+        for r, heading in zip(scenario.robots, scenario.initial_headings(), strict=True)
     ]
 
 
 def disc_records(scenario: Scenario) -> list[dict[str, Any]]:
-    """The rows of :data:`~apfnav.physics.structs.DISC` for a scenario's disc obstacles.
+    """The rows of :data:`~apfnav.physics.structs.DISC` for a scenario's static discs.
 
     Parameters
     ----------
@@ -128,9 +133,11 @@ def disc_records(scenario: Scenario) -> list[dict[str, Any]]:
     Returns
     -------
     list of dict
-        One record per obstacle, in order.
+        One record per static disc, in scenario order.
     """
-    return [{"centre": o.position, "radius": o.radius} for o in scenario.obstacles]
+    return [
+        {"centre": o.position, "radius": o.radius} for o in scenario.obstacles if o.kind == "disc"
+    ]
 
 
 def route_records(setting: MethodSetting) -> list[dict[str, Any]]:
@@ -195,7 +202,78 @@ def scalar_record(scenario: Scenario, setting: MethodSetting | None = None) -> d
         "d_star": scenario.baseline.quadratic_radius,
         "random_steps": scenario.baseline.random_steps,
         "seed": scenario.baseline.seed,
+        "follower_repulsion": scenario.team.follower_repulsion,
+        "frames": any(r.offset != (0.0, 0.0) for r in scenario.robots),
     }
+
+
+def obstacle_tables(scenario: Scenario, setting: MethodSetting | None = None) -> Obstacles:
+    """A scenario's obstacles as the compiled tables, one per kind, and its guide route.
+
+    Static discs (:func:`disc_records`), polygons (with their vertex table) and moving discs
+    (with their tracks over every position ``k`` at time ``k·dt``), each in scenario order
+    (see :attr:`apfnav.world.model.Scenario.obstacle_order`), and the guide's route
+    (:func:`route_records`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    setting : MethodSetting, optional
+        Its method setting, when the caller has it already (computed here otherwise).
+
+    Returns
+    -------
+    Obstacles
+        The tables.
+    """
+    m = method_setting(scenario) if setting is None else setting
+    polygons, vertices, movers, tracks = shape_tables(scenario)
+    return Obstacles(
+        discs=structs.rows(DISC, disc_records(scenario)),
+        polygons=polygons,
+        vertices=vertices,
+        movers=movers,
+        tracks=tracks,
+        route=structs.rows(WAYPOINT, route_records(m)),
+    )
+
+
+_NO_SHAPES = Obstacles(np.zeros(0, dtype=DISC))
+
+
+def shape_tables(
+    scenario: Scenario,
+) -> tuple[NDArray[Any], NDArray[np.float64], NDArray[Any], NDArray[np.float64]]:
+    """The polygon, vertex, moving-disc and track tables of a scenario (beyond the paper).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``polygons``, ``vertices``, ``movers`` and ``tracks`` of
+        :class:`~apfnav.physics.structs.Obstacles` (empty for a world of static discs).
+    """
+    polygons = [o.vertices for o in scenario.obstacles if o.vertices is not None]
+    movers = [o for o in scenario.obstacles if o.kind == "moving"]
+    if not polygons and not movers:
+        e = _NO_SHAPES
+        return e.polygons, e.vertices, e.movers, e.tracks
+    counts = [len(v) for v in polygons]
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    times = np.arange(scenario.iterations + 1, dtype=np.float64) * scenario.dt
+    return (
+        structs.table(POLYGON, len(polygons), first=first, count=counts),
+        np.array([p for v in polygons for p in v], dtype=np.float64).reshape(-1, 2),
+        structs.table(MOVER, len(movers), radius=[o.radius for o in movers]),
+        np.concatenate([o.track(times) for o in movers]).reshape(-1, 2)
+        if movers
+        else np.zeros((0, 2)),
+    )
 
 
 def resolve(
@@ -381,22 +459,28 @@ def _run(scenario: Scenario) -> Result:
     n_robots = a.robots.shape[0]
     trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
     force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
-    n = kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force)
+    heading = np.empty((a.iterations + 1, n_robots), dtype=np.float64)
+    n = kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force, heading)
     trajectory = trajectory[: n + 1]
     force = force[:n]
+    heading = heading[: n + 1]
     table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
-    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars, table)
+    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars, table, heading)
     return Result(
         scenario=scenario,
         trajectory=trajectory,
         force=force,
         metrics=table,
-        violations=violation_events(trajectory, a, table),
+        violations=violation_events(trajectory, heading, a, table),
+        heading=heading,
     )
 
 
 def violation_events(
-    trajectory: NDArray[np.floating], arrays: ScenarioArrays, table: NDArray[np.float64]
+    trajectory: NDArray[np.floating],
+    heading: NDArray[np.floating],
+    arrays: ScenarioArrays,
+    table: NDArray[np.float64],
 ) -> NDArray[np.int64]:
     """Every violation episode of a run, or an empty table when its metrics count none.
 
@@ -404,6 +488,8 @@ def violation_events(
     ----------
     trajectory : ndarray, shape (iterations + 1, R, 2)
         The positions (float32 positions are checked in float64, as the metrics are).
+    heading : ndarray, shape (iterations + 1, R)
+        The headings.
     arrays : ScenarioArrays
         The scenario's arrays.
     table : ndarray, shape (R, len(METRIC_NAMES))
@@ -418,5 +504,11 @@ def violation_events(
         return np.empty((0, 3), dtype=np.int64)
     positions = np.asarray(trajectory, dtype=np.float64)
     return np.asarray(
-        metrics.violations(positions, arrays.robots, arrays.obstacles, arrays.scalars)
+        metrics.violations(
+            positions,
+            arrays.robots,
+            arrays.obstacles,
+            arrays.scalars,
+            np.asarray(heading, dtype=np.float64),
+        )
     )

@@ -70,8 +70,11 @@ class PathArtists:
         Start and end markers of each robot, by name.
     obstacles : list of Artist
         One per obstacle, in scenario order: a ``Circle`` of radius ``radius +
-        safety_distance`` centred on the obstacle, or a point marker (``Line2D``) when that
-        radius is 0.
+        safety_distance`` centred on the obstacle (a moving one: at its start), a point
+        marker (``Line2D``) when that radius is 0, or a ``Polygon`` patch of a polygon's
+        vertices (its safety distance is not drawn).
+    tracks : dict of int to Line2D
+        The track of each moving obstacle, by its index: its centre at every step.
     goal : Line2D
         The goal marker.
     tolerance : Circle
@@ -85,6 +88,7 @@ class PathArtists:
     starts: dict[str, Line2D] = field(default_factory=dict)
     ends: dict[str, Line2D] = field(default_factory=dict)
     obstacles: list[Artist] = field(default_factory=list)
+    tracks: dict[int, Line2D] = field(default_factory=dict)
     goal: Line2D | None = None
     tolerance: Circle | None = None
     legend: Legend | None = None
@@ -176,24 +180,31 @@ class SceneArtists:
     ----------
     obstacles : list of Artist
         One per obstacle, in scenario order: a ``Circle`` of radius ``radius +
-        safety_distance`` centred on the obstacle, or a point marker (``Line2D``) when that
-        radius is 0.
+        safety_distance`` centred on the obstacle (a moving one: where it starts), a point
+        marker (``Line2D``) when that radius is 0, or a ``Polygon`` patch of a polygon's
+        vertices (its safety distance is not drawn).
     goal : Line2D
         The goal marker.
     tolerance : Circle
         The goal's tolerance circle.
+    tracks : dict of int to Line2D
+        The track of each moving obstacle, by its index: its centre at every position.
     """
 
     obstacles: list[Artist]
     goal: Line2D
     tolerance: Circle
+    tracks: dict[int, Line2D] = field(default_factory=dict)
 
 
-def plot_scene(ax: Axes, scenario: Scenario, *, zorder: float = 2.0) -> SceneArtists:
+def plot_scene(
+    ax: Axes, scenario: Scenario, *, zorder: float = 2.0, positions: int | None = None
+) -> SceneArtists:
     """Draw a scenario's obstacles and its goal with the tolerance circle.
 
     Obstacles are discs of radius ``radius + safety_distance`` (the region a robot must not
-    enter), or point markers when that radius is 0 (the paper's point obstacles).
+    enter), or point markers when that radius is 0 (the paper's point obstacles); polygons
+    are drawn as patches, and a moving disc where it starts, with its track dotted.
 
     Parameters
     ----------
@@ -203,23 +214,54 @@ def plot_scene(ax: Axes, scenario: Scenario, *, zorder: float = 2.0) -> SceneArt
         The scenario.
     zorder : float, optional
         Drawing order of the obstacles; the goal is drawn above the paths.
+    positions : int, optional
+        Positions of the run, for the moving obstacles' tracks (at times ``k·dt``); default
+        ``iterations + 1``.
 
     Returns
     -------
     SceneArtists
         The artists drawn.
     """
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Polygon
 
     d_s = scenario.forces.safety_distance
     obstacles: list[Artist] = []
+    tracks: dict[int, Line2D] = {}
+    n = scenario.iterations + 1 if positions is None else positions
+    times = np.arange(n, dtype=np.float64) * scenario.dt
     for j, o in enumerate(scenario.obstacles):
         label = "obstacle" if j == 0 else "_nolegend_"
         r = o.radius + d_s
         artist: Artist
+        if o.vertices is not None:
+            artist = Polygon(
+                o.vertices,
+                closed=True,
+                facecolor=OBSTACLE_COLOUR,
+                edgecolor="0.1",
+                alpha=0.6,
+                label=label,
+                zorder=zorder,
+            )
+            ax.add_patch(artist)
+            obstacles.append(artist)
+            continue
+        track = o.track(times[:1] if o.kind == "disc" else times)
+        if o.kind == "moving":
+            (tracks[j],) = ax.plot(
+                track[:, 0],
+                track[:, 1],
+                color=OBSTACLE_COLOUR,
+                linestyle=":",
+                linewidth=1.2,
+                label="obstacle track" if not tracks else "_nolegend_",
+                zorder=zorder,
+            )
+        centre = (float(track[0, 0]), float(track[0, 1]))
         if r > 0.0:
             artist = Circle(
-                o.position,
+                centre,
                 r,
                 facecolor=OBSTACLE_COLOUR,
                 edgecolor="0.1",
@@ -229,7 +271,7 @@ def plot_scene(ax: Axes, scenario: Scenario, *, zorder: float = 2.0) -> SceneArt
             )
             ax.add_patch(artist)
         else:
-            artist = _marker(ax, o.position, "o", 7, OBSTACLE_COLOUR, label, zorder)
+            artist = _marker(ax, centre, "o", 7, OBSTACLE_COLOUR, label, zorder)
         obstacles.append(artist)
     goal = scenario.goal
     tolerance = Circle(
@@ -243,7 +285,7 @@ def plot_scene(ax: Axes, scenario: Scenario, *, zorder: float = 2.0) -> SceneArt
     )
     ax.add_patch(tolerance)
     star = _marker(ax, goal.position, "*", 13, GOAL_COLOUR, "goal", 5)
-    return SceneArtists(obstacles=obstacles, goal=star, tolerance=tolerance)
+    return SceneArtists(obstacles=obstacles, goal=star, tolerance=tolerance, tracks=tracks)
 
 
 def outside_legend(ax: Axes) -> Legend:
@@ -296,8 +338,9 @@ def plot_paths(
     ax = _axes(ax)
     out = PathArtists(ax=ax)
     s = result.scenario
-    scene = plot_scene(ax, s)
+    scene = plot_scene(ax, s, positions=result.trajectory.shape[0])
     out.obstacles, out.goal, out.tolerance = scene.obstacles, scene.goal, scene.tolerance
+    out.tracks = scene.tracks
     for i, robot in enumerate(s.robots):
         colour = robot_colour(i)
         path = result.trajectory[:, i, :]

@@ -1,4 +1,4 @@
-"""Built-in scenarios: the paper's, by name and version."""
+"""Built-in scenarios: the paper's and those beyond it, by name and version."""
 
 from __future__ import annotations
 
@@ -12,7 +12,15 @@ if TYPE_CHECKING:
 __all__ = ["BUILTIN", "Entry", "builtin", "catalogue"]
 
 #: Names of the built-in scenarios, and their files in the package.
-BUILTIN: dict[str, str] = {"paper-1": "paper-1.toml", "paper-2": "paper-2.toml"}
+BUILTIN: dict[str, str] = {
+    "paper-1": "paper-1.toml",
+    "paper-2": "paper-2.toml",
+    # beyond the paper: robots and worlds
+    "unicycle-pair": "unicycle-pair.toml",
+    "polygon-corridor": "polygon-corridor.toml",
+    "moving-crossing": "moving-crossing.toml",
+    "v-formation": "v-formation.toml",
+}
 
 
 class Entry(NamedTuple):
@@ -33,7 +41,8 @@ def builtin(name: str) -> Scenario:
     Parameters
     ----------
     name : str
-        One of :data:`BUILTIN` (``"paper-1"``, ``"paper-2"``).
+        One of :data:`BUILTIN` (``"paper-1"``, ``"paper-2"``, ``"unicycle-pair"``,
+        ``"polygon-corridor"``, ``"moving-crossing"``, ``"v-formation"``).
 
     Returns
     -------
