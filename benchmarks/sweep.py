@@ -11,6 +11,7 @@ there) and checks that both stores hold the same rows.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import tempfile
@@ -43,6 +44,14 @@ def spec(scenarios: int) -> sweep.Spec:
     )
 
 
+def _import_rows() -> None:
+    """Import the sweep's row builder (and so the engine) on a worker; returns nothing.
+
+    ``client.run`` ships the return value back: the module itself would not pickle.
+    """
+    importlib.import_module("apfnav.sweep.rows")
+
+
 def measure(scenarios: int, chunk: int = 16384, workers: int = 2) -> Row:
     """Wall times and rates of the sweep in-process, on Dask, and of the bare engine."""
     from distributed import Client, LocalCluster
@@ -71,7 +80,7 @@ def measure(scenarios: int, chunk: int = 16384, workers: int = 2) -> Row:
             dashboard_address=":0",
         )
         client = Client(cluster)
-        client.run(lambda: __import__("apfnav.sweep.rows"))  # import on every worker
+        client.run(_import_rows)  # import on every worker
         start_s = time.perf_counter() - t
         try:
             t = time.perf_counter()
