@@ -114,3 +114,64 @@ def test_missing_folders_and_files(tmp_path: Path) -> None:
     (tmp_path / "world_x.json").write_text("{not json")
     with pytest.raises(ScenarioError, match="not JSON"):
         barn.cases(tmp_path)
+
+
+# --- the challenge's own files (world_N.world with path_files/path_N.npy) ---
+
+NATIVE = DATA / "native"  # world 0's cylinders in the challenge's SDF, and its reference path
+
+
+def _native_folder(tmp_path: Path, indices: list[int]) -> Path:
+    """A folder of challenge files: world 0's content under the given indices."""
+    (tmp_path / "path_files").mkdir()
+    for i in indices:
+        (tmp_path / f"world_{i}.world").write_bytes((NATIVE / "world_0.world").read_bytes())
+        (tmp_path / "path_files" / f"path_{i}.npy").write_bytes(
+            (NATIVE / "path_files" / "path_0.npy").read_bytes()
+        )
+    return tmp_path
+
+
+def test_a_challenge_world_file_reads_as_the_json_world() -> None:
+    # the same record, key for key: 209 cylinder centres, and the reference path's length
+    # from the cells as the challenge's evaluation computes it (13.592298 m)
+    record = barn._read(NATIVE / "world_0.world")
+    assert record == _raw(DATA / "world_000.json")
+    assert len(record["obstacles"]) == 209 and record["optimal_path_length"] == 13.592298
+    native = barn.load_world(NATIVE / "world_0.world")
+    assert native.parameters() == barn.load_world(DATA / "world_000.json").parameters()
+
+
+def test_challenge_worlds_run_in_world_order_with_three_digit_case_names(tmp_path: Path) -> None:
+    folder = _native_folder(tmp_path, [10, 2, 150])
+    assert [p.name for p in barn.world_files(folder)] == [
+        "world_2.world",
+        "world_10.world",
+        "world_150.world",
+    ]
+    assert [c.case for c in barn.cases(folder)] == ["world_002", "world_010", "world_150"]
+    assert barn.load_world(folder / "world_150.world").name == "barn/world_150"
+
+
+def test_bad_challenge_files_name_the_file(tmp_path: Path) -> None:
+    folder = _native_folder(tmp_path, [3])
+    (folder / "path_files" / "path_3.npy").unlink()
+    with pytest.raises(ScenarioError, match="reference path") as err:
+        barn.load_world(folder / "world_3.world")
+    assert err.value.source == str(folder / "path_files" / "path_3.npy")
+    (folder / "world_4.world").write_text("<sdf><world></sdf>")
+    with pytest.raises(ScenarioError, match="cannot read the world file") as err:
+        barn.load_world(folder / "world_4.world")
+    assert err.value.source == str(folder / "world_4.world")
+    (folder / "world_5.world").write_text("<sdf><world name='default'></world></sdf>")
+    with pytest.raises(ScenarioError, match="no unit_cylinder"):
+        barn.load_world(folder / "world_5.world")
+    (folder / "world_6.world").write_text(
+        "<sdf><world><model name='unit_cylinder_0'><pose>a b</pose></model></world></sdf>"
+    )
+    with pytest.raises(ScenarioError, match="numeric pose") as err:
+        barn.load_world(folder / "world_6.world")
+    assert err.value.field == "unit_cylinder_0"
+    (folder / "world_x.world").write_text("<sdf/>")
+    with pytest.raises(ScenarioError, match=r"named world_N\.world"):
+        barn.load_world(folder / "world_x.world")

@@ -5,7 +5,10 @@ The BARN world files (one JSON document per world: ``world``, ``obstacles``,
 ``time_limit_s``, ``max_speed``) describe the cylinders of each world of the BARN navigation
 challenge (Perille et al., "Benchmarking Metric Ground Navigation", 2020) and its protocol: a
 run succeeds when the robot gets within the goal tolerance (1 m) with no collision within the
-time limit (100 s). :func:`load_world` converts one world:
+time limit (100 s). The challenge's own files (``world_N.world`` with
+``path_files/path_N.npy``) are read as well (:mod:`apfnav.bench.barn_native`), so its worlds
+150–299, on which no apfnav parameter was chosen, run as published. :func:`load_world`
+converts one world:
 
 * each cylinder is a disc obstacle of the file's radius (0.075 m);
 * the robot is a Jackal-sized disc, ``robots[].radius`` = :data:`ROBOT_RADIUS` (0.335 m,
@@ -29,12 +32,14 @@ import math
 from pathlib import Path
 from typing import Any
 
+from apfnav.bench import barn_native
 from apfnav.bench.cases import Case
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
 __all__ = [
     "PARAMETERS",
     "ROBOT_RADIUS",
+    "case_name",
     "cases",
     "default_worlds",
     "load_world",
@@ -83,7 +88,11 @@ def default_worlds() -> Path:
 
 
 def world_files(folder: str | Path | None = None) -> list[Path]:
-    """The world files of a folder (its ``*.json``, or those of its ``worlds/``), sorted.
+    """The world files of a folder (or of its ``worlds/``), sorted.
+
+    A folder's JSON world files (by name), or else the challenge's own ``world_N.world``
+    files (by index, each read with its ``path_files/path_N.npy``: see
+    :mod:`apfnav.bench.barn_native`).
 
     Parameters
     ----------
@@ -105,15 +114,39 @@ def world_files(folder: str | Path | None = None) -> list[Path]:
         raise ScenarioError(
             "no such folder of BARN world files (give --worlds DIR)", source=str(path)
         )
-    files = sorted(path.glob("*.json"))
-    if not files and (path / "worlds").is_dir():
-        files = sorted((path / "worlds").glob("*.json"))
-    if not files:
-        raise ScenarioError("the folder holds no BARN world file (*.json)", source=str(path))
-    return files
+    for where in (path, path / "worlds"):
+        files = sorted(where.glob("*.json"))
+        if not files:  # the challenge's own files, in world order (world_2 before world_10)
+            files = sorted(where.glob("world_*.world"), key=barn_native.world_index)
+        if files:
+            return files
+    raise ScenarioError(
+        "the folder holds no BARN world file (*.json, or the challenge's world_N.world)",
+        source=str(path),
+    )
+
+
+def case_name(path: Path) -> str:
+    """A world file's case name: ``world_000`` (three digits) for either kind of file.
+
+    Parameters
+    ----------
+    path : Path
+        A JSON world file or a challenge ``world_N.world``.
+
+    Returns
+    -------
+    str
+        The JSON file's stem, or ``world_`` and the index in three digits.
+    """
+    if path.suffix == ".world":
+        return f"world_{barn_native.world_index(path):03d}"
+    return path.stem
 
 
 def _read(path: Path) -> dict[str, Any]:
+    if path.suffix == ".world":
+        return barn_native.read_world(path)
     try:
         data = json.loads(path.read_text("utf-8"))
     except (OSError, UnicodeDecodeError) as err:
@@ -186,7 +219,7 @@ def load_world(
             }
         )
     data = {
-        "name": f"barn/{path.stem}" + ("-team" if team else ""),
+        "name": f"barn/{case_name(path)}" + ("-team" if team else ""),
         "version": 1,
         "description": f"BARN world {w['world']}, a Jackal-sized disc",
         "iterations": iterations,
@@ -284,5 +317,5 @@ def cases(folder: str | Path | None, *, seed: int = 0, team: bool = False) -> li
     out = []
     for path in world_files(folder):
         s = load_world(path, team=team)
-        out.append(Case(suite, path.stem, seed, s, optimal_path_length(path), team=team))
+        out.append(Case(suite, case_name(path), seed, s, optimal_path_length(path), team=team))
     return out
