@@ -45,8 +45,12 @@ browser:
 	  fi; \
 	fi
 
+# `make test` leaves out the tests marked slow (tests/conftest.py says which and why);
+# `make test SLOW=1`, which CI runs, runs every test.
+PYTEST_SELECT := $(if $(SLOW),,-m "not slow")
+
 pytest: $(VENV)/.stamp-dev browser
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(PYTEST_SELECT)
 
 test: lint typecheck pytest
 
