@@ -5,8 +5,8 @@
   benchmarks (never in ``src/``); a test checks that it gives apfnav's trajectories to
   1e-12, so it cannot drift from the physics it is compared with.
 * :func:`python_run` is a plain-Python loop over the laws' own scalar source: it calls the
-  ``.py_func`` of :mod:`apfnav.physics.laws`' compiled laws (with every law they call also taken
-  as its ``.py_func``), so the physics is apfnav's, run by the interpreter.
+  ``.py_func`` of :mod:`apfnav.physics.scalar`'s compiled laws (with every law they call also
+  taken as its ``.py_func``), so the physics is apfnav's, run by the interpreter.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
-from apfnav.physics import laws
+from apfnav.physics import scalar
 
 __all__ = ["numpy_run", "padded", "python_run"]
 
@@ -89,7 +89,7 @@ def numpy_run(
         d = np.where(leader[None, :, None], to_goal, q[:, follows] - q)
         dist = np.sqrt((d**2).sum(-1))
         gain = np.where(leader | (dist >= min_distance), k_a, 0.0)
-        f = gain[..., None] * (d / np.maximum(dist, laws._TINY)[..., None])
+        f = gain[..., None] * (d / np.maximum(dist, scalar._TINY)[..., None])
         # obstacles (B, R, M) and, for the leader, the other robots (B, R, R); x and y
         # kept apart (contiguous), the form that NumPy evaluates fastest
         qx = q[..., 0][:, :, None]
@@ -122,18 +122,18 @@ def _pure(fn: Any) -> Callable[..., Any]:
     # The law's Python source with every compiled law it calls replaced by its source too.
     env = {
         name: (obj.py_func if isinstance(obj, numba.core.registry.CPUDispatcher) else obj)
-        for name, obj in vars(laws).items()
+        for name, obj in vars(scalar).items()
     }
     for name, obj in list(env.items()):
-        if isinstance(obj, types.FunctionType) and obj.__module__ == laws.__name__:
+        if isinstance(obj, types.FunctionType) and obj.__module__ == scalar.__name__:
             env[name] = types.FunctionType(obj.__code__, env, name, obj.__defaults__)
     py = fn.py_func
     return types.FunctionType(py.__code__, env, py.__name__, py.__defaults__)
 
 
-_ATTRACTION = _pure(laws._attraction_xy)
-_FOLLOWER = _pure(laws._follower_attraction_xy)
-_OBSTACLE = _pure(laws._obstacle_force_xy)
+_ATTRACTION = _pure(scalar._attraction_xy)
+_FOLLOWER = _pure(scalar._follower_attraction_xy)
+_OBSTACLE = _pure(scalar._obstacle_force_xy)
 
 
 def python_run(

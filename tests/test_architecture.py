@@ -116,9 +116,11 @@ def test_every_import_points_inward() -> None:
 def test_every_subpackage_is_a_layer() -> None:
     folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
     assert folders <= set(LAYERS)
-    # the top of the package holds only the facade, the old-path finder, the version, the CLI
+    # the top of the package holds only the facade, the old-path finder and the version;
+    # the command line is the package cli/, on top of every layer
     tops = {p.name for p in PACKAGE.glob("*.py")}
-    assert tops == {"__init__.py", "__main__.py", "_compat.py", "_version.py", "cli.py"}
+    assert tops == {"__init__.py", "__main__.py", "_compat.py", "_version.py"}
+    assert "cli" in folders
 
 
 @pytest.mark.parametrize(
@@ -167,7 +169,8 @@ def test_the_cache_stamp_covers_every_compiled_module_in_every_subpackage(tmp_pa
         p.relative_to(copy).as_posix() for p in copy.rglob("*.py") if b"numba" in p.read_bytes()
     )
     assert {
-        "physics/laws.py",
+        "physics/scalar.py",  # the laws, compiled
+        "physics/ufuncs.py",  # the laws as NumPy ufuncs (laws.py, their checked API, calls them)
         "physics/kernel.py",
         "physics/metrics.py",
         "physics/structs.py",  # the tables' dtypes are compiled into every signature
@@ -178,5 +181,5 @@ def test_the_cache_stamp_covers_every_compiled_module_in_every_subpackage(tmp_pa
         path.write_bytes(original + b"\n# edited\n")
         assert _cache.package_digest(copy) != before, name
         path.write_bytes(original)
-    (copy / "cli.py").write_text("# not compiled: no effect\n", "utf-8")
+    (copy / "cli" / "__init__.py").write_text("# not compiled: no effect\n", "utf-8")
     assert _cache.package_digest(copy) == before

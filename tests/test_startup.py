@@ -138,9 +138,12 @@ def _compiled_modules() -> list[str]:
 
 
 def test_the_compiled_modules_are_found() -> None:
-    assert {"apfnav.physics.laws", "apfnav.physics.kernel", "apfnav.physics.metrics"} <= set(
-        _compiled_modules()
-    )
+    assert {
+        "apfnav.physics.scalar",
+        "apfnav.physics.ufuncs",
+        "apfnav.physics.kernel",
+        "apfnav.physics.metrics",
+    } <= set(_compiled_modules())
 
 
 @pytest.mark.parametrize("module", _compiled_modules())

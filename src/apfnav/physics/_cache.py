@@ -1,7 +1,7 @@
 """Numba's on-disk cache for apfnav, invalidated by a change to any compiled module.
 
 Numba stamps a cached function with the hash of its own source file only: after an edit of
-``physics/laws.py`` alone, the cached ``kernel.run`` (which has the laws compiled into it)
+``physics/scalar.py`` alone, the cached ``kernel.run`` (which has the laws compiled into it)
 would keep running the old laws, silently. For apfnav's functions the stamp here is the hash of
 every module of the package that compiles code, so any such edit recompiles everything that could
 depend on it. It changes nothing else (where the cache lives, other packages' functions), and

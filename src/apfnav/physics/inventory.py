@@ -35,7 +35,7 @@ def specialisations() -> list[tuple[str, str]]:
     --------
     >>> from apfnav.physics import laws
     >>> _ = laws.unit([1.0, 0.0])
-    >>> ("apfnav.physics.laws._unit_gu", "dd->d") in specialisations()
+    >>> ("apfnav.physics.ufuncs._unit_gu", "dd->d") in specialisations()
     True
     """
     found: set[tuple[str, str]] = set()
@@ -50,7 +50,7 @@ def specialisations() -> list[tuple[str, str]]:
             if isinstance(obj, numba.core.registry.CPUDispatcher):
                 where = f"{obj.py_func.__module__}.{obj.py_func.__qualname__}"
                 found.update((where, str(sig)) for sig in obj.signatures)
-            # a ufunc of the laws, once built (apfnav.physics.laws._Deferred)
+            # a ufunc of the laws, once built (apfnav.physics.ufuncs._Deferred)
             types = getattr(getattr(obj, "_ufunc", None), "types", None)
             func = getattr(obj, "_func", None)
             if isinstance(types, list) and func is not None:

@@ -24,21 +24,51 @@ naming the argument): every coordinate finite; every vector they normalise (``v`
 :data:`VECTOR_MIN` and :data:`VECTOR_MAX` in magnitude; gains, ``min_distance``,
 ``safety_distance``, ``radius`` and ``epsilon`` finite and ``>= 0`` (``epsilon = 0`` is the
 law without its guard: infinite at the boundary); ``influence_radius > 0``, ``inf`` allowed.
+
+The laws themselves are compiled scalar functions in :mod:`apfnav.physics.scalar`, broadcast
+as ufuncs by :mod:`apfnav.physics.ufuncs`; this module is their public, checked NumPy API and
+re-exports the compiled names the kernels import from here.
 """
 
 from __future__ import annotations
 
 import math
-import numbers
-from typing import Any
 
-import numba
-import numba.extending
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
+from apfnav.physics.domain import VECTOR_MAX as VECTOR_MAX
+from apfnav.physics.domain import VECTOR_MIN as VECTOR_MIN
+from apfnav.physics.domain import _normalisable as _normalisable
+from apfnav.physics.domain import _param as _param
+from apfnav.physics.domain import _radius as _radius
+from apfnav.physics.domain import _vec as _vec
+
+# The compiled scalar laws and the ufuncs, re-exported: the kernels, the measures and the
+# shapes import them from this module (``from apfnav.physics.laws import _lit, ...``).
+from apfnav.physics.scalar import _TINY as _TINY
+from apfnav.physics.scalar import _TINY32 as _TINY32
+from apfnav.physics.scalar import _attraction_xy as _attraction_xy
+from apfnav.physics.scalar import _follower_attraction_xy as _follower_attraction_xy
+from apfnav.physics.scalar import _jit as _jit
+from apfnav.physics.scalar import _lit as _lit
+from apfnav.physics.scalar import _obstacle_force_xy as _obstacle_force_xy
+from apfnav.physics.scalar import _obstacle_turn_force_xy as _obstacle_turn_force_xy
+from apfnav.physics.scalar import _perpendicular_xy as _perpendicular_xy
+from apfnav.physics.scalar import _repulsion_magnitude as _repulsion_magnitude
+from apfnav.physics.scalar import _repulsion_per_distance as _repulsion_per_distance
+from apfnav.physics.scalar import _tiny as _tiny
+from apfnav.physics.scalar import _unit_xy as _unit_xy
+from apfnav.physics.ufuncs import _attraction_gu as _attraction_gu
+from apfnav.physics.ufuncs import _Deferred as _Deferred
+from apfnav.physics.ufuncs import _follower_attraction_gu as _follower_attraction_gu
+from apfnav.physics.ufuncs import _obstacle_force_gu as _obstacle_force_gu
+from apfnav.physics.ufuncs import _perpendicular_gu as _perpendicular_gu
+from apfnav.physics.ufuncs import _repulsion_magnitude_uf as _repulsion_magnitude_uf
+from apfnav.physics.ufuncs import _unit_gu as _unit_gu
+from apfnav.physics.ufuncs import warm as warm
 
 __all__ = [
     "SIDE_CODES",
@@ -59,318 +89,7 @@ __all__ = [
 #: Integer codes of the perpendicular side used by the compiled kernels.
 SIDE_CODES: dict[str | None, int] = {"right": 1, "left": -1, None: 0, "classic": 0}
 
-_jit = numba.njit(cache=True, inline="always", nogil=True)
 
-#: Smallest normal float64. Dividing by ``max(norm, _TINY)`` instead of branching keeps the
-#: laws branch-free (so the compiler may vectorise them and never evaluates ``0 / 0``), and is
-#: bit-identical to dividing by the norm whenever the norm is a normal number.
-_TINY = 2.2250738585072014e-308
-#: Smallest normal float32, the same role in single precision.
-_TINY32 = 1.1754943508222875e-38
-
-
-def _lit(value: float, like: float | NDArray[Any]) -> float:
-    """``value`` in the floating type of ``like`` (compiled: float32 stays float32).
-
-    The laws are written once for both precisions: a bare literal such as ``0.0`` is a
-    float64 in compiled code and would silently promote a float32 computation to float64.
-    ``like`` may also be an array (its element type counts). In plain Python (the laws'
-    ``.py_func``) this is the identity.
-    """
-    return value
-
-
-def _tiny(like: float) -> float:
-    """Smallest normal number of the floating type of ``like``."""
-    return _TINY
-
-
-@numba.extending.overload(_lit, inline="always")
-def _lit_overload(value: Any, like: Any) -> Any:
-    # The implementations carry the same annotations as the typing signature (numba checks).
-    kind = like.dtype if isinstance(like, numba.types.Array) else like
-    if isinstance(kind, numba.types.Float) and kind.bitwidth == 32:
-
-        def lit32(value: Any, like: Any) -> Any:
-            return np.float32(value)
-
-        return lit32
-
-    def lit64(value: Any, like: Any) -> Any:
-        return np.float64(value)
-
-    return lit64
-
-
-@numba.extending.overload(_tiny, inline="always")
-def _tiny_overload(like: Any) -> Any:
-    if isinstance(like, numba.types.Float) and like.bitwidth == 32:
-
-        def tiny32(like: Any) -> Any:
-            return np.float32(_TINY32)
-
-        return tiny32
-
-    def tiny64(like: Any) -> Any:
-        return _TINY
-
-    return tiny64
-
-
-# --------------------------------------------------------------------------------------------
-# Scalar laws (the single source of the physics)
-# --------------------------------------------------------------------------------------------
-@_jit
-def _unit_xy(vx: float, vy: float) -> tuple[float, float]:
-    n = max(math.sqrt(vx * vx + vy * vy), _tiny(vx))
-    return vx / n, vy / n
-
-
-@_jit
-def _attraction_xy(dx: float, dy: float, k_a: float) -> tuple[float, float]:
-    # eqs (1), (4): F_a1 = k_a1 * unit(q_g - q_l), with (dx, dy) = q_g - q_l
-    ux, uy = _unit_xy(dx, dy)
-    return k_a * ux, k_a * uy
-
-
-@_jit
-def _follower_attraction_xy(
-    dx: float, dy: float, k_a: float, min_distance: float
-) -> tuple[float, float]:
-    # eqs (2), (3), (5): F_a2 = k_a2 * unit(q_l - q_f) if l >= l_s else 0
-    dist = math.sqrt(dx * dx + dy * dy)
-    gain = k_a if dist >= min_distance else _lit(0.0, k_a)
-    n = max(dist, _tiny(dx))
-    return gain * (dx / n), gain * (dy / n)
-
-
-@_jit
-def _repulsion_per_distance(
-    d: float,
-    c: float,
-    k_r: float,
-    safety_distance: float,
-    epsilon: float,
-    influence_radius: float,
-) -> float:
-    # eq (7) magnitude over c: k_r / ((d - d_s + eps)^2 * c), the gap clamped at 0 inside d_s,
-    # zero beyond the influence radius. Selects, not branches, so that the compiled obstacle
-    # loop vectorises; one division where normalising the direction and the magnitude apart
-    # takes three: the shared divide/square-root unit bounds the loop (1.6x the throughput).
-    zero = _lit(0.0, d)
-    gap = d - safety_distance
-    gap = zero if gap < zero else gap
-    s = gap + epsilon
-    m = k_r / (s * s * c)
-    return zero if d > influence_radius else m
-
-
-@_jit
-def _repulsion_magnitude(
-    d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
-) -> float:
-    # eq (7) magnitude k_r / (d - d_s + eps)^2 (the law above with c = 1, exactly)
-    m: float = _repulsion_per_distance(
-        d, _lit(1.0, d), k_r, safety_distance, epsilon, influence_radius
-    )
-    return m
-
-
-@_jit
-def _perpendicular_xy(ux: float, uy: float, side: int) -> tuple[float, float]:
-    # eq (10): right d_p = (-d_o.y, d_o.x); left d_p = (d_o.y, -d_o.x); classic: 0
-    s = _lit(side, ux)
-    return -s * uy, s * ux
-
-
-@_jit
-def _obstacle_turn_force_xy(
-    rx: float,
-    ry: float,
-    radius: float,
-    k_r: float,
-    safety_distance: float,
-    epsilon: float,
-    influence_radius: float,
-    turn: float,
-) -> tuple[float, float]:
-    # eqs (6), (7), (10), (11): F_r + turn * F_p for the vector (rx, ry) = q_r - q_o, where
-    # turn is +1 (right), -1 (left), 0 (classic) or, beyond the paper, any weight between.
-    # F_r + F_p = |F_r| * (d_o + d_p) with d_o = (rx, ry) / c, so one gain g = |F_r| / c
-    # multiplies (rx, ry) + d_p(rx, ry). At c == 0 the direction is unit(0) = 0: no force.
-    c = math.sqrt(rx * rx + ry * ry)
-    zero = _lit(0.0, c)
-    inside = c > zero
-    g = _repulsion_per_distance(
-        c - radius, c if inside else _lit(1.0, c), k_r, safety_distance, epsilon, influence_radius
-    )
-    g = g if inside else zero
-    px = -turn * ry
-    py = turn * rx
-    return g * (rx + px), g * (ry + py)
-
-
-@_jit
-def _obstacle_force_xy(
-    rx: float,
-    ry: float,
-    radius: float,
-    k_r: float,
-    safety_distance: float,
-    epsilon: float,
-    influence_radius: float,
-    side: int,
-) -> tuple[float, float]:
-    # the paper's law: the perpendicular side is fixed (eq 10, the turn of a side code)
-    fx, fy = _obstacle_turn_force_xy(
-        rx, ry, radius, k_r, safety_distance, epsilon, influence_radius, _lit(side, rx)
-    )
-    return fx, fy
-
-
-# --------------------------------------------------------------------------------------------
-# Generalized ufuncs over (..., 2): the scalar laws above, broadcast by NumPy
-# --------------------------------------------------------------------------------------------
-class _Deferred:
-    """A NumPy ufunc built on its first call: compiled, or loaded from Numba's cache.
-
-    Building the seven ufuncs below costs a third of a second even from a warm cache, and a
-    simulation never calls them: they are built when a function of this module first needs
-    them (``warm()`` builds them all, for ``apfnav warmup``).
-    """
-
-    def __init__(self, func: Any, build: Any) -> None:
-        self._func = func
-        self._build = build
-        self._ufunc: Any = None
-
-    def __call__(self, *args: Any) -> Any:
-        ufunc = self._ufunc
-        if ufunc is None:
-            ufunc = self._ufunc = self._build()
-        return ufunc(*args)
-
-    def build(self) -> None:
-        """Build the ufunc now, if it is not built yet."""
-        if self._ufunc is None:
-            self._ufunc = self._build()
-
-
-_DEFERRED: list[_Deferred] = []
-
-
-def _gufunc(signatures: list[str], layout: str) -> Any:
-    """``numba.guvectorize(signatures, layout)``, built on first use."""
-
-    def wrap(func: Any) -> _Deferred:
-        deferred = _Deferred(
-            func, lambda: numba.guvectorize(signatures, layout, cache=True, nopython=True)(func)
-        )
-        _DEFERRED.append(deferred)
-        return deferred
-
-    return wrap
-
-
-def _ufunc(signatures: list[str]) -> Any:
-    """``numba.vectorize(signatures)``, built on first use."""
-
-    def wrap(func: Any) -> _Deferred:
-        deferred = _Deferred(func, lambda: numba.vectorize(signatures, cache=True)(func))
-        _DEFERRED.append(deferred)
-        return deferred
-
-    return wrap
-
-
-def warm() -> int:
-    """Build every ufunc of this module now (compiled, or loaded from the cache).
-
-    Returns
-    -------
-    int
-        How many ufuncs there are.
-    """
-    for deferred in _DEFERRED:
-        deferred.build()
-    return len(_DEFERRED)
-
-
-@_gufunc(["void(float64[:], float64, float64[:])"], "(n),()->(n)")
-def _unit_gu(v: NDArray[np.float64], _dummy: float, out: NDArray[np.float64]) -> None:
-    out[0], out[1] = _unit_xy(v[0], v[1])
-
-
-@_gufunc(["void(float64[:], int64, float64[:])"], "(n),()->(n)")
-def _perpendicular_gu(d_o: NDArray[np.float64], side: int, out: NDArray[np.float64]) -> None:
-    out[0], out[1] = _perpendicular_xy(d_o[0], d_o[1], side)
-
-
-@_gufunc(
-    ["void(float64[:], float64[:], float64, float64[:])"],
-    "(n),(n),()->(n)",
-)
-def _attraction_gu(
-    q: NDArray[np.float64], target: NDArray[np.float64], k_a: float, out: NDArray[np.float64]
-) -> None:
-    out[0], out[1] = _attraction_xy(target[0] - q[0], target[1] - q[1], k_a)
-
-
-@_gufunc(
-    ["void(float64[:], float64[:], float64, float64, float64[:])"],
-    "(n),(n),(),()->(n)",
-)
-def _follower_attraction_gu(
-    q: NDArray[np.float64],
-    leader: NDArray[np.float64],
-    k_a: float,
-    min_distance: float,
-    out: NDArray[np.float64],
-) -> None:
-    out[0], out[1] = _follower_attraction_xy(leader[0] - q[0], leader[1] - q[1], k_a, min_distance)
-
-
-@_gufunc(
-    [
-        "void(float64[:], float64[:], float64, float64, float64, float64, float64, int64,"
-        " float64[:])"
-    ],
-    "(n),(n),(),(),(),(),(),()->(n)",
-)
-def _obstacle_force_gu(
-    q: NDArray[np.float64],
-    q_o: NDArray[np.float64],
-    radius: float,
-    k_r: float,
-    safety_distance: float,
-    epsilon: float,
-    influence_radius: float,
-    side: int,
-    out: NDArray[np.float64],
-) -> None:
-    out[0], out[1] = _obstacle_force_xy(
-        q[0] - q_o[0],
-        q[1] - q_o[1],
-        radius,
-        k_r,
-        safety_distance,
-        epsilon,
-        influence_radius,
-        side,
-    )
-
-
-@_ufunc(["float64(float64, float64, float64, float64, float64)"])
-def _repulsion_magnitude_uf(
-    d: float, k_r: float, safety_distance: float, epsilon: float, influence_radius: float
-) -> float:
-    m: float = _repulsion_magnitude(d, k_r, safety_distance, epsilon, influence_radius)
-    return m
-
-
-# --------------------------------------------------------------------------------------------
-# Public API
-# --------------------------------------------------------------------------------------------
 def side_code(side: str | None) -> int:
     """Return the integer code of a perpendicular side.
 
@@ -394,56 +113,6 @@ def side_code(side: str | None) -> int:
         return SIDE_CODES[side]
     except KeyError:
         raise ValueError(f"side must be 'right', 'left' or None, not {side!r}") from None
-
-
-#: Domain of the laws: a vector that is normalised (``v`` of :func:`unit`, a robot-target or
-#: robot-obstacle difference) is zero or has its largest component within
-#: ``[VECTOR_MIN, VECTOR_MAX]``; below it ``x**2 + y**2`` underflows (``unit`` would not be a
-#: unit vector), above it overflows. Valid scenarios stay far inside (1e-12 to 1e12).
-VECTOR_MIN = 1e-150
-VECTOR_MAX = 1e150
-
-
-def _vec(a: ArrayLike, name: str = "vector") -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(a, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be an array of numbers shaped (..., 2)") from None
-    if arr.ndim == 0 or arr.shape[-1] != 2:
-        raise ValueError(f"{name}: expected an array shaped (..., 2), got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} must be finite (no NaN or infinity)")
-    return arr
-
-
-def _normalisable(diff: NDArray[np.float64], name: str) -> None:
-    size = np.max(np.abs(diff), axis=-1)
-    bad = (size != 0.0) & ((size < VECTOR_MIN) | (size > VECTOR_MAX))
-    if bad.any():
-        raise ValueError(
-            f"{name}: a nonzero vector must have a component of magnitude between"
-            f" {VECTOR_MIN:g} and {VECTOR_MAX:g} (got {float(size[bad].flat[0]):.3g})"
-        )
-
-
-def _param(value: Any, name: str, *, positive: bool = False, inf: bool = False) -> float:
-    # a scalar parameter of a law: a real number >= 0 (> 0 if positive), finite unless inf
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a number, not {type(value).__name__}")
-    v = float(value)
-    if math.isnan(v) or (math.isinf(v) and not inf) or v < 0.0 or (positive and v == 0.0):
-        bound = "> 0" if positive else ">= 0"
-        raise ValueError(
-            f"{name} must be {bound}{' (inf allowed)' if inf else ' and finite'}, not {v}"
-        )
-    return v
-
-
-def _radius(radius: ArrayLike) -> NDArray[np.float64]:
-    r = np.asarray(radius, dtype=np.float64)
-    if not (np.isfinite(r).all() and (r >= 0.0).all()):
-        raise ValueError("radius must be finite and >= 0")
-    return r
 
 
 def unit(v: ArrayLike) -> NDArray[np.float64]:
