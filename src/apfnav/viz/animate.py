@@ -25,7 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.io.atomic import atomic_path
-from apfnav.viz.plotting import SceneArtists, figure, outside_legend, plot_scene, robot_colour
+from apfnav.viz.canvas import figure
+from apfnav.viz.scene import SceneArtists, outside_legend, plot_scene, robot_colour
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.animation import FuncAnimation
@@ -200,7 +201,7 @@ def animation(
     """
     from matplotlib.patches import Circle
 
-    from apfnav.viz import field as field_mod
+    from apfnav.viz.sampling import scene_bounds
 
     s = result.scenario
     traj = result.trajectory
@@ -210,7 +211,7 @@ def animation(
     moving = _optional(result, "obstacle_trajectory")
     heading = _optional(result, "heading")
     paths = [traj] if moving is None else [traj, moving]
-    bounds = field_mod.scene_bounds(s, paths)
+    bounds = scene_bounds(s, paths)
     if field:
         _background(ax, result, bounds)
     scene = plot_scene(ax, s)
@@ -311,7 +312,7 @@ def _background(ax: Axes, result: Result, bounds: tuple[float, float, float, flo
     """The leader's classic potential of goal and obstacles (or |F|), log-scaled."""
     from matplotlib.colors import LogNorm
 
-    from apfnav.viz.field import force_field, grid_points, potential_field
+    from apfnav.viz.sampling import force_field, grid_points, potential_field
 
     s = result.scenario
     *_, pts = grid_points(bounds, 81)

@@ -3,7 +3,9 @@
 matplotlib is imported inside the functions only, so the rest of apfnav never needs it. Every
 ``plot_*`` function draws on the axes it is given (a new figure if ``ax`` is ``None``),
 returns the artists it drew, and never calls ``show()``. :func:`figure` makes a figure that
-belongs to no pyplot state (an Agg canvas), and :func:`save_figure` writes one atomically.
+belongs to no pyplot state (an Agg canvas), and :func:`save_figure` writes one atomically
+(both from :mod:`apfnav.viz.canvas`); the scene under the paths and the robots' colours are
+:mod:`apfnav.viz.scene`'s. Every name of those two is importable from here too.
 """
 
 from __future__ import annotations
@@ -15,6 +17,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from apfnav.viz.canvas import FIGURE_SUFFIXES, check_figure_path, figure, save_figure
+from apfnav.viz.scene import (
+    GOAL_COLOUR,
+    OBSTACLE_COLOUR,
+    ROBOT_COLOURS,
+    SceneArtists,
+    _axes,
+    _marker,
+    outside_legend,
+    plot_scene,
+    robot_colour,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.artist import Artist
@@ -24,7 +37,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.patches import Circle
 
     from apfnav.analysis.result import Result
-    from apfnav.world.scenario import Scenario
 
 __all__ = [
     "FIGURE_SUFFIXES",
@@ -45,15 +57,6 @@ __all__ = [
     "save_figure",
     "save_paths_figure",
 ]
-
-#: Colour of the goal and its tolerance circle (matplotlib's green, ``C2``).
-GOAL_COLOUR = "C2"
-#: Colour of the obstacles (a grey).
-OBSTACLE_COLOUR = "0.35"
-#: Colours of the robots, in scenario order, leader first: matplotlib's default cycle without
-#: the goal's green (``C2``) and the grey of ``C7``, so no robot looks like the goal or an
-#: obstacle, however many robots there are.
-ROBOT_COLOURS = ("C0", "C1", "C3", "C4", "C5", "C6", "C8", "C9")
 
 
 @dataclass
@@ -119,191 +122,8 @@ class DistanceArtists:
     legend: Legend | None = None
 
 
-def robot_colour(i: int) -> str:
-    """Colour of robot ``i`` (scenario order): :data:`ROBOT_COLOURS`, cycled.
-
-    Parameters
-    ----------
-    i : int
-        Index of the robot in the scenario.
-
-    Returns
-    -------
-    str
-        A matplotlib colour, never :data:`GOAL_COLOUR` nor :data:`OBSTACLE_COLOUR`.
-
-    Examples
-    --------
-    >>> robot_colour(0), robot_colour(2), robot_colour(8)
-    ('C0', 'C3', 'C0')
-    """
-    return ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
-
-
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    _, new = plt.subplots()
-    return new
-
-
-def _marker(
-    ax: Axes, xy: Any, marker: str, size: float, colour: str, label: str, zorder: float
-) -> Line2D:
-    """One point marker with a thin dark edge."""
-    (line,) = ax.plot(
-        [xy[0]],
-        [xy[1]],
-        linestyle="none",
-        marker=marker,
-        markersize=size,
-        color=colour,
-        markeredgecolor="k",
-        markeredgewidth=0.5,
-        label=label,
-        zorder=zorder,
-    )
-    return line
-
-
 def _hline(ax: Axes, y: float, colour: str, linestyle: str, label: str) -> Line2D:
     return ax.axhline(y, color=colour, linestyle=linestyle, linewidth=1.0, label=label)
-
-
-@dataclass
-class SceneArtists:
-    """What :func:`plot_scene` drew: the obstacles and the goal.
-
-    Attributes
-    ----------
-    obstacles : list of Artist
-        One per obstacle, in scenario order: a ``Circle`` of radius ``radius +
-        safety_distance`` centred on the obstacle (a moving one: where it starts), a point
-        marker (``Line2D``) when that radius is 0, or a ``Polygon`` patch of a polygon's
-        vertices (its safety distance is not drawn).
-    goal : Line2D
-        The goal marker.
-    tolerance : Circle
-        The goal's tolerance circle.
-    tracks : dict of int to Line2D
-        The track of each moving obstacle, by its index: its centre at every position.
-    """
-
-    obstacles: list[Artist]
-    goal: Line2D
-    tolerance: Circle
-    tracks: dict[int, Line2D] = field(default_factory=dict)
-
-
-def plot_scene(
-    ax: Axes, scenario: Scenario, *, zorder: float = 2.0, positions: int | None = None
-) -> SceneArtists:
-    """Draw a scenario's obstacles and its goal with the tolerance circle.
-
-    Obstacles are discs of radius ``radius + safety_distance`` (the region a robot must not
-    enter), or point markers when that radius is 0 (the paper's point obstacles); polygons
-    are drawn as patches, and a moving disc where it starts, with its track dotted.
-
-    Parameters
-    ----------
-    ax : Axes
-        Where to draw.
-    scenario : Scenario
-        The scenario.
-    zorder : float, optional
-        Drawing order of the obstacles; the goal is drawn above the paths.
-    positions : int, optional
-        Positions of the run, for the moving obstacles' tracks (at times ``k·dt``); default
-        ``iterations + 1``.
-
-    Returns
-    -------
-    SceneArtists
-        The artists drawn.
-    """
-    from matplotlib.patches import Circle, Polygon
-
-    d_s = scenario.forces.safety_distance
-    obstacles: list[Artist] = []
-    tracks: dict[int, Line2D] = {}
-    n = scenario.iterations + 1 if positions is None else positions
-    times = np.arange(n, dtype=np.float64) * scenario.dt
-    for j, o in enumerate(scenario.obstacles):
-        label = "obstacle" if j == 0 else "_nolegend_"
-        r = o.radius + d_s
-        artist: Artist
-        if o.vertices is not None:
-            artist = Polygon(
-                o.vertices,
-                closed=True,
-                facecolor=OBSTACLE_COLOUR,
-                edgecolor="0.1",
-                alpha=0.6,
-                label=label,
-                zorder=zorder,
-            )
-            ax.add_patch(artist)
-            obstacles.append(artist)
-            continue
-        track = o.track(times[:1] if o.kind == "disc" else times)
-        if o.kind == "moving":
-            (tracks[j],) = ax.plot(
-                track[:, 0],
-                track[:, 1],
-                color=OBSTACLE_COLOUR,
-                linestyle=":",
-                linewidth=1.2,
-                label="obstacle track" if not tracks else "_nolegend_",
-                zorder=zorder,
-            )
-        centre = (float(track[0, 0]), float(track[0, 1]))
-        if r > 0.0:
-            artist = Circle(
-                centre,
-                r,
-                facecolor=OBSTACLE_COLOUR,
-                edgecolor="0.1",
-                alpha=0.6,
-                label=label,
-                zorder=zorder,
-            )
-            ax.add_patch(artist)
-        else:
-            artist = _marker(ax, centre, "o", 7, OBSTACLE_COLOUR, label, zorder)
-        obstacles.append(artist)
-    goal = scenario.goal
-    tolerance = Circle(
-        goal.position,
-        goal.tolerance,
-        fill=False,
-        edgecolor=GOAL_COLOUR,
-        linestyle="--",
-        label=f"goal tolerance ({goal.tolerance:g})",
-        zorder=3,
-    )
-    ax.add_patch(tolerance)
-    star = _marker(ax, goal.position, "*", 13, GOAL_COLOUR, "goal", 5)
-    return SceneArtists(obstacles=obstacles, goal=star, tolerance=tolerance, tracks=tracks)
-
-
-def outside_legend(ax: Axes) -> Legend:
-    """Put the legend of ``ax`` to the right of the axes, where it hides no data.
-
-    Parameters
-    ----------
-    ax : Axes
-        The axes, with labelled artists.
-
-    Returns
-    -------
-    Legend
-        The legend, anchored at the top right corner of the axes, outside them.
-    """
-    return ax.legend(
-        loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize="small"
-    )
 
 
 def plot_paths(
