@@ -1,10 +1,10 @@
 """What every command shares: bad input as one line, scenario arguments, outputs, options.
 
-Each check is written once here and used by every command that needs it: an output file's
-suffix is refused while the options are parsed (:class:`OutputFile`); every output, its
-collisions with the inputs included, before anything runs (:func:`check_outputs`); an
-output that cannot be written, as one line (:func:`writing`); bad input raised by the
-library, as one line (:func:`bad_input`). Nothing here imports more than the standard
+Each check is written once here and used by every command that needs it: every output, its
+collisions with the inputs included, and then the suffix its option asks for
+(:class:`OutputFile`), before anything runs (:func:`check_outputs`); an output that cannot
+be written, as one line (:func:`writing`); bad input raised by the library, as one line
+(:func:`bad_input`). Nothing here imports more than the standard
 library and click: the heavy layers are imported inside the functions that need them.
 """
 
@@ -31,6 +31,7 @@ if TYPE_CHECKING:  # the layers below are imported by the commands that use them
 __all__ = [
     "InputError",
     "OutputFile",
+    "OutputPath",
     "bad_input",
     "check_outputs",
     "choose_names",
@@ -165,8 +166,15 @@ _SUFFIX_CHECKS: dict[str, Callable[[str], None]] = {
 }
 
 
+class OutputPath(str):
+    """An output file given to an option: the path, what it must hold and the option's name."""
+
+    kind: str
+    option: str
+
+
 class OutputFile(click.Path):
-    """An output file option, its suffix checked while the options are parsed.
+    """An output file option; :func:`check_outputs` checks its path and then its suffix.
 
     Parameters
     ----------
@@ -181,22 +189,19 @@ class OutputFile(click.Path):
         self.kind = kind
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        """Return the path given, or fail with the option's name when its suffix is wrong."""
-        path = super().convert(value, param, ctx)
-        check = _SUFFIX_CHECKS.get(self.kind)
-        if check is not None and str(path).strip():  # an empty path: check_outputs says so
-            try:
-                check(str(path))
-            except ValueError as err:
-                self.fail(str(err), param, ctx)
-        return path
+        """Return the path given as an :class:`OutputPath` that knows its kind and option."""
+        out = OutputPath(super().convert(value, param, ctx))
+        out.kind = self.kind
+        out.option = param.opts[0] if param is not None and param.opts else "--out"
+        return out
 
 
 def check_outputs(outputs: Sequence[str | Path | None], inputs: Sequence[str] = ()) -> None:
     """Refuse, before any work is done, outputs that cannot or must not be written.
 
     So that a run with several outputs never writes one and then fails on the next, and
-    never overwrites one of its inputs (see :func:`apfnav.io.paths.check_outputs`).
+    never overwrites one of its inputs (see :func:`apfnav.io.paths.check_outputs`); then the
+    suffix of each output given to an :class:`OutputFile` option, for what it must hold.
 
     Parameters
     ----------
@@ -209,11 +214,20 @@ def check_outputs(outputs: Sequence[str | Path | None], inputs: Sequence[str] = 
     ------
     InputError
         Naming the first output refused and why.
+    click.BadParameter
+        Naming the option whose file has the wrong suffix.
     """
     try:
         _check_paths([str(o) for o in outputs if o is not None], inputs=inputs)
     except OutputPathError as err:
         raise InputError(str(err)) from None
+    for out in outputs:
+        check = _SUFFIX_CHECKS.get(out.kind) if isinstance(out, OutputPath) else None
+        if isinstance(out, OutputPath) and check is not None:
+            try:
+                check(str(out))
+            except ValueError as err:
+                raise click.BadParameter(str(err), param_hint=f"'{out.option}'") from None
 
 
 @contextlib.contextmanager
