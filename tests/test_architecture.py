@@ -183,3 +183,46 @@ def test_the_cache_stamp_covers_every_compiled_module_in_every_subpackage(tmp_pa
         path.write_bytes(original)
     (copy / "cli" / "__init__.py").write_text("# not compiled: no effect\n", "utf-8")
     assert _cache.package_digest(copy) == before
+
+
+#: Longest module, in lines: "no module over about 500 lines" (split by concept, not by size).
+MAX_MODULE_LINES = 520
+
+#: Modules over (or near) the limit that are being split by concept in other branches right
+#: now: each name leaves this list once its split is merged.
+TOO_LONG_FOR_NOW = {
+    "physics/kernel.py",  # the time loop: split in progress
+    "physics/metrics.py",  # the compiled measures: split in progress
+    "engine/batch.py",  # simulate_batch: split in progress
+    "engine/simulate.py",  # simulate: split in progress
+    "analysis/result.py",  # the result objects: split in progress
+}
+
+
+def too_long(root: Path, limit: int = MAX_MODULE_LINES) -> dict[str, int]:
+    """The modules of the package at ``root`` longer than ``limit`` lines, with their length."""
+    found = {}
+    for path in sorted(root.rglob("*.py")):
+        lines = len(path.read_text("utf-8").splitlines())
+        if lines > limit:
+            found[path.relative_to(root).as_posix()] = lines
+    return found
+
+
+def test_no_module_is_over_about_500_lines() -> None:
+    found = too_long(PACKAGE)
+    assert set(found) - TOO_LONG_FOR_NOW == set(), found
+    # the allow-list names modules that exist (a module moved or renamed leaves it)
+    assert all((PACKAGE / name).is_file() for name in TOO_LONG_FOR_NOW)
+
+
+def test_a_long_module_is_caught(tmp_path: Path) -> None:
+    copy = tmp_path / "apfnav"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    assert set(too_long(copy)) == set(too_long(PACKAGE))
+    path = copy / "world" / "registry.py"
+    text = path.read_text("utf-8")
+    padding = MAX_MODULE_LINES + 1 - len(text.splitlines())
+    path.write_text(text + "\n" * padding, "utf-8")
+    assert too_long(copy)["world/registry.py"] == MAX_MODULE_LINES + 1
+    assert set(too_long(copy)) - TOO_LONG_FOR_NOW == {"world/registry.py"}
