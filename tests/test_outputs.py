@@ -231,7 +231,7 @@ def test_reproduce_with_a_folder_in_the_way_writes_nothing(
         (["--plot", ""], "an empty output path"),
         (["--json", "dir/"], "names a folder"),
         (["--json", "same.png", "--plot", "same.png"], "the same file as the output"),
-        (["--json", "x/./../same.json", "--plot", "same.json"], "the same file as the output"),
+        (["--json", "x/./../same.png", "--plot", "same.png"], "the same file as the output"),
         (["--plot", "figure.txt"], "is not a .png, .svg or .pdf file"),
     ],
 )

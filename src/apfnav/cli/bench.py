@@ -10,6 +10,7 @@ from apfnav.cli.common import (
     bad_input,
     check_outputs,
     choose_names,
+    folder_option,
     format_option,
     progress,
     writing,
@@ -26,12 +27,9 @@ __all__ = ["bench_cmd"]
     metavar="M1,M2,...",
     help="Comma-separated methods (default: every registered method).",
 )
-@click.option(
-    "--out",
+@folder_option(
     "out_dir",
-    type=click.Path(file_okay=False),
     default="out/bench",
-    show_default=True,
     help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures.",
 )
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)

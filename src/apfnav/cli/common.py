@@ -1,11 +1,12 @@
 """What every command shares: bad input as one line, scenario arguments, outputs, options.
 
-Each check is written once here and used by every command that needs it: every output, its
-collisions with the inputs included, and then the suffix its option asks for
-(:class:`OutputFile`), before anything runs (:func:`check_outputs`); an output that cannot
-be written, as one line (:func:`writing`); bad input raised by the library, as one line
-(:func:`bad_input`). Nothing here imports more than the standard
-library and click: the heavy layers are imported inside the functions that need them.
+Each check is written once here and used by every command that needs it: an output file's
+suffix, for what its option asks for, while the options are parsed (:class:`OutputFile`,
+:func:`output_option`); every output, its collisions with the inputs included, before
+anything runs (:func:`check_outputs`); an output that cannot be written, as one line
+(:func:`writing`); bad input raised by the library, as one line (:func:`bad_input`). Nothing
+here imports more than the standard library and click: the heavy layers are imported inside
+the functions that need them.
 """
 
 from __future__ import annotations
@@ -31,11 +32,12 @@ if TYPE_CHECKING:  # the layers below are imported by the commands that use them
 __all__ = [
     "InputError",
     "OutputFile",
-    "OutputPath",
     "bad_input",
     "check_outputs",
     "choose_names",
+    "folder_option",
     "format_option",
+    "output_option",
     "override_options",
     "progress",
     "resolve_document",
@@ -166,15 +168,8 @@ _SUFFIX_CHECKS: dict[str, Callable[[str], None]] = {
 }
 
 
-class OutputPath(str):
-    """An output file given to an option: the path, what it must hold and the option's name."""
-
-    kind: str
-    option: str
-
-
 class OutputFile(click.Path):
-    """An output file option; :func:`check_outputs` checks its path and then its suffix.
+    """An output file option, its suffix checked while the options are parsed.
 
     Parameters
     ----------
@@ -189,19 +184,23 @@ class OutputFile(click.Path):
         self.kind = kind
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        """Return the path given as an :class:`OutputPath` that knows its kind and option."""
-        out = OutputPath(super().convert(value, param, ctx))
-        out.kind = self.kind
-        out.option = param.opts[0] if param is not None and param.opts else "--out"
-        return out
+        """Return the path given, or fail with the option's name when its suffix is wrong."""
+        path = super().convert(value, param, ctx)
+        check = _SUFFIX_CHECKS.get(self.kind)
+        if check is not None and str(path).strip():  # an empty path: check_outputs says so
+            try:
+                check(str(path))
+            except ValueError as err:
+                self.fail(str(err), param, ctx)
+        return path
 
 
 def check_outputs(outputs: Sequence[str | Path | None], inputs: Sequence[str] = ()) -> None:
     """Refuse, before any work is done, outputs that cannot or must not be written.
 
     So that a run with several outputs never writes one and then fails on the next, and
-    never overwrites one of its inputs (see :func:`apfnav.io.paths.check_outputs`); then the
-    suffix of each output given to an :class:`OutputFile` option, for what it must hold.
+    never overwrites one of its inputs (see :func:`apfnav.io.paths.check_outputs`). The
+    suffix of an output is checked before, as its option is parsed (:class:`OutputFile`).
 
     Parameters
     ----------
@@ -214,20 +213,11 @@ def check_outputs(outputs: Sequence[str | Path | None], inputs: Sequence[str] = 
     ------
     InputError
         Naming the first output refused and why.
-    click.BadParameter
-        Naming the option whose file has the wrong suffix.
     """
     try:
         _check_paths([str(o) for o in outputs if o is not None], inputs=inputs)
     except OutputPathError as err:
         raise InputError(str(err)) from None
-    for out in outputs:
-        check = _SUFFIX_CHECKS.get(out.kind) if isinstance(out, OutputPath) else None
-        if isinstance(out, OutputPath) and check is not None:
-            try:
-                check(str(out))
-            except ValueError as err:
-                raise click.BadParameter(str(err), param_hint=f"'{out.option}'") from None
 
 
 @contextlib.contextmanager
@@ -317,6 +307,76 @@ format_option: Decorator = click.option(
     show_default=True,
     help="Format of the figures.",
 )
+
+
+def output_option(
+    dest: str,
+    kind: Literal["file", "figure", "animation", "html"] = "file",
+    *,
+    name: str = "--out",
+    help: str,
+    metavar: str | None = None,
+    required: bool = True,
+) -> Decorator:
+    """An option naming an output file (an :class:`OutputFile`: its suffix is checked).
+
+    Parameters
+    ----------
+    dest : str
+        The command's parameter that receives it.
+    kind : {"file", "figure", "animation", "html"}, default "file"
+        What the file holds (its suffix is checked for it).
+    name : str, default "--out"
+        The option.
+    help : str
+        The option's help.
+    metavar : str, optional
+        How the help shows its value.
+    required : bool, default True
+        Whether the command needs it (otherwise ``None`` when not given).
+
+    Returns
+    -------
+    callable
+        The decorator adding the option.
+    """
+    return click.option(
+        name,
+        dest,
+        required=required,
+        default=None,
+        type=OutputFile(kind),
+        metavar=metavar,
+        help=help,
+    )
+
+
+def folder_option(dest: str, *, help: str, default: str | None = None) -> Decorator:
+    """``--out`` naming an output folder.
+
+    Parameters
+    ----------
+    dest : str
+        The command's parameter that receives it.
+    help : str
+        The option's help.
+    default : str, optional
+        The folder when the option is not given (none: the option is required).
+
+    Returns
+    -------
+    callable
+        The decorator adding the option.
+    """
+    return click.option(
+        "--out",
+        dest,
+        type=click.Path(file_okay=False),
+        required=default is None,
+        default=default,
+        show_default=default is not None,
+        help=help,
+    )
 
 
 def override_options(*, sides: Sequence[str] = ("right", "left", "auto")) -> Decorator:

@@ -11,9 +11,9 @@ import click
 
 from apfnav.cli.common import (
     InputError,
-    OutputFile,
     bad_input,
     check_outputs,
+    output_option,
     override_options,
     progress,
     resolve_scenario,
@@ -62,11 +62,9 @@ def _is_result_json(source: str) -> bool:
 
 @click.command("animate")
 @click.argument("source", metavar="SCENARIO|RESULT.json")
-@click.option(
-    "--out",
+@output_option(
     "out_path",
-    required=True,
-    type=OutputFile("animation"),
+    "animation",
     metavar="OUT.gif|.mp4",
     help="The animation (.gif with pillow; .mp4 needs ffmpeg).",
 )
@@ -122,13 +120,8 @@ def animate_cmd(
 
 @click.command("field")
 @click.argument("source", metavar="SCENARIO|RESULT.json")
-@click.option(
-    "--out",
-    "out_path",
-    required=True,
-    type=OutputFile("figure"),
-    metavar="OUT.png|.svg|.pdf",
-    help="The figure (format by suffix).",
+@output_option(
+    "out_path", "figure", metavar="OUT.png|.svg|.pdf", help="The figure (format by suffix)."
 )
 @click.option("--robot", default=None, help="Whose field (default: the leader).")
 @click.option(
@@ -184,13 +177,8 @@ def field_cmd(
 
 @click.command("report")
 @click.argument("sources", nargs=-1, required=True, metavar="RESULTS...")
-@click.option(
-    "--out",
-    "out_path",
-    required=True,
-    type=OutputFile("html"),
-    metavar="OUT.html",
-    help="The report: one self-contained HTML file.",
+@output_option(
+    "out_path", "html", metavar="OUT.html", help="The report: one self-contained HTML file."
 )
 @click.option("--title", default="apfnav report", show_default=True)
 @click.option("--no-animation", is_flag=True, help="Leave out a single run's animation (faster).")

@@ -6,20 +6,20 @@ from pathlib import Path
 
 import click
 
-from apfnav.cli.common import InputError, check_outputs, format_option, progress, writing
+from apfnav.cli.common import (
+    InputError,
+    check_outputs,
+    folder_option,
+    format_option,
+    progress,
+    writing,
+)
 
 __all__ = ["reproduce_cmd"]
 
 
 @click.command("reproduce")
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(file_okay=False),
-    default="out",
-    show_default=True,
-    help="Folder for the figures and the claims table.",
-)
+@folder_option("out_dir", default="out", help="Folder for the figures and the claims table.")
 @format_option
 def reproduce_cmd(out_dir: str, fmt: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""

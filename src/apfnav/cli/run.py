@@ -18,9 +18,9 @@ import click
 
 from apfnav.cli.common import (
     InputError,
-    OutputFile,
     bad_input,
     check_outputs,
+    output_option,
     override_options,
     progress,
     resolve_document,
@@ -41,19 +41,18 @@ __all__ = ["batch_cmd", "list_cmd", "run_cmd"]
 @click.command("run")
 @click.argument("scenario")
 @override_options()
-@click.option(
-    "--json",
+@output_option(
     "json_out",
-    type=OutputFile(),
-    default=None,
+    name="--json",
+    required=False,
     metavar="OUT.json",
     help="Write the result as JSON to this file.",
 )
-@click.option(
-    "--plot",
+@output_option(
     "plot_out",
-    type=OutputFile("figure"),
-    default=None,
+    "figure",
+    name="--plot",
+    required=False,
     metavar="OUT.png|.svg|.pdf",
     help="Write a figure of the paths to this file (format by suffix: .png, .svg or .pdf).",
 )
@@ -201,13 +200,7 @@ def list_cmd() -> None:
 
 @click.command("batch")
 @click.argument("scenarios", nargs=-1, required=True)
-@click.option(
-    "--out",
-    "out_path",
-    required=True,
-    type=OutputFile(),
-    help="Write one JSON line per scenario to this file.",
-)
+@output_option("out_path", help="Write one JSON line per scenario to this file.")
 @click.option(
     "--record",
     default="metrics",

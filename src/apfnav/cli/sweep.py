@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from apfnav.cli.common import InputError, bad_input, progress
+from apfnav.cli.common import InputError, bad_input, folder_option, progress
 from apfnav.io.signals import Interrupted, exit_code, signal_name
 
 __all__ = ["sweep_cmd"]
@@ -108,13 +108,7 @@ def sweep_status_cmd(store: str) -> None:
 
 @sweep_cmd.command("report")
 @click.argument("store")
-@click.option(
-    "--out",
-    "out_dir",
-    required=True,
-    type=click.Path(file_okay=False),
-    help="Folder for the figures and report.md.",
-)
+@folder_option("out_dir", help="Folder for the figures and report.md.")
 @click.option(
     "--metric",
     default="success",
