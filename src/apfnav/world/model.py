@@ -20,13 +20,7 @@ from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
 
 import pydantic_core
-from pydantic import (
-    BaseModel,
-    Field,
-    Strict,
-    ValidationError,
-    model_validator,
-)
+from pydantic import BaseModel, Field, Strict, ValidationError, model_validator
 
 from apfnav.world.base import LIMIT as LIMIT
 from apfnav.world.base import MAX_DOCUMENT_BYTES as MAX_DOCUMENT_BYTES

@@ -11,12 +11,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import (
-    AfterValidator,
-    Field,
-    Strict,
-    field_validator,
-)
+from pydantic import AfterValidator, Field, Strict, field_validator
 
 from apfnav.physics.schema import (
     OSCILLATION_PERIOD,
