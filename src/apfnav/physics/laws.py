@@ -54,19 +54,24 @@ from apfnav.physics.scalar import _attraction_xy as _attraction_xy
 from apfnav.physics.scalar import _follower_attraction_xy as _follower_attraction_xy
 from apfnav.physics.scalar import _jit as _jit
 from apfnav.physics.scalar import _lit as _lit
+from apfnav.physics.scalar import _lit_overload as _lit_overload
 from apfnav.physics.scalar import _obstacle_force_xy as _obstacle_force_xy
 from apfnav.physics.scalar import _obstacle_turn_force_xy as _obstacle_turn_force_xy
 from apfnav.physics.scalar import _perpendicular_xy as _perpendicular_xy
 from apfnav.physics.scalar import _repulsion_magnitude as _repulsion_magnitude
 from apfnav.physics.scalar import _repulsion_per_distance as _repulsion_per_distance
 from apfnav.physics.scalar import _tiny as _tiny
+from apfnav.physics.scalar import _tiny_overload as _tiny_overload
 from apfnav.physics.scalar import _unit_xy as _unit_xy
+from apfnav.physics.ufuncs import _DEFERRED as _DEFERRED
 from apfnav.physics.ufuncs import _attraction_gu as _attraction_gu
 from apfnav.physics.ufuncs import _Deferred as _Deferred
 from apfnav.physics.ufuncs import _follower_attraction_gu as _follower_attraction_gu
+from apfnav.physics.ufuncs import _gufunc as _gufunc
 from apfnav.physics.ufuncs import _obstacle_force_gu as _obstacle_force_gu
 from apfnav.physics.ufuncs import _perpendicular_gu as _perpendicular_gu
 from apfnav.physics.ufuncs import _repulsion_magnitude_uf as _repulsion_magnitude_uf
+from apfnav.physics.ufuncs import _ufunc as _ufunc
 from apfnav.physics.ufuncs import _unit_gu as _unit_gu
 from apfnav.physics.ufuncs import warm as warm
 
