@@ -16,7 +16,7 @@ from typing import Any
 
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
-__all__ = ["FIELDS", "MAX_DISCS", "Axis", "parse_axis"]
+__all__ = ["FIELDS", "MAX_DISCS", "Axis", "parse_axis", "set_field"]
 
 #: Most obstacles a ``discs`` axis may draw per scenario.
 MAX_DISCS = 100_000
@@ -115,7 +115,9 @@ def _pattern(path: str) -> tuple[str, int | None]:
     return _INDEX.sub("[#]", path), (index[0] if len(index) == 1 else None)
 
 
-def parse_axis(path: str, raw: Any, base: Scenario, check: Scenario, fail: Any) -> Axis:
+def parse_axis(
+    path: str, raw: Any, base: Scenario, check: Scenario, fail: Any, *, where: str = ""
+) -> Axis:
     """Validate one axis of a spec.
 
     Parameters
@@ -132,6 +134,8 @@ def parse_axis(path: str, raw: Any, base: Scenario, check: Scenario, fail: Any) 
         ``discs`` axis replaces them).
     fail : callable
         Makes the error to raise from a reason and a field.
+    where : str, optional
+        What ``base`` is, for an index out of its range (default "the base scenario").
 
     Returns
     -------
@@ -148,7 +152,7 @@ def parse_axis(path: str, raw: Any, base: Scenario, check: Scenario, fail: Any) 
     if index is not None:
         have = len(base.robots if pattern.startswith("robots") else base.obstacles)
         if index >= have:
-            raise fail(f"out of range: the base scenario has {have} of them", field)
+            raise fail(f"out of range: {where or 'the base scenario'} has {have} of them", field)
     if kind == "discs":
         return _discs(raw, field, fail)
     if isinstance(raw, Mapping) and set(raw) == {"values"}:
@@ -199,19 +203,41 @@ def _value(v: Any, kind: str, field: str, fail: Any) -> Any:
         if not isinstance(v, bool):
             raise fail(f"must be true or false, not {v!r}", field)
         return v
-    if v not in ("right", "left"):
-        raise fail(f"must be 'right' or 'left', not {v!r}", field)
+    if v not in ("right", "left", "auto"):
+        raise fail(f"must be 'right', 'left' or 'auto', not {v!r}", field)
     return v
 
 
-def _check_value(base: Scenario, path: str, value: Any, field: str, fail: Any) -> None:
-    # the scenario schema decides: the base with this one value set must be valid
-    data = base.parameters()
+def set_field(data: dict[str, Any], path: str, value: Any) -> None:
+    """Set the field at ``path`` of scenario ``data`` (:meth:`~apfnav.Scenario.parameters`).
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's parameters, changed in place.
+    path : str
+        A field path of :data:`FIELDS` with its index (``robots[0].start``).
+    value : Any
+        The value (a tuple is stored as a list).
+
+    Examples
+    --------
+    >>> data = {"forces": {"k_r": 1.0}, "robots": [{"start": [0.0, 0.0]}]}
+    >>> set_field(data, "robots[0].start", (1.0, 2.0)); set_field(data, "forces.k_r", 5.0)
+    >>> data
+    {'forces': {'k_r': 5.0}, 'robots': [{'start': [1.0, 2.0]}]}
+    """
     parts = [int(p) if p.isdigit() else p for p in re.split(r"[.\[\]]+", path) if p]
     node: Any = data
     for part in parts[:-1]:
         node = node[part]
     node[parts[-1]] = list(value) if isinstance(value, tuple) else value
+
+
+def _check_value(base: Scenario, path: str, value: Any, field: str, fail: Any) -> None:
+    # the scenario schema decides: the base with this one value set must be valid
+    data = base.parameters()
+    set_field(data, path, value)
     try:
         parse_scenario(data, source="base")
     except ScenarioError as err:

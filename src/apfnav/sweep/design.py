@@ -1,8 +1,9 @@
 """The design: scenario ``i`` of a sweep, from the spec and ``i`` alone.
 
 Scenario ``i`` is design point ``p = i // len(methods)`` run with method
-``i % len(methods)``, so every method sees the same draws. A grid point's listed values come
-from ``p`` by mixed radix (the spec's last axis fastest, ``repeat`` innermost). Every random
+``i % len(methods)``, so every method sees the same draws. With a suite, point ``p`` is case
+``p // per_case`` at the case's design point ``p % per_case``. A grid point's listed values
+come from it by mixed radix (the spec's last axis fastest, ``repeat`` innermost). Every random
 number of point ``p`` is drawn from a ``numpy.random.Generator`` seeded with
 ``(seed, p // BLOCK)``: a block of points fixed by the spec, never by the chunk, so a chunk
 of any size, run anywhere, produces the same scenarios bit for bit.
@@ -17,11 +18,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
-from apfnav.physics.laws import side_code
+from apfnav.physics.steer import SIDE_AUTO
 from apfnav.sweep.spec import Axis, Spec
 from apfnav.world.scenario import Detection, Scenario, parse_scenario
 
-__all__ = ["BLOCK", "Design", "design", "scenario"]
+__all__ = ["BLOCK", "Design", "value_columns", "design", "draws", "scenario"]
 
 #: The detection settings, in the order of a design's ``detection`` column.
 DETECTION = tuple(Detection.model_fields)
@@ -29,13 +30,15 @@ DETECTION = tuple(Detection.model_fields)
 BLOCK = 1024
 #: Rounds of redrawing the discs that land too close to a start or the goal.
 _REDRAWS = 100
+#: The side codes of the compiled loop (``None``: the classic method).
+SIDE_CODES = {None: 0, "right": 1, "left": -1, "auto": SIDE_AUTO}
 #: Coordinates below this magnitude are set to 0 (the scenario schema's resolution).
 _RESOLUTION = 1e-12
 
 
 @dataclass(frozen=True)
 class Design:
-    """Scenarios ``lo .. hi - 1`` of a sweep as padded arrays (the form of ``from_arrays``).
+    """Scenarios ``lo .. hi - 1`` of a sweep: padded arrays (a base) or scenarios (a suite).
 
     Attributes
     ----------
@@ -44,14 +47,23 @@ class Design:
     method : ndarray of int64, shape (B,)
         Index into ``spec.methods``.
     arrays : dict
-        Keyword arguments of :meth:`ScenarioBatch.from_arrays`, one row per scenario, plus
-        ``iterations`` ``(B,)`` and ``detection`` ``(B, 5)``.
+        A base: keyword arguments of :meth:`ScenarioBatch.from_arrays`, one row per
+        scenario, plus ``iterations`` ``(B,)`` and ``detection`` ``(B, 5)``; a suite: empty.
     columns : dict
-        The axis values of each scenario, by column name (``forces.k_r``,
-        ``robots[0].start.x``, ``obstacles.count``).
+        The axis values of each scenario, by column name (``case`` of a suite,
+        ``forces.k_r``, ``robots[0].start.x``, ``obstacles.count``).
     valid : ndarray of bool, shape (B,)
         Scenarios the schema's geometry accepts (no start or goal inside an obstacle's
         safety distance, no two interacting robots starting within it).
+    side : ndarray of object, shape (B,)
+        The side as run: ``"right"``, ``"left"``, ``"auto"``, or ``None`` (classic).
+    slots : ndarray of int64, shape (B, R)
+        Robot ``j`` of scenario ``b`` is robot ``slots[b, j]`` of ``spec.robot_names``;
+        ``-1`` past a scenario's last robot.
+    leader : ndarray of int64, shape (B,)
+        The leader's entry of ``spec.robot_names``.
+    scenarios : tuple of (Scenario or None)
+        A suite: the scenarios as run (``None`` where invalid); a base: empty.
     """
 
     index: NDArray[np.int64]
@@ -59,12 +71,18 @@ class Design:
     arrays: dict[str, NDArray[Any]]
     columns: dict[str, NDArray[Any]]
     valid: NDArray[np.bool_]
+    side: NDArray[Any]
+    slots: NDArray[np.int64]
+    leader: NDArray[np.int64]
+    scenarios: tuple[Scenario | None, ...] = ()
 
     def batch(self) -> ScenarioBatch | None:
         """The valid scenarios as a packed batch (``None`` if none is valid)."""
         keep = self.valid
         if not keep.any():
             return None
+        if self.scenarios:
+            return ScenarioBatch.from_scenarios([s for s in self.scenarios if s is not None])
         a: dict[str, Any] = {k: v[keep] for k, v in self.arrays.items()}
         iterations, detection = a.pop("iterations"), a.pop("detection")
         packed = ScenarioBatch.from_arrays(**a, iterations=int(iterations.max()))
@@ -134,38 +152,46 @@ def _pattern(axis: Axis) -> str:
     return axis.path if axis.index is None else axis.path.replace(f"[{axis.index}]", "[#]")
 
 
-def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
-    """Every point of block ``k``: its arrays (one row per point) and axis columns."""
+def draws(spec: Spec, k: int) -> tuple[NDArray[np.int64], list[Any]]:
+    """Every axis's values at the points of block ``k``, drawn in the spec's order.
+
+    Parameters
+    ----------
+    spec : Spec
+        The sweep.
+    k : int
+        The block: points ``k * BLOCK`` to ``(k + 1) * BLOCK - 1`` (fewer at the end).
+
+    Returns
+    -------
+    points : ndarray of int64
+        The block's design points.
+    values : list
+        Per axis: its values, ``(n,)`` or ``(n, 2)`` (a vector); a ``discs`` axis gives
+        ``(counts, centres, radii)``, shaped ``(n,)``, ``(n, M, 2)`` and ``(n, M)``.
+    """
     p = np.arange(k * BLOCK, min((k + 1) * BLOCK, spec.points), dtype=np.int64)
     n = p.shape[0]
     rng = None if spec.seed is None else np.random.default_rng([spec.seed, k])
-    a = {key: np.array(np.broadcast_to(v, (n, *v.shape))) for key, v in _base_arrays(spec).items()}
-    a["side"] = np.full(n, spec.base.side, dtype=object)
-    columns: dict[str, NDArray[Any]] = {}
-    # grid digits: the last axis fastest, ``repeat`` innermost
-    rest = p // spec.repeat
+    # grid digits within the point's case: the last axis fastest, ``repeat`` innermost
+    rest = (p % spec.per_case) // spec.repeat
     digits: dict[int, NDArray[np.int64]] = {}
     for j in range(len(spec.axes) - 1, -1, -1):
         digits[j] = rest % spec.axes[j].levels
         rest = rest // spec.axes[j].levels
-    discs = None
+    out: list[Any] = []
     for j, axis in enumerate(spec.axes):
-        choose = spec.design == "random" and axis.levels > 1
         level = digits[j]
-        if choose:
+        if spec.design == "random" and axis.levels > 1:
             assert rng is not None
             level = rng.integers(0, axis.levels, size=n)
         if axis.kind == "discs":
             assert rng is not None and axis.low is not None and axis.high is not None
-            discs = axis
             most = max(axis.count)
-            a["n_obstacles"] = np.asarray(axis.count, dtype=np.int64)[level]
-            a["obstacles"] = _scale(rng.random((n, most, 2)), axis.low, axis.high)
+            centres = _scale(rng.random((n, most, 2)), axis.low, axis.high)
             r0, r1 = axis.radius
-            a["radius"] = (
-                np.full((n, most), r0) if r0 == r1 else r0 + (r1 - r0) * rng.random((n, most))
-            )
-            columns["obstacles.count"] = a["n_obstacles"]
+            radii = np.full((n, most), r0) if r0 == r1 else r0 + (r1 - r0) * rng.random((n, most))
+            out.append((np.asarray(axis.count, dtype=np.int64)[level], centres, radii))
             continue
         values: NDArray[Any]
         if axis.values is None:
@@ -179,19 +205,55 @@ def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArr
             values = np.asarray(axis.values)[level]
         else:
             values = np.asarray(axis.values, dtype=object)[level]
-        if axis.kind == "vector":
-            columns[f"{axis.path}.x"], columns[f"{axis.path}.y"] = values[:, 0], values[:, 1]
-        else:
-            columns[axis.path] = values
+        out.append(values)
+    return p, out
+
+
+def value_columns(axis: Axis, values: Any) -> dict[str, NDArray[Any]]:
+    """The store's columns of one axis from its :func:`draws` values.
+
+    Parameters
+    ----------
+    axis : Axis
+        The axis.
+    values : Any
+        Its values at some points.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``{path: values}``; a vector as ``path.x`` and ``path.y``; discs as
+        ``obstacles.count``.
+    """
+    if axis.kind == "discs":
+        return {"obstacles.count": values[0]}
+    if axis.kind == "vector":
+        return {f"{axis.path}.x": values[:, 0], f"{axis.path}.y": values[:, 1]}
+    return {axis.path: values}
+
+
+def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
+    """Every point of block ``k`` of a base: its arrays (one row per point) and axis columns."""
+    p, values = draws(spec, k)
+    n = p.shape[0]
+    a = {key: np.array(np.broadcast_to(v, (n, *v.shape))) for key, v in _base_arrays(spec).items()}
+    a["side"] = np.full(n, spec.base.side, dtype=object)
+    columns: dict[str, NDArray[Any]] = {}
+    discs = None
+    for axis, v in zip(spec.axes, values, strict=True):
+        columns.update(value_columns(axis, v))
         pattern = _pattern(axis)
-        if axis.kind == "side":
-            a["side"] = values
+        if axis.kind == "discs":
+            discs = axis
+            a["n_obstacles"], a["obstacles"], a["radius"] = v
+        elif axis.kind == "side":
+            a["side"] = v
         elif pattern.startswith("detection."):
-            a["detection"][:, DETECTION.index(pattern.split(".")[1])] = values
+            a["detection"][:, DETECTION.index(pattern.split(".")[1])] = v
         elif axis.index is None:
-            a[_TARGET[pattern]][:] = values
+            a[_TARGET[pattern]][:] = v
         else:
-            a[_TARGET[pattern]][:, axis.index] = values
+            a[_TARGET[pattern]][:, axis.index] = v
     if discs is not None:
         assert spec.seed is not None and discs.low is not None and discs.high is not None
         redraw = np.random.default_rng([spec.seed, k, 1])
@@ -237,18 +299,39 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
     """
     if not 0 <= lo < hi <= spec.total:
         raise ValueError(f"scenarios {lo}..{hi} out of range for a sweep of {spec.total}")
+    if spec.suite is not None:
+        from apfnav.sweep.cases import suite_design  # the suite's path (schema-built scenarios)
+
+        return suite_design(spec, lo, hi)
+    index, method, (a, columns) = _gather(spec, lo, hi, _block)
+    classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
+    side = np.where(classic, None, a["side"])
+    a["side"] = np.array([SIDE_CODES[s] for s in side.tolist()], dtype=np.float64)
+    n, n_r = index.shape[0], len(spec.base.robots)
+    slots = np.broadcast_to(np.arange(n_r, dtype=np.int64), (n, n_r))
+    leader = np.full(n, spec.base.leader_index, dtype=np.int64)
+    return Design(index, method, a, columns, _valid(a), side, slots, leader)
+
+
+def _gather(
+    spec: Spec, lo: int, hi: int, block: Any
+) -> tuple[NDArray[np.int64], NDArray[np.int64], tuple[dict[str, NDArray[Any]], ...]]:
+    """Scenario indices, methods, and the dicts of ``block(spec, k)`` at their points.
+
+    ``block`` returns dicts of arrays with one row per point of block ``k``; the rows of
+    the scenarios ``lo .. hi - 1`` are picked from the blocks they fall in.
+    """
     n_m = len(spec.methods)
     index = np.arange(lo, hi, dtype=np.int64)
     point, method = index // n_m, index % n_m
     first = int(point[0]) // BLOCK
-    blocks = [_block(spec, k) for k in range(first, int(point[-1]) // BLOCK + 1)]
+    blocks = [block(spec, k) for k in range(first, int(point[-1]) // BLOCK + 1)]
     at = point - first * BLOCK
-    a = {key: _concat([b[0][key] for b in blocks])[at] for key in blocks[0][0]}
-    columns = {key: _concat([b[1][key] for b in blocks])[at] for key in blocks[0][1]}
-    classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
-    right, left = float(side_code("right")), float(side_code("left"))
-    a["side"] = np.where(classic, 0.0, np.where(a["side"] == "left", left, right))
-    return Design(index, method, a, columns, _valid(a))
+    parts = tuple(
+        {key: _concat([b[j][key] for b in blocks])[at] for key in blocks[0][j]}
+        for j in range(len(blocks[0]))
+    )
+    return index, method, parts
 
 
 def _concat(parts: list[NDArray[Any]]) -> NDArray[Any]:
@@ -308,13 +391,17 @@ def scenario(spec: Spec, i: int) -> Scenario:
     >>> scenario(spec, 2).forces.k_r
     100.0
     """
+    if spec.suite is not None:
+        from apfnav.sweep.cases import suite_scenario
+
+        return suite_scenario(spec, i)
     d = design(spec, i, i + 1)
     a = {key: v[0] for key, v in d.arrays.items()}
     data = spec.base.parameters()
     data["name"] = f"{spec.name}[{i}]"
     data["method"] = spec.methods[int(d.method[0])]
-    if a["side"] != 0.0:
-        data["side"] = "right" if a["side"] == side_code("right") else "left"
+    if d.side[0] is not None:
+        data["side"] = d.side[0]
     data["dt"], data["iterations"] = float(a["dt"]), int(a["iterations"])
     data["goal"] = {"position": a["goal"].tolist(), "tolerance": float(a["tolerance"])}
     for name in ("k_r", "safety_distance", "epsilon", "influence_radius"):

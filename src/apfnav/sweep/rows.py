@@ -88,8 +88,11 @@ def table(spec: Spec, lo: int, hi: int, *, threads: int | None = None) -> Any:
 
     d = design(spec, lo, hi)
     n = hi - lo
-    names = spec.base.robot_names
+    names = spec.robot_names
     n_r = len(names)
+    present = np.zeros((n, n_r), dtype=bool)  # which robots each scenario has
+    rows, cols = np.nonzero(d.slots >= 0)
+    present[rows, d.slots[rows, cols]] = True
     batch = d.batch()
     table = np.full((n, n_r, len(METRIC_NAMES)), np.nan)
     iterations = np.full(n, -1, dtype=np.int64)
@@ -100,33 +103,37 @@ def table(spec: Spec, lo: int, hi: int, *, threads: int | None = None) -> Any:
     if batch is not None:
         result = simulate_batch(batch, record=spec.record, threads=threads)
         ok = np.flatnonzero(d.valid)
-        table[ok] = result.metrics.reshape(len(ok), n_r, len(METRIC_NAMES))
+        slots = d.slots[ok]
+        # the batch's robot rows, scenario by scenario: (row, column slot) of each
+        where = np.nonzero(slots >= 0)
+        at = (ok[where[0]], slots[where])
+        table[at] = result.metrics
         iterations[ok] = result.iterations_run
-        codes[ok] = status_codes(table[ok])
-        run[ok] = run_status_codes(codes[ok], spec.base.leader_index)
+        codes[at] = status_codes(result.metrics)
+        # an absent robot counts as "max_iterations", which never decides a run's status
+        mine = np.where(present[ok], codes[ok], np.int8(STATUSES.index("max_iterations")))
+        run[ok] = run_status_codes(mine, d.leader[ok])
         if mode != 2:
             for b, row in enumerate(ok.tolist()):
                 traj = result.trajectory(b)
-                for r in range(n_r):
-                    kept[r][row] = np.asarray(traj[:, r, :], dtype=np.float64).reshape(-1)
+                for j, r in enumerate(slots[b][slots[b] >= 0].tolist()):
+                    kept[r][row] = np.asarray(traj[:, j, :], dtype=np.float64).reshape(-1)
     labels = np.asarray([*STATUSES, "invalid"], dtype=object)
-    codes_side = d.arrays["side"]
-    side = [None if c == 0.0 else "right" if c > 0 else "left" for c in codes_side.tolist()]
-    missing = ~d.valid
+    missing = ~(d.valid[:, None] & present)
     columns: dict[str, Any] = {
         "index": pa.array(d.index),
         "point": pa.array(d.index // len(spec.methods)),
         "method": pa.array(np.asarray(spec.methods, dtype=object)[d.method], pa.string()),
-        "side": pa.array(side, pa.string()),
+        "side": pa.array(d.side.tolist(), pa.string()),
     }
     for key, values in d.columns.items():
         columns[key] = pa.array(values.tolist() if values.dtype == object else values)
     columns["status"] = pa.array(labels[run], pa.string())
-    columns["iterations_run"] = pa.array(iterations, mask=missing)
+    columns["iterations_run"] = pa.array(iterations, mask=~d.valid)
     for r, name in enumerate(names):
-        columns[f"{name}.status"] = pa.array(labels[codes[:, r]], pa.string())
+        columns[f"{name}.status"] = pa.array(labels[codes[:, r]], pa.string(), mask=~present[:, r])
         for m, metric in enumerate(METRIC_NAMES):
-            columns[f"{name}.{metric}"] = _metric(table[:, r, m], metric, missing)
+            columns[f"{name}.{metric}"] = _metric(table[:, r, m], metric, missing[:, r])
         if mode != 2:
             columns[f"{name}.trajectory"] = pa.array(kept[r], pa.list_(pa.float64()))
     return pa.table(columns)

@@ -3,6 +3,7 @@
 A spec file (TOML, YAML or JSON) reads::
 
     base = "paper-1"              # a built-in name, or a scenario file (relative to the spec)
+    # or, instead of a base: suite = "sarog" (every case of a bench suite, see sweep.suite)
     design = "grid"               # "grid" (every combination) or "random" (samples draws)
     repeat = 4                    # grid: scenarios per combination (each its own draws)
     samples = 1000                # random: scenarios
@@ -34,6 +35,7 @@ from typing import Any, Literal
 
 from apfnav.engine.batch import parse_record
 from apfnav.sweep.axes import Axis, parse_axis
+from apfnav.sweep.suite import SuiteBase, parse_suite, suite_methods
 from apfnav.world.registry import BUILTIN, builtin
 from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, parse_text
 
@@ -42,7 +44,7 @@ __all__ = ["Axis", "Spec", "SweepError", "load_spec", "parse_spec"]
 #: Largest sweep, in scenarios.
 MAX_SCENARIOS = 10**10
 _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
-_KEYS = ("name", "base", "design", "samples", "repeat", "seed", "methods", "record", "axes")
+_KEYS = ("name", "base", "suite", "design", "samples", "repeat", "seed", "methods", "record", "axes")
 
 
 class SweepError(ValueError):
@@ -76,7 +78,8 @@ class Spec:
     name : str
         A label for reports.
     base : Scenario
-        The scenario every point starts from.
+        The scenario every point starts from (with a suite: its first case, the one the
+        axis values are checked on).
     design : {"grid", "random"}
         Every combination of the listed values (``repeat`` times each), or ``samples``
         draws with every listed axis a uniform choice.
@@ -90,6 +93,9 @@ class Spec:
         What to keep besides the metrics, as in :func:`apfnav.simulate_batch`.
     axes : tuple of Axis
         In the spec's order (a grid's last axis varies fastest).
+    suite : SuiteBase or None
+        A bench suite instead of a base: every case is crossed with the design (the case
+        varies slowest: points ``c * per_case ... (c + 1) * per_case - 1`` are case ``c``).
     """
 
     name: str
@@ -101,13 +107,29 @@ class Spec:
     methods: tuple[str, ...]
     record: str
     axes: tuple[Axis, ...]
+    suite: SuiteBase | None = None
+
+    @property
+    def per_case(self) -> int:
+        """Design points of one case: the samples, or every combination ``repeat`` times."""
+        if self.design == "random":
+            return self.samples
+        return math.prod(a.levels for a in self.axes) * self.repeat
+
+    @property
+    def cases(self) -> int:
+        """Number of suite cases (1 for a base scenario)."""
+        return 1 if self.suite is None else len(self.suite.cases)
 
     @property
     def points(self) -> int:
         """Number of design points (scenarios per method)."""
-        if self.design == "random":
-            return self.samples
-        return math.prod(a.levels for a in self.axes) * self.repeat
+        return self.per_case * self.cases
+
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        """The robots of the rows (a suite: every name of its cases, in order)."""
+        return tuple(self.base.robot_names) if self.suite is None else self.suite.robot_names
 
     @property
     def total(self) -> int:
@@ -116,9 +138,14 @@ class Spec:
 
     def canonical(self) -> dict[str, Any]:
         """The spec as JSON-ready data that :func:`parse_spec` reads back to an equal spec."""
+        where = (
+            {"base": self.base.parameters()}
+            if self.suite is None
+            else {"suite": self.suite.canonical()}
+        )
         return {
             "name": self.name,
-            "base": self.base.parameters(),
+            **where,
             "design": self.design,
             "samples": self.samples,
             "repeat": self.repeat,
@@ -223,7 +250,14 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
             close = difflib.get_close_matches(str(key), _KEYS, n=1)
             hint = f"did you mean {close[0]!r}? " if close else ""
             raise fail(f"unknown key; {hint}valid keys: {', '.join(_KEYS)}", str(key))
-    base = _base(data.get("base"), folder, fail)
+    suite = None
+    if "suite" in data:
+        if "base" in data:
+            raise fail("give a base scenario or a suite, not both", "suite")
+        suite = parse_suite(data["suite"], fail)
+        base = suite.build()[0].scenario
+    else:
+        base = _base(data.get("base"), folder, fail)
     design = data.get("design", "grid")
     if design not in ("grid", "random"):
         raise fail(f"must be 'grid' or 'random', not {design!r}", "design")
@@ -239,13 +273,14 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
     methods = data.get("methods", [base.method])
     if isinstance(methods, str):
         methods = [methods]
+    known = ("classic", "perpendicular") if suite is None else suite_methods()
+    named = "'classic' or 'perpendicular'" if suite is None else "a bench method or 'perpendicular'"
     if not isinstance(methods, list) or not methods:
-        raise fail("must be a non-empty list of 'classic' and 'perpendicular'", "methods")
+        raise fail(f"must be a non-empty list of {named}", "methods")
     for i, m in enumerate(methods):
-        if m not in ("classic", "perpendicular") or methods.index(m) != i:
-            raise fail(
-                f"must be 'classic' or 'perpendicular', once each, not {m!r}", f"methods[{i}]"
-            )
+        if m not in known or methods.index(m) != i:
+            hint = "" if suite is None else f" ({', '.join(known)})"
+            raise fail(f"must be {named}, once each, not {m!r}{hint}", f"methods[{i}]")
     record = data.get("record", "metrics")
     try:
         parse_record(record if isinstance(record, str) else "")
@@ -254,9 +289,11 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
     raw_axes = data.get("axes", {})
     if not isinstance(raw_axes, Mapping):
         raise fail("must be a table of field path = values", "axes")
+    if suite is not None and "obstacles" in raw_axes:
+        raise fail("a suite's cases bring their own obstacles; discs are for a base", 'axes."obstacles"')
     # a listed value is checked on the base (without its obstacles if discs replace them)
     check = base.with_overrides(obstacles=[]) if "obstacles" in raw_axes else base
-    axes = tuple(parse_axis(str(path), raw, base, check, fail) for path, raw in raw_axes.items())
+    axes = tuple(_axis(str(path), raw, base, check, suite, fail) for path, raw in raw_axes.items())
     if "obstacles" in raw_axes and any(a.path.startswith("obstacles[") for a in axes):
         raise fail("an 'obstacles' (discs) axis replaces every obstacle; drop obstacles[j] axes")
     needs_seed = design == "random" or any(a.random for a in axes)
@@ -267,10 +304,10 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
             else f"axis {next(a for a in axes if a.random).path!r}"
         )
         raise fail(f"required: {what} draws random numbers", "seed")
-    name = data.get("name", base.name)
+    name = data.get("name", base.name if suite is None else suite.name)
     if not isinstance(name, str) or not name:
         raise fail("must be a non-empty string", "name")
-    spec = Spec(name, base, design, samples, repeat, seed, tuple(methods), record, axes)
+    spec = Spec(name, base, design, samples, repeat, seed, tuple(methods), record, axes, suite)
     if not 1 <= spec.total <= MAX_SCENARIOS:
         raise fail(f"the sweep has {spec.total} scenarios; 1 to {MAX_SCENARIOS} allowed", "axes")
     return spec
@@ -292,6 +329,16 @@ def _base(raw: Any, folder: Path | None, fail: Any) -> Scenario:
         raise fail(f"no built-in scenario {raw!r} (built-in: {', '.join(BUILTIN)})", "base")
     except ScenarioError as err:
         raise fail(str(err), "base") from None
+
+
+def _axis(
+    path: str, raw: Any, base: Scenario, check: Scenario, suite: SuiteBase | None, fail: Any
+) -> Axis:
+    if suite is None:
+        return parse_axis(path, raw, base, check, fail)
+    # with a suite, an indexed path must exist in the case with the fewest robots (obstacles)
+    where, case = suite.narrowest(path)
+    return parse_axis(path, raw, case, case, fail, where=where)
 
 
 def _count(data: Mapping[str, Any], key: str, default: int | None, fail: Any) -> int:

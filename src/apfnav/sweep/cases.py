@@ -1,0 +1,134 @@
+"""The scenarios of a suite sweep: each case, configured by its method, with the axis values.
+
+A point of a suite sweep is a case of the suite (``p // per_case``) at a point of the design
+(its axis values, drawn by :func:`apfnav.sweep.design.draws` exactly as for a base). Its
+scenario is the case as the method runs it (:func:`apfnav.sweep.suite.configured`) with every
+axis field set, validated by the scenario schema (a clash is a row of status ``invalid``),
+and the valid ones are packed with :meth:`ScenarioBatch.from_scenarios`: the very input that
+``simulate_batch`` of those scenarios gets, so the rows equal running them directly.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.sweep.axes import set_field
+from apfnav.sweep.design import Design, _gather, draws, value_columns
+from apfnav.sweep.spec import Spec
+from apfnav.sweep.suite import SuiteBase, configured
+from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
+
+__all__ = ["suite_design", "suite_scenario"]
+
+
+@functools.lru_cache(maxsize=4096)
+def _configured(suite: SuiteBase, c: int, method: str) -> tuple[Scenario, dict[str, Any]]:
+    # case c as the method runs it, and its parameters (copied before each change)
+    s = configured(method, suite.build()[c])
+    return s, s.parameters()
+
+
+def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
+    """Block ``k``'s axis columns (with ``case``) and raw values (with the case index)."""
+    assert spec.suite is not None
+    p, values = draws(spec, k)
+    case = p // spec.per_case
+    columns: dict[str, NDArray[Any]] = {"case": np.asarray(spec.suite.cases, dtype=object)[case]}
+    raw: dict[str, NDArray[Any]] = {"#case": case}
+    for j, (axis, v) in enumerate(zip(spec.axes, values, strict=True)):
+        columns.update(value_columns(axis, v))
+        raw[f"#{j}"] = v
+    return columns, raw
+
+
+def _plain(v: Any) -> Any:
+    return v.tolist() if isinstance(v, np.ndarray | np.generic) else v
+
+
+def _data(spec: Spec, c: int, m: int, values: list[Any]) -> tuple[Scenario, dict[str, Any]]:
+    """The configured case ``c`` for method ``m``, and its parameters with the axis values."""
+    assert spec.suite is not None
+    s, params = _configured(spec.suite, c, spec.methods[m])
+    if not spec.axes:
+        return s, params
+    data = copy.deepcopy(params)
+    for axis, v in zip(spec.axes, values, strict=True):
+        set_field(data, axis.path, _plain(v))
+    return s, data
+
+
+def _build(spec: Spec, c: int, m: int, values: list[Any]) -> Scenario:
+    s, data = _data(spec, c, m, values)
+    return s if not spec.axes else parse_scenario(data, source=s.name)
+
+
+def suite_design(spec: Spec, lo: int, hi: int) -> Design:
+    """Scenarios ``lo .. hi - 1`` of a suite sweep (see :func:`apfnav.sweep.design.design`).
+
+    Parameters
+    ----------
+    spec : Spec
+        A sweep with a suite.
+    lo, hi : int
+        Global scenario indices.
+
+    Returns
+    -------
+    Design
+        Their scenarios (``None`` where the schema refuses the values), columns (``case``
+        first) and where each robot's columns are.
+    """
+    assert spec.suite is not None
+    index, method, (columns, raw) = _gather(spec, lo, hi, _block)
+    case = raw.pop("#case")
+    cases = spec.suite.build()
+    slot = {name: i for i, name in enumerate(spec.robot_names)}
+    n = index.shape[0]
+    slots = np.full((n, max(len(c.scenario.robots) for c in cases)), -1, dtype=np.int64)
+    leader = np.zeros(n, dtype=np.int64)
+    side = np.full(n, None, dtype=object)
+    scenarios: list[Scenario | None] = []
+    for b in range(n):
+        c, m = int(case[b]), int(method[b])
+        values = [raw[f"#{j}"][b] for j in range(len(spec.axes))]
+        s, data = _data(spec, c, m, values)
+        try:
+            scenarios.append(s if not spec.axes else parse_scenario(data, source=s.name))
+        except ScenarioError:
+            scenarios.append(None)  # a clash of the values with this case: "invalid"
+        names = [r["name"] for r in data["robots"]]
+        slots[b, : len(names)] = [slot[name] for name in names]
+        leader[b] = slot[next(r["name"] for r in data["robots"] if r["role"] == "leader")]
+        side[b] = None if data["method"] == "classic" else data["side"]
+    valid = np.array([s is not None for s in scenarios], dtype=bool)
+    return Design(index, method, {}, columns, valid, side, slots, leader, tuple(scenarios))
+
+
+def suite_scenario(spec: Spec, i: int) -> Scenario:
+    """Scenario ``i`` of a suite sweep (see :func:`apfnav.sweep.design.scenario`).
+
+    Parameters
+    ----------
+    spec : Spec
+        A sweep with a suite.
+    i : int
+        Global scenario index.
+
+    Returns
+    -------
+    Scenario
+        The case as its method runs it, with the axis values.
+
+    Raises
+    ------
+    ScenarioError
+        If the values clash with the case (a row of status ``invalid``).
+    """
+    index, method, (_, raw) = _gather(spec, i, i + 1, _block)
+    values = [raw[f"#{j}"][0] for j in range(len(spec.axes))]
+    return _build(spec, int(raw["#case"][0]), int(method[0]), values)
