@@ -2,8 +2,8 @@
 
 The success rate (status ``reached``) of each group of scenarios comes with its Wilson score
 interval (95%, :func:`apfnav.viz.report.wilson`); a metric's mean with a normal 95%
-interval. One axis: a line per method with its interval as a band; two axes: a heat map per
-method. ``invalid`` scenarios (a start or the goal inside an obstacle) are left out. Every
+interval. One axis: a line per method with its interval as a band (a suite sweep: over all its
+cases); two axes: a heat map per method; a suite sweep also gets a table per case. ``invalid`` scenarios (a start or the goal inside an obstacle) are left out. Every
 figure's numbers are also in ``report.md``, and ``summary.json`` holds the rates per method in
 the form of a benchmark summary, so that ``apfnav report DIR`` puts the folder (its table and
 figures) into the HTML report. matplotlib is imported inside the drawing functions only.
@@ -300,6 +300,8 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
                     f"| {_fmt(v)} | {m} | {c.n[k]} | {c.value[k]:.4g} |"
                     f" [{c.low[k]:.4g}, {c.high[k]:.4g}] |"
                 )
+    if "case" in table.column_names:
+        lines += _per_case(opened.spec, _column(table, "case"), methods, y, label, rate=rate)
     if len(columns) >= 2:
         pair = (columns[0], columns[1])
         for m in opened.spec.methods:
@@ -312,6 +314,32 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
     summary = json.dumps(summary_rows(opened.spec, status, methods), indent=1) + "\n"
     written.append(atomic_write_text(folder / "summary.json", summary))
     return written
+
+
+def _per_case(
+    spec: Spec, case: NDArray[Any], methods: NDArray[Any], y: NDArray[Any], label: str, *, rate: bool
+) -> list[str]:
+    """The lines of report.md's table of a suite sweep's rate (or mean) per case and method."""
+    assert spec.suite is not None
+    s = spec.suite
+    lines = [
+        "",
+        f"## {label} per case of suite {s.name} (version {s.version}, seed {s.seed})",
+        "",
+        f"| case | method | n | {label} | 95% |",
+        "|---|---|---|---|---|",
+    ]
+    curves = {m: curve([case[methods == m]], y[methods == m], rate=rate) for m in spec.methods}
+    order = {name: i for i, name in enumerate(s.cases)}
+    for name in sorted(set(case.tolist()), key=order.__getitem__):
+        for m, c in curves.items():
+            k = int(np.searchsorted(c.labels[0], name))
+            if k < len(c.labels[0]) and c.labels[0][k] == name:
+                lines.append(
+                    f"| {name} | {m} | {c.n[k]} | {c.value[k]:.4g} |"
+                    f" [{c.low[k]:.4g}, {c.high[k]:.4g}] |"
+                )
+    return lines
 
 
 def summary_rows(spec: Spec, status: NDArray[Any], methods: NDArray[Any]) -> list[dict[str, Any]]:
