@@ -430,3 +430,33 @@ def test_the_report_draws_the_rates_of_the_store(tmp_path: Path) -> None:
                  "--metric", "leader.path_length"]) == 0  # fmt: skip
     assert main(["sweep", "report", str(tmp_path / "store"), "--out", str(tmp_path / "x"),
                  "--metric", "leader.speed"]) == 2  # fmt: skip
+
+
+def test_the_side_axis_takes_auto_and_each_row_equals_its_scenario_alone() -> None:
+    data = spec_data(repeat=2)
+    data["axes"] = {
+        "side": ["right", "left", "auto"],
+        "robots[0].start": data["axes"]["robots[0].start"],
+        "obstacles": data["axes"]["obstacles"],
+    }
+    spec = sweep.parse_spec(data)
+    table = rows(sweep_rows.table(spec, 0, spec.total))
+    assert spec.total == 3 * 3 * 2 * 2
+    assert [r["side"] for r in table[:2]] == ["right", "right"]  # the axis's own column
+    for i, row in enumerate(table):
+        s = sweep.scenario(spec, i)
+        assert s.method == row["method"]
+        if s.method == "perpendicular":
+            assert s.side == row["side"]
+        result = apfnav.simulate(s)
+        assert (row["status"], row["iterations_run"]) == (result.status, result.iterations)
+        for r, robot in enumerate(result.robots):
+            for m, name in enumerate(METRIC_NAMES):
+                assert row[f"{robot.name}.{name}"] == result.metrics[r, m], (i, name)
+    # the automatic side is a method of its own: some run of it ends otherwise than right's
+    auto = [i for i, r in enumerate(table) if r["side"] == "auto" and r["method"] != "classic"]
+    lengths = [
+        (table[i]["leader.path_length"], apfnav.simulate(sweep.scenario(spec, i), side="right"))
+        for i in auto
+    ]
+    assert any(a != right.robots[0].path_length for a, right in lengths)

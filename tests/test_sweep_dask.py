@@ -152,3 +152,23 @@ def test_an_unreachable_scheduler_is_one_line_and_no_store(
     assert (
         main(["sweep", str(spec), "--out", str(store), "--workers", "2", "--scheduler", "x"]) == 2
     )
+
+
+def test_a_suite_sweep_on_the_cluster_equals_the_in_process_one(
+    tmp_path: Path, client: Any
+) -> None:
+    spec = sweep.parse_spec(
+        {
+            "suite": {"name": "sarog", "cases": ["h0*"]},
+            "methods": ["perpendicular", "classic"],
+            "axes": {"forces.k_r": [10.0, 1000.0]},
+        }
+    )
+    assert spec.total == 100 * 2 * 2
+    here = sweep.run(spec, tmp_path / "here", chunk=64)
+    there = sweep.run(spec, tmp_path / "there", client=client, chunk=37)
+    assert here.complete and there.complete and len(there.ran) == 11
+    table = sweep.load(tmp_path / "there")
+    assert table.equals(sweep.load(tmp_path / "here"))
+    assert table.column("case").to_pylist()[::4][:2] == ["h000-paper-n1-solo", "h000-paper-n2-solo"]
+    assert set(table.column("status").to_pylist()) >= {"reached", "stalled"}

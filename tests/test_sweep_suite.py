@@ -46,9 +46,7 @@ def test_a_suite_sweep_equals_simulate_batch_of_its_cases_row_for_row() -> None:
     table = sweep_rows.table(spec, 0, spec.total).to_pylist()
     # the same cases, run directly: case slowest, then the gain, then the method
     direct = [
-        c.scenario.with_overrides(
-            method=m, forces={**c.scenario.forces.model_dump(), "k_r": k_r}
-        )
+        c.scenario.with_overrides(method=m, forces={**c.scenario.forces.model_dump(), "k_r": k_r})
         for c in cases
         for k_r in (10.0, 1000.0)
         for m in ("perpendicular", "classic")
@@ -113,7 +111,9 @@ def test_bench_methods_and_a_case_filter_and_a_random_design() -> None:
         row, run = table[i], result.result(b)
         assert sweep.scenario(spec, i) == direct[i]
         assert row["status"] == run.status
-        assert row["leader.path_length"] == result.metrics_of(b)[0, METRIC_NAMES.index("path_length")]
+        assert (
+            row["leader.path_length"] == result.metrics_of(b)[0, METRIC_NAMES.index("path_length")]
+        )
     # each (case, point) is drawn once and shared by the methods
     starts = {(r["case"], r["point"]): r["robots[0].start.x"] for r in table}
     assert len(starts) == 36 and len(set(starts.values())) == 36
@@ -183,11 +183,11 @@ def test_the_report_of_a_suite_sweep_groups_by_axis_and_by_case(tmp_path: Path) 
         ({"suite": {"name": "sarog", "version": 7}}, "suite.version: version 7"),
         (
             {"axes": {"robots[1].start": [[0.0, 1.0]]}},
-            'axes."robots[1].start": out of range: suite case \'h000-paper-n1-solo\' has 1',
+            "axes.\"robots[1].start\": out of range: suite case 'h000-paper-n1-solo' has 1",
         ),
         (
             {"axes": {"obstacles[2].radius": [1.0]}},
-            'axes."obstacles[2].radius": out of range: suite case \'h000-paper-n1-solo\' has 1',
+            "axes.\"obstacles[2].radius\": out of range: suite case 'h000-paper-n1-solo' has 1",
         ),
         (
             {"axes": {"obstacles": {"random": "discs", "count": 2, "low": [0, 0], "high": [1, 1]}}},

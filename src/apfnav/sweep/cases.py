@@ -129,6 +129,6 @@ def suite_scenario(spec: Spec, i: int) -> Scenario:
     ScenarioError
         If the values clash with the case (a row of status ``invalid``).
     """
-    index, method, (_, raw) = _gather(spec, i, i + 1, _block)
+    _, method, (_, raw) = _gather(spec, i, i + 1, _block)
     values = [raw[f"#{j}"][0] for j in range(len(spec.axes))]
     return _build(spec, int(raw["#case"][0]), int(method[0]), values)

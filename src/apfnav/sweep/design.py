@@ -22,7 +22,7 @@ from apfnav.physics.steer import SIDE_AUTO
 from apfnav.sweep.spec import Axis, Spec
 from apfnav.world.scenario import Detection, Scenario, parse_scenario
 
-__all__ = ["BLOCK", "Design", "value_columns", "design", "draws", "scenario"]
+__all__ = ["BLOCK", "Design", "design", "draws", "scenario", "value_columns"]
 
 #: The detection settings, in the order of a design's ``detection`` column.
 DETECTION = tuple(Detection.model_fields)
@@ -305,7 +305,7 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
         return suite_design(spec, lo, hi)
     index, method, (a, columns) = _gather(spec, lo, hi, _block)
     classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
-    side = np.where(classic, None, a["side"])
+    side = np.where(classic, np.full(classic.shape, None, dtype=object), a["side"])
     a["side"] = np.array([SIDE_CODES[s] for s in side.tolist()], dtype=np.float64)
     n, n_r = index.shape[0], len(spec.base.robots)
     slots = np.broadcast_to(np.arange(n_r, dtype=np.int64), (n, n_r))

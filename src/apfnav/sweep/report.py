@@ -2,9 +2,10 @@
 
 The success rate (status ``reached``) of each group of scenarios comes with its Wilson score
 interval (95%, :func:`apfnav.viz.report.wilson`); a metric's mean with a normal 95%
-interval. One axis: a line per method with its interval as a band (a suite sweep: over all its
-cases); two axes: a heat map per method; a suite sweep also gets a table per case. ``invalid`` scenarios (a start or the goal inside an obstacle) are left out. Every
-figure's numbers are also in ``report.md``, and ``summary.json`` holds the rates per method in
+interval. One axis: a line per method with its interval as a band (a suite sweep: over all
+its cases); two axes: a heat map per method; a suite sweep also gets a table per case.
+``invalid`` scenarios (a start or the goal inside an obstacle) are left out. Every figure's
+numbers are also in ``report.md``, and ``summary.json`` holds the rates per method in
 the form of a benchmark summary, so that ``apfnav report DIR`` puts the folder (its table and
 figures) into the HTML report. matplotlib is imported inside the drawing functions only.
 """
@@ -317,7 +318,13 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
 
 
 def _per_case(
-    spec: Spec, case: NDArray[Any], methods: NDArray[Any], y: NDArray[Any], label: str, *, rate: bool
+    spec: Spec,
+    case: NDArray[Any],
+    methods: NDArray[Any],
+    y: NDArray[Any],
+    label: str,
+    *,
+    rate: bool,
 ) -> list[str]:
     """The lines of report.md's table of a suite sweep's rate (or mean) per case and method."""
     assert spec.suite is not None

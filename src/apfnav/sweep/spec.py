@@ -44,7 +44,18 @@ __all__ = ["Axis", "Spec", "SweepError", "load_spec", "parse_spec"]
 #: Largest sweep, in scenarios.
 MAX_SCENARIOS = 10**10
 _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
-_KEYS = ("name", "base", "suite", "design", "samples", "repeat", "seed", "methods", "record", "axes")
+_KEYS = (
+    "name",
+    "base",
+    "suite",
+    "design",
+    "samples",
+    "repeat",
+    "seed",
+    "methods",
+    "record",
+    "axes",
+)
 
 
 class SweepError(ValueError):
@@ -290,7 +301,9 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
     if not isinstance(raw_axes, Mapping):
         raise fail("must be a table of field path = values", "axes")
     if suite is not None and "obstacles" in raw_axes:
-        raise fail("a suite's cases bring their own obstacles; discs are for a base", 'axes."obstacles"')
+        raise fail(
+            "a suite's cases bring their own obstacles; discs are for a base", 'axes."obstacles"'
+        )
     # a listed value is checked on the base (without its obstacles if discs replace them)
     check = base.with_overrides(obstacles=[]) if "obstacles" in raw_axes else base
     axes = tuple(_axis(str(path), raw, base, check, suite, fail) for path, raw in raw_axes.items())

@@ -131,7 +131,11 @@ def _manifest(spec: Spec, chunk: int) -> dict[str, Any]:
         "scenarios": spec.total,
         "chunk": chunk,
         "chunks": -(-spec.total // chunk),
-        **({} if spec.suite is None else {"suite": {"name": spec.suite.name, "version": spec.suite.version}}),
+        **(
+            {}
+            if spec.suite is None
+            else {"suite": {"name": spec.suite.name, "version": spec.suite.version}}
+        ),
         "spec": json.loads(spec.canonical_json()),
     }
 

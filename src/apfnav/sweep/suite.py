@@ -156,7 +156,9 @@ def parse_suite(raw: Any, fail: Any) -> SuiteBase:
     if isinstance(patterns, str):
         patterns = [patterns]
     if not isinstance(patterns, list) or not patterns:
-        raise fail("must be a non-empty list of case names or patterns ('h0*-paper-*')", "suite.cases")
+        raise fail(
+            "must be a non-empty list of case names or patterns ('h0*-paper-*')", "suite.cases"
+        )
     for i, p in enumerate(patterns):
         if not isinstance(p, str) or not any(fnmatch.fnmatchcase(c.case, p) for c in every):
             raise fail(f"matches no case of suite {name!r}: {p!r}", f"suite.cases[{i}]")
