@@ -205,3 +205,13 @@ def test_a_bad_suite_spec_is_one_line_naming_the_field(
     assert err.count("\n") == 1 and "Traceback" not in err
     assert f"{spec}: {field}" in err, err
     assert not (tmp_path / "store").exists()
+
+
+def test_the_readme_suite_spec_is_a_valid_sweep() -> None:
+    import re
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text("utf-8")
+    text = next(b for b in re.findall(r"```toml\n(.*?)```", readme, re.S) if "suite = " in b)
+    spec = sweep.parse_spec(apfnav.world.scenario.parse_text(text, "toml", source="README"))
+    assert spec.suite is not None and (spec.suite.name, spec.suite.version) == ("sarog", 1)
+    assert spec.total == 240 * 4 * 3 and spec.methods == ("perpendicular", "classic", "auto")
