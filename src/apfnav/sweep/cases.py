@@ -10,8 +10,8 @@ and the valid ones are packed with :meth:`ScenarioBatch.from_scenarios`: the ver
 
 from __future__ import annotations
 
-import copy
 import functools
+import json
 from typing import Any
 
 import numpy as np
@@ -27,10 +27,11 @@ __all__ = ["suite_design", "suite_scenario"]
 
 
 @functools.lru_cache(maxsize=4096)
-def _configured(suite: SuiteBase, c: int, method: str) -> tuple[Scenario, dict[str, Any]]:
-    # case c as the method runs it, and its parameters (copied before each change)
+def _configured(suite: SuiteBase, c: int, method: str) -> tuple[Scenario, str]:
+    # case c as the method runs it, and its parameters as JSON (read anew for each change;
+    # floats read back exactly)
     s = configured(method, suite.build()[c])
-    return s, s.parameters()
+    return s, json.dumps(s.parameters(), allow_nan=False)
 
 
 def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
@@ -54,9 +55,9 @@ def _data(spec: Spec, c: int, m: int, values: list[Any]) -> tuple[Scenario, dict
     """The configured case ``c`` for method ``m``, and its parameters with the axis values."""
     assert spec.suite is not None
     s, params = _configured(spec.suite, c, spec.methods[m])
+    data: dict[str, Any] = json.loads(params)
     if not spec.axes:
-        return s, params
-    data = copy.deepcopy(params)
+        return s, data
     for axis, v in zip(spec.axes, values, strict=True):
         set_field(data, axis.path, _plain(v))
     return s, data
