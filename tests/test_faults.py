@@ -22,6 +22,23 @@ from apfnav.cli import main
 
 NOBODY = 65534
 SCENARIO = (Path(__file__).parents[1] / "src/apfnav/world/scenarios/paper-1.toml").read_text()
+#: A small sweep spec (2 scenarios), and the same with other values.
+SPEC = json.dumps({"base": "paper-1", "axes": {"forces.k_r": [10.0, 100.0]}})
+OTHER = json.dumps({"base": "paper-1", "axes": {"forces.k_r": [10.0, 1000.0]}})
+
+
+def _sweep_files(folder: Path) -> None:
+    """Sweep specs, a folder that is not a store, a broken store, a store of ``SPEC``."""
+    from apfnav import sweep
+
+    (folder / "spec.json").write_text(SPEC)
+    (folder / "other.json").write_text(OTHER)
+    (folder / "suite.json").write_text(json.dumps({"suite": "sarogg"}))
+    (folder / "busy").mkdir()
+    (folder / "busy" / "keep.txt").write_text("mine")
+    (folder / "fake").mkdir()
+    (folder / "fake" / "manifest.json").write_text("{not json")
+    sweep.run(sweep.load_spec(folder / "spec.json"), folder / "store")
 
 
 def _huge_team(folder: Path) -> Path:
@@ -68,6 +85,40 @@ IN_PROCESS: list[tuple[list[str], str]] = [
     (["field", "{d}/locked-nothing.toml", "--out", "{d}/f.png"], "No such file"),
     (["report", "{d}/huge.json", "--out", "{d}/afile/r.html"], "not a folder"),
     (["report", "{d}/huge.json", "--out", "{d}/huge.json"], "not an .html file"),
+    # apfnav bench
+    (["bench", "nosuch", "--out", "{d}/b"], "no suite 'nosuch'"),
+    (["bench", "sarog", "--methods", "fast", "--out", "{d}/b"], "no method 'fast'"),
+    (["bench", "sarog", "--limit", "0", "--out", "{d}/b"], "0 is not in the range"),
+    (["bench", "sarog", "--format", "gif", "--out", "{d}/b"], "'gif' is not one of"),
+    (["bench", "sarog", "--out", "{d}/afile"], "is a file"),
+    (["bench", "sarog", "--out", "{d}/afile/b"], "afile is not a folder"),
+    (["bench", "sarog", "--out", ""], "an empty output folder"),
+    (["bench", "barn", "--worlds", "{d}/nowhere", "--out", "{d}/b"], "no such folder of BARN"),
+    (["bench", "barn", "--worlds", "{d}/busy", "--out", "{d}/b"], "holds no BARN world file"),
+    (["bench", "barn", "--worlds", "{d}", "--out", "{d}/b"], "huge.json"),
+    # apfnav sweep
+    (["sweep", "{d}/nothing.toml", "--out", "{d}/s"], "nothing.toml: no such file"),
+    (["sweep", "{d}/afile", "--out", "{d}/s"], "unknown format"),
+    (["sweep", "{d}/huge.json", "--out", "{d}/s"], "iterations: unknown key"),
+    (["sweep", "{d}/suite.json", "--out", "{d}/s"], "suite: no suite 'sarogg'"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/afile"], "not a sweep store: it is a file"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/afile/s"], "afile is not a folder (manifest"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/busy"], "a folder that is not a sweep store"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/fake"], "unreadable manifest.json"),
+    (["sweep", "{d}/spec.json", "--out", ""], "'': not a sweep store: an empty path"),
+    (["sweep", "{d}/other.json", "--out", "{d}/store"], "holds a different sweep"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/store", "--chunk", "5"], "made with chunks of"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/s", "--chunk", "0"], "0 is not in the range"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/s", "--workers", "0"], "0 is not in the range"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/s", "--workers", "2", "--scheduler", "x"], "one"),
+    (["sweep", "--status", "{d}/afile"], "not a sweep store: not a folder"),
+    (["sweep", "--status", "{d}/busy"], "not a sweep store: it has no manifest.json"),
+    (["sweep", "status", ""], "'': not a sweep store: an empty path"),
+    (["sweep", "report", "{d}/nowhere", "--out", "{d}/r"], "not a sweep store: no such folder"),
+    (["sweep", "report", "{d}/store", "--out", ""], "an empty output folder"),
+    (["sweep", "report", "{d}/store", "--out", "{d}/afile"], "is a file"),
+    (["sweep", "report", "{d}/store", "--out", "{d}/afile/r"], "afile is not a folder"),
+    (["sweep", "report", "{d}/store", "--out", "{d}/r", "--metric", "speed"], "no such column"),
 ]
 
 
@@ -79,7 +130,10 @@ def test_fault_matrix_in_process(
 ) -> None:
     _huge_team(tmp_path)
     (tmp_path / "afile").write_text("a file, not a folder")
+    if argv[0] in ("bench", "sweep"):
+        _sweep_files(tmp_path)
     before = sorted(p.name for p in tmp_path.iterdir())
+    kept = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     args = [a.replace("{d}", str(tmp_path)) for a in argv]
     code = main(args)
     out, err = capsys.readouterr()
@@ -88,6 +142,7 @@ def test_fault_matrix_in_process(
     lines = err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == kept
 
 
 # --------------------------------------------------------------------------------------------

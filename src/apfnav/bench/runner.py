@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -211,6 +212,8 @@ def run(
         An unknown suite or method.
     apfnav.ScenarioError
         A BARN world file that does not load.
+    FileNotFoundError
+        ``out`` is an empty path (checked before anything runs).
 
     Examples
     --------
@@ -218,6 +221,8 @@ def run(
     >>> [(r["method"], r["success_rate"]) for r in res.summary]
     [('classic', 0.25), ('perpendicular-right', 0.75)]
     """
+    if out is not None and not str(out):
+        raise FileNotFoundError(errno.ENOENT, "an empty output folder", "")
     names = list(METHODS) if methods is None else list(methods)
     _check(suites, names)
     built = {s: build_suite(s, seed=seed, worlds=worlds, limit=limit) for s in suites}

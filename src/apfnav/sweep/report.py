@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from apfnav.io.atomic import atomic_write_text
 from apfnav.sweep.spec import Spec, SweepError
-from apfnav.sweep.store import load, open_store
+from apfnav.sweep.store import load, open_store, writable
 from apfnav.viz.report import wilson
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -256,6 +256,10 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
     from apfnav.viz.plotting import save_figure
 
     opened = open_store(store)
+    if not str(out):
+        raise SweepError("an empty output folder", field="--out", source="''")
+    for name in ("report.md", "summary.json"):
+        writable(Path(out) / name, str(out))
     table = load(store)
     if table.num_rows == 0:
         raise SweepError("no chunk is finished yet", source=str(store))

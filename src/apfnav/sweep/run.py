@@ -18,7 +18,7 @@ from typing import Any
 
 from apfnav.sweep.rows import compute
 from apfnav.sweep.spec import Spec, SweepError, load_spec
-from apfnav.sweep.store import Store, create_or_open
+from apfnav.sweep.store import Store, create_or_open, writable
 
 __all__ = ["RunSummary", "run"]
 
@@ -109,6 +109,8 @@ def run(
     opened = create_or_open(store, spec, chunk, write=ways == 0)  # refused before connecting
     done = opened.done()
     missing = [c for c in range(opened.chunks) if c not in done]
+    if missing:  # a store that cannot take its missing chunks is refused before any runs
+        writable(opened.file(missing[0]), str(store))
     ran: list[int] = []
     if missing and ways == 0:
         for c in missing:

@@ -23,6 +23,7 @@ from typing import Any
 
 from apfnav._version import __version__
 from apfnav.io.atomic import atomic_write_bytes, atomic_write_text
+from apfnav.io.paths import OutputPathError, check_outputs
 from apfnav.sweep.spec import Spec, SweepError, parse_spec
 
 __all__ = ["FORMAT", "Store", "encode", "load"]
@@ -158,7 +159,7 @@ def open_store(path: str | Path) -> Store:
     SweepError
         If ``path`` is not a store (no folder, no manifest, not an apfnav sweep manifest).
     """
-    folder = Path(path)
+    folder = _folder(path)
     source = str(path)
     if not folder.is_dir():
         reason = "no such folder" if not folder.exists() else "not a folder"
@@ -188,6 +189,35 @@ def open_store(path: str | Path) -> Store:
     return Store(folder, spec, chunk)
 
 
+def writable(file: Path, source: str) -> None:
+    """Refuse, before any work, a file of a store or report that could not be written.
+
+    Parameters
+    ----------
+    file : Path
+        The file (its folders may be missing: they are created).
+    source : str
+        The store or report folder, for the message.
+
+    Raises
+    ------
+    SweepError
+        Naming the reason (below a file, a folder that cannot be written, ...).
+    """
+    try:
+        check_outputs([file])
+    except OutputPathError as err:
+        reason = str(err).removeprefix(f"{file}: ")
+        raise SweepError(f"{reason} ({file.name})", source=source) from None
+
+
+def _folder(path: str | Path) -> Path:
+    # an empty path would be the current folder: refused, as every output of the CLI
+    if not str(path):
+        raise SweepError("not a sweep store: an empty path", source="''")
+    return Path(path)
+
+
 def create_or_open(path: str | Path, spec: Spec, chunk: int | None, *, write: bool = True) -> Store:
     """The store for ``spec`` at ``path``: a new one, or the existing one if it holds ``spec``.
 
@@ -213,7 +243,7 @@ def create_or_open(path: str | Path, spec: Spec, chunk: int | None, *, write: bo
         If ``path`` holds a different sweep, another chunk size, or is a file or a folder that
         is not a store.
     """
-    folder = Path(path)
+    folder = _folder(path)
     if folder.is_dir() and (folder / "manifest.json").exists():
         store = open_store(folder)
         if store.spec.digest != spec.digest:
@@ -236,6 +266,7 @@ def create_or_open(path: str | Path, spec: Spec, chunk: int | None, *, write: bo
     size = chunk if chunk is not None else 16384
     if size < 1:
         raise SweepError("must be at least 1", field="chunk", source=str(path))
+    writable(folder / "manifest.json", str(path))
     if write:
         text = json.dumps(_manifest(spec, size), indent=1) + "\n"
         atomic_write_text(folder / "manifest.json", text)
