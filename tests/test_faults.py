@@ -156,6 +156,12 @@ def _in_child(fn: Callable[[], int], cwd: Path, env: dict[str, str | None]) -> t
     """
     import gzip  # noqa: F401 - matplotlib's animation writers want it
 
+    import pyarrow.parquet  # noqa: F401 - what the sweep commands import lazily
+    import tqdm  # noqa: F401
+
+    import apfnav.bench
+    import apfnav.sweep.report
+    import apfnav.sweep.rows
     import apfnav.viz.animate
     import apfnav.viz.field
     import apfnav.viz.report  # noqa: F401
@@ -217,8 +223,16 @@ def place() -> Iterator[Path]:
     (tmp_path / "kept.json").chmod(0o444)
     (tmp_path / "kept.html").write_text("a read-only file\n")
     (tmp_path / "kept.html").chmod(0o444)
+    # a sweep spec, its store, and a copy missing a chunk whose chunks folder is read-only
+    from apfnav import sweep
+
+    (tmp_path / "spec.json").write_text(SPEC)
+    sweep.run(sweep.load_spec(tmp_path / "spec.json"), tmp_path / "store", chunk=1)
+    shutil.copytree(tmp_path / "store", tmp_path / "rostore")
+    (tmp_path / "rostore" / "chunks" / "chunk-000001.parquet").unlink()
+    (tmp_path / "rostore" / "chunks").chmod(0o555)
     yield tmp_path
-    for sub in (locked, readonly):
+    for sub in (locked, readonly, tmp_path / "rostore" / "chunks"):
         sub.chmod(0o755)
     shutil.rmtree(tmp_path)
 
@@ -236,6 +250,15 @@ PERMISSION: list[tuple[list[str], str]] = [
     (["field", "locked/s.toml", "--out", "f.png"], "Permission denied"),
     (["field", "paper-1", "--out", "readonly/f.png"], "not writable"),
     (["report", "readonly/s.toml", "--out", "kept.html"], "not writable"),
+    (["bench", "sarog", "--out", "readonly/b"], "not writable"),
+    (["bench", "sarog", "--out", "locked/b"], "Permission denied"),
+    (["sweep", "locked/s.toml", "--out", "s"], "Permission denied"),
+    (["sweep", "spec.json", "--out", "readonly/store"], "not writable"),
+    (["sweep", "spec.json", "--out", "locked/store"], "Permission denied"),
+    (["sweep", "spec.json", "--out", "rostore"], "not writable"),
+    (["sweep", "--status", "locked"], "Permission denied"),
+    (["sweep", "report", "store", "--out", "readonly/r"], "not writable"),
+    (["sweep", "report", "locked", "--out", "r"], "Permission denied"),
 ]
 
 
@@ -256,6 +279,10 @@ def test_fault_matrix_permissions(place: Path, argv: list[str], needle: str) -> 
     assert out == ""  # refused before running anything
     assert not (place / "o.jsonl").exists()
     assert (place / "kept.json").read_text() == "a read-only file\n"
+    assert not (place / "s").exists() and not (place / "r").exists()
+    assert sorted(p.name for p in (place / "rostore" / "chunks").iterdir()) == [
+        "chunk-000000.parquet"
+    ]
 
 
 def test_no_writable_numba_cache_falls_back_with_a_warning(place: Path) -> None:
