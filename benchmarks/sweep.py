@@ -6,6 +6,10 @@ cluster of 2 worker processes (one Numba thread each), and, as the floor, the ba
 ``simulate_batch`` of the same scenarios. Reports scenarios per second and the overhead of
 Dask against in-process as a ratio of wall times. ``make bench`` runs it (``--sweep-scenarios``
 there) and checks that both stores hold the same rows.
+
+``--suite`` measures a suite sweep instead (every sarog case x ten gains x two methods, 4,800
+scenarios, built through the scenario schema): in-process into a store, against the bare
+``simulate_batch`` of the same scenarios and against building them alone.
 """
 
 from __future__ import annotations
@@ -100,13 +104,56 @@ def measure(scenarios: int, chunk: int = 16384, workers: int = 2) -> Row:
     }
 
 
+#: The suite benchmark's gains.
+SUITE_GAINS = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0]
+
+
+def measure_suite(chunk: int = 16384) -> Row:
+    """Wall times and rates of a sarog suite sweep: building, the engine, into a store."""
+    s = sweep.parse_spec(
+        {
+            "suite": "sarog",
+            "methods": ["perpendicular", "classic"],
+            "axes": {"forces.k_r": SUITE_GAINS},
+        }
+    )
+    n = s.total
+    warm = design(s, 0, 100).batch()
+    assert warm is not None
+    simulate_batch(warm, record="metrics")
+    t = time.perf_counter()
+    batches = [design(s, lo, min(lo + chunk, n)).batch() for lo in range(0, n, chunk)]
+    build_s = time.perf_counter() - t
+    t = time.perf_counter()
+    for batch in batches:
+        assert batch is not None
+        simulate_batch(batch, record="metrics")
+    engine_s = time.perf_counter() - t
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        sweep.run(s, Path(tmp, "here"), chunk=chunk)
+        here_s = time.perf_counter() - t
+    return {
+        "suite": "sarog",
+        "scenarios": n,
+        "build_s": build_s,
+        "build_per_s": n / build_s,
+        "engine_s": engine_s,
+        "engine_per_s": n / engine_s,
+        "in_process_s": here_s,
+        "in_process_per_s": n / here_s,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run :func:`measure` and print its row as JSON."""
+    """Run :func:`measure` (or :func:`measure_suite`) and print its row as JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=1_000_000)
     parser.add_argument("--chunk", type=int, default=16384)
+    parser.add_argument("--suite", action="store_true", help="measure a sarog suite sweep")
     args = parser.parse_args(argv)
-    print(json.dumps(measure(args.scenarios, args.chunk)))
+    row = measure_suite(args.chunk) if args.suite else measure(args.scenarios, args.chunk)
+    print(json.dumps(row))
     return 0
 
 
