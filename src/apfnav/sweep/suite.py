@@ -17,23 +17,38 @@ import hashlib
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from apfnav.bench.cases import Case
-from apfnav.bench.methods import METHODS, configure
-from apfnav.bench.suites import SUITES, build_suite
 from apfnav.world.scenario import Scenario
 
-__all__ = ["SWEEPABLE", "SuiteBase", "configured", "parse_suite", "suite_methods"]
+if TYPE_CHECKING:  # pragma: no cover
+    from apfnav.bench.cases import Case
 
-#: Suites a sweep may take: those built from their name and seed alone (the BARN suites
-#: read world files, which a worker may not have).
-SWEEPABLE = tuple(name for name in SUITES if not name.startswith("barn"))
+__all__ = ["SuiteBase", "configured", "parse_suite", "suite_methods", "sweepable"]
+
 _KEYS = ("name", "version", "seed", "cases", "cases_sha256")
+
+
+def sweepable() -> tuple[str, ...]:
+    """The suites a sweep may take: those built from their name and seed alone.
+
+    The BARN suites read world files, which a worker may not have. (``apfnav.bench`` is
+    imported here, not with the sweep: a sweep of a base scenario does not load it.)
+
+    Returns
+    -------
+    tuple of str
+        Names of :data:`apfnav.bench.suites.SUITES`.
+    """
+    from apfnav.bench.suites import SUITES
+
+    return tuple(name for name in SUITES if not name.startswith("barn"))
 
 
 @functools.lru_cache(maxsize=16)
 def _build(name: str, seed: int) -> tuple[Case, ...]:
+    from apfnav.bench.suites import build_suite
+
     return tuple(build_suite(name, seed=seed))
 
 
@@ -44,7 +59,7 @@ class SuiteBase:
     Attributes
     ----------
     name : str
-        One of :data:`SWEEPABLE`.
+        One of :func:`sweepable`.
     version : int
         The suite's version (:attr:`apfnav.bench.suites.Suite.version`).
     seed : int
@@ -126,6 +141,8 @@ def parse_suite(raw: Any, fail: Any) -> SuiteBase:
     >>> s.version, s.cases[:2], len(s.cases)
     (1, ('h045-paper-n1-solo', 'h045-paper-n2-solo'), 5)
     """
+    from apfnav.bench.suites import SUITES
+
     data = {"name": raw} if isinstance(raw, str) else raw
     if not isinstance(data, Mapping):
         raise fail(f"must be a suite name or a table, not {type(raw).__name__}", "suite")
@@ -134,13 +151,14 @@ def parse_suite(raw: Any, fail: Any) -> SuiteBase:
             raise fail(f"unknown key; valid keys: {', '.join(_KEYS)}", f"suite.{key}")
     name = data.get("name")
     field = "suite" if isinstance(raw, str) else "suite.name"
-    if name not in SWEEPABLE:
+    names = sweepable()
+    if name not in names:
         if isinstance(name, str) and name in SUITES:
-            reason = f"suite {name!r} reads world files; a sweep takes {', '.join(SWEEPABLE)}"
+            reason = f"suite {name!r} reads world files; a sweep takes {', '.join(names)}"
             raise fail(reason, field)
-        close = difflib.get_close_matches(str(name), SWEEPABLE, n=1)
+        close = difflib.get_close_matches(str(name), names, n=1)
         hint = f"did you mean {close[0]!r}? " if close else ""
-        raise fail(f"no suite {name!r}; {hint}suites: {', '.join(SWEEPABLE)}", field)
+        raise fail(f"no suite {name!r}; {hint}suites: {', '.join(names)}", field)
     seed = data.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise fail(f"must be an integer >= 0, not {seed!r}", "suite.seed")
@@ -175,6 +193,8 @@ def parse_suite(raw: Any, fail: Any) -> SuiteBase:
 
 def suite_methods() -> tuple[str, ...]:
     """The methods a suite sweep takes: the sweep's two and every bench method."""
+    from apfnav.bench.methods import METHODS
+
     return ("classic", "perpendicular", *(m for m in METHODS if m != "classic"))
 
 
@@ -194,6 +214,8 @@ def configured(method: str, case: Case) -> Scenario:
     Scenario
         The configured scenario.
     """
+    from apfnav.bench.methods import configure
+
     if method == "perpendicular":
         return case.scenario.with_overrides(method="perpendicular")
     return configure(method, case)
