@@ -178,6 +178,7 @@ def test_the_report_of_a_suite_sweep_groups_by_axis_and_by_case(tmp_path: Path) 
         ({"suite": "sarogg"}, "suite: no suite 'sarogg'; did you mean 'sarog'?"),
         ({"suite": "barn"}, "suite: suite 'barn' reads world files"),
         ({"base": "paper-1"}, "suite: give a base scenario or a suite, not both"),
+        ({"suite": None, "base": {"suite": "sarog"}}, "base.suite: a suite is the spec's own key"),
         ({"suite": {"name": "sarog", "cases": ["x*"]}}, "suite.cases[0]: matches no case"),
         ({"suite": {"name": "sarog", "seeds": 1}}, "suite.seeds: unknown key"),
         ({"suite": {"name": "sarog", "version": 7}}, "suite.version: version 7"),
@@ -199,7 +200,8 @@ def test_the_report_of_a_suite_sweep_groups_by_axis_and_by_case(tmp_path: Path) 
 def test_a_bad_suite_spec_is_one_line_naming_the_field(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], change: dict[str, Any], field: str
 ) -> None:
-    spec = write(tmp_path, {**SAROG, **change})
+    data = {k: v for k, v in {**SAROG, **change}.items() if v is not None}
+    spec = write(tmp_path, data)
     assert main(["sweep", str(spec), "--out", str(tmp_path / "store")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err

@@ -331,6 +331,8 @@ def _base(raw: Any, folder: Path | None, fail: Any) -> Scenario:
         raise fail("required: a built-in scenario name or a scenario file", "base")
     try:
         if isinstance(raw, Mapping):
+            if "suite" in raw:
+                raise fail("a suite is the spec's own key (suite = NAME), not base's", "base.suite")
             return parse_scenario(raw, source="base")
         if not isinstance(raw, str):
             raise fail(f"must be a name, a file or a table, not {type(raw).__name__}", "base")
