@@ -22,6 +22,23 @@ from apfnav.cli import main
 
 NOBODY = 65534
 SCENARIO = (Path(__file__).parents[1] / "src/apfnav/world/scenarios/paper-1.toml").read_text()
+#: A small sweep spec (2 scenarios), and the same with other values.
+SPEC = json.dumps({"base": "paper-1", "axes": {"forces.k_r": [10.0, 100.0]}})
+OTHER = json.dumps({"base": "paper-1", "axes": {"forces.k_r": [10.0, 1000.0]}})
+
+
+def _sweep_files(folder: Path) -> None:
+    """Sweep specs, a folder that is not a store, a broken store, a store of ``SPEC``."""
+    from apfnav import sweep
+
+    (folder / "spec.json").write_text(SPEC)
+    (folder / "other.json").write_text(OTHER)
+    (folder / "suite.json").write_text(json.dumps({"suite": "sarogg"}))
+    (folder / "busy").mkdir()
+    (folder / "busy" / "keep.txt").write_text("mine")
+    (folder / "fake").mkdir()
+    (folder / "fake" / "manifest.json").write_text("{not json")
+    sweep.run(sweep.load_spec(folder / "spec.json"), folder / "store")
 
 
 def _huge_team(folder: Path) -> Path:
@@ -68,6 +85,40 @@ IN_PROCESS: list[tuple[list[str], str]] = [
     (["field", "{d}/locked-nothing.toml", "--out", "{d}/f.png"], "No such file"),
     (["report", "{d}/huge.json", "--out", "{d}/afile/r.html"], "not a folder"),
     (["report", "{d}/huge.json", "--out", "{d}/huge.json"], "not an .html file"),
+    # apfnav bench
+    (["bench", "nosuch", "--out", "{d}/b"], "no suite 'nosuch'"),
+    (["bench", "sarog", "--methods", "fast", "--out", "{d}/b"], "no method 'fast'"),
+    (["bench", "sarog", "--limit", "0", "--out", "{d}/b"], "0 is not in the range"),
+    (["bench", "sarog", "--format", "gif", "--out", "{d}/b"], "'gif' is not one of"),
+    (["bench", "sarog", "--out", "{d}/afile"], "is a file"),
+    (["bench", "sarog", "--out", "{d}/afile/b"], "afile is not a folder"),
+    (["bench", "sarog", "--out", ""], "an empty output folder"),
+    (["bench", "barn", "--worlds", "{d}/nowhere", "--out", "{d}/b"], "no such folder of BARN"),
+    (["bench", "barn", "--worlds", "{d}/busy", "--out", "{d}/b"], "holds no BARN world file"),
+    (["bench", "barn", "--worlds", "{d}", "--out", "{d}/b"], "huge.json"),
+    # apfnav sweep
+    (["sweep", "{d}/nothing.toml", "--out", "{d}/s"], "nothing.toml: no such file"),
+    (["sweep", "{d}/afile", "--out", "{d}/s"], "unknown format"),
+    (["sweep", "{d}/huge.json", "--out", "{d}/s"], "iterations: unknown key"),
+    (["sweep", "{d}/suite.json", "--out", "{d}/s"], "suite: no suite 'sarogg'"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/afile"], "not a sweep store: it is a file"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/afile/s"], "afile is not a folder (manifest"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/busy"], "a folder that is not a sweep store"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/fake"], "unreadable manifest.json"),
+    (["sweep", "{d}/spec.json", "--out", ""], "'': not a sweep store: an empty path"),
+    (["sweep", "{d}/other.json", "--out", "{d}/store"], "holds a different sweep"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/store", "--chunk", "5"], "made with chunks of"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/s", "--chunk", "0"], "0 is not in the range"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/s", "--workers", "0"], "0 is not in the range"),
+    (["sweep", "{d}/spec.json", "--out", "{d}/s", "--workers", "2", "--scheduler", "x"], "one"),
+    (["sweep", "--status", "{d}/afile"], "not a sweep store: not a folder"),
+    (["sweep", "--status", "{d}/busy"], "not a sweep store: it has no manifest.json"),
+    (["sweep", "status", ""], "'': not a sweep store: an empty path"),
+    (["sweep", "report", "{d}/nowhere", "--out", "{d}/r"], "not a sweep store: no such folder"),
+    (["sweep", "report", "{d}/store", "--out", ""], "an empty output folder"),
+    (["sweep", "report", "{d}/store", "--out", "{d}/afile"], "is a file"),
+    (["sweep", "report", "{d}/store", "--out", "{d}/afile/r"], "afile is not a folder"),
+    (["sweep", "report", "{d}/store", "--out", "{d}/r", "--metric", "speed"], "no such column"),
 ]
 
 
@@ -79,7 +130,10 @@ def test_fault_matrix_in_process(
 ) -> None:
     _huge_team(tmp_path)
     (tmp_path / "afile").write_text("a file, not a folder")
+    if argv[0] in ("bench", "sweep"):
+        _sweep_files(tmp_path)
     before = sorted(p.name for p in tmp_path.iterdir())
+    kept = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     args = [a.replace("{d}", str(tmp_path)) for a in argv]
     code = main(args)
     out, err = capsys.readouterr()
@@ -88,6 +142,7 @@ def test_fault_matrix_in_process(
     lines = err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == kept
 
 
 # --------------------------------------------------------------------------------------------
@@ -101,6 +156,12 @@ def _in_child(fn: Callable[[], int], cwd: Path, env: dict[str, str | None]) -> t
     """
     import gzip  # noqa: F401 - matplotlib's animation writers want it
 
+    import pyarrow.parquet  # noqa: F401 - what the sweep commands import lazily
+    import tqdm  # noqa: F401
+
+    import apfnav.bench
+    import apfnav.sweep.report
+    import apfnav.sweep.rows
     import apfnav.viz.animate
     import apfnav.viz.field
     import apfnav.viz.report  # noqa: F401
@@ -162,8 +223,16 @@ def place() -> Iterator[Path]:
     (tmp_path / "kept.json").chmod(0o444)
     (tmp_path / "kept.html").write_text("a read-only file\n")
     (tmp_path / "kept.html").chmod(0o444)
+    # a sweep spec, its store, and a copy missing a chunk whose chunks folder is read-only
+    from apfnav import sweep
+
+    (tmp_path / "spec.json").write_text(SPEC)
+    sweep.run(sweep.load_spec(tmp_path / "spec.json"), tmp_path / "store", chunk=1)
+    shutil.copytree(tmp_path / "store", tmp_path / "rostore")
+    (tmp_path / "rostore" / "chunks" / "chunk-000001.parquet").unlink()
+    (tmp_path / "rostore" / "chunks").chmod(0o555)
     yield tmp_path
-    for sub in (locked, readonly):
+    for sub in (locked, readonly, tmp_path / "rostore" / "chunks"):
         sub.chmod(0o755)
     shutil.rmtree(tmp_path)
 
@@ -181,6 +250,15 @@ PERMISSION: list[tuple[list[str], str]] = [
     (["field", "locked/s.toml", "--out", "f.png"], "Permission denied"),
     (["field", "paper-1", "--out", "readonly/f.png"], "not writable"),
     (["report", "readonly/s.toml", "--out", "kept.html"], "not writable"),
+    (["bench", "sarog", "--out", "readonly/b"], "not writable"),
+    (["bench", "sarog", "--out", "locked/b"], "Permission denied"),
+    (["sweep", "locked/s.toml", "--out", "s"], "Permission denied"),
+    (["sweep", "spec.json", "--out", "readonly/store"], "not writable"),
+    (["sweep", "spec.json", "--out", "locked/store"], "Permission denied"),
+    (["sweep", "spec.json", "--out", "rostore"], "not writable"),
+    (["sweep", "--status", "locked"], "Permission denied"),
+    (["sweep", "report", "store", "--out", "readonly/r"], "not writable"),
+    (["sweep", "report", "locked", "--out", "r"], "Permission denied"),
 ]
 
 
@@ -201,6 +279,10 @@ def test_fault_matrix_permissions(place: Path, argv: list[str], needle: str) -> 
     assert out == ""  # refused before running anything
     assert not (place / "o.jsonl").exists()
     assert (place / "kept.json").read_text() == "a read-only file\n"
+    assert not (place / "s").exists() and not (place / "r").exists()
+    assert sorted(p.name for p in (place / "rostore" / "chunks").iterdir()) == [
+        "chunk-000000.parquet"
+    ]
 
 
 def test_no_writable_numba_cache_falls_back_with_a_warning(place: Path) -> None:
