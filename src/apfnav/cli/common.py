@@ -375,8 +375,16 @@ def folder_option(dest: str, *, help: str, default: str | None = None) -> Decora
         required=default is None,
         default=default,
         show_default=default is not None,
+        callback=_non_empty_folder,
         help=help,
     )
+
+
+def _non_empty_folder(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    # an empty folder name would mean the current folder: refused before anything runs
+    if value == "":
+        raise InputError("'': an empty output folder")
+    return value
 
 
 def override_options(*, sides: Sequence[str] = ("right", "left", "auto")) -> Decorator:

@@ -7,7 +7,6 @@ from pathlib import Path
 import click
 
 from apfnav.cli.common import (
-    InputError,
     check_outputs,
     folder_option,
     format_option,
@@ -25,8 +24,6 @@ def reproduce_cmd(out_dir: str, fmt: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
     from apfnav.paper.reproduce import FIGURES, output_names, reproduce
 
-    if out_dir == "":
-        raise InputError("'': an empty output folder")
     check_outputs([Path(out_dir) / name for name in output_names(fmt)])
     with writing(out_dir, folder=True), progress(len(FIGURES) + 2, "reproducing") as bar:
         table = reproduce(Path(out_dir), fmt=fmt, progress=bar.update)
