@@ -1,0 +1,329 @@
+"""What a batch run produced: :class:`BatchResult`, and the ``record`` option it was run with.
+
+:func:`apfnav.engine.batch.simulate_batch` returns a :class:`BatchResult`; it reads each
+scenario's kept rows out of the flat buffers, and turns them into the same records as
+:func:`apfnav.simulate` (:meth:`BatchResult.summary`, :meth:`BatchResult.result`).
+"""
+
+from __future__ import annotations
+
+import json
+import numbers
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.analysis.result import Result, Status
+from apfnav.engine.packing import ScenarioBatch
+from apfnav.engine.simulate import to_arrays, violation_events
+from apfnav.io.atomic import atomic_path, flush_to_disk
+
+__all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
+
+Dtype = Literal["float64", "float32"]
+_FULL, _EVERY, _METRICS = 0, 1, 2
+#: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
+MAX_STRIDE = 10_000_000
+
+
+def parse_record(record: str) -> tuple[int, int]:
+    """Parse a record option: ``"full"``, ``"every:k"`` or ``"metrics"``.
+
+    Parameters
+    ----------
+    record : str
+        ``"full"`` keeps every position and force; ``"every:k"`` keeps positions and forces
+        ``0, k, 2k, ...``; ``"metrics"`` keeps the metrics only.
+
+    Returns
+    -------
+    tuple of int
+        ``(mode, stride)``: mode 0 full, 1 every k-th, 2 metrics only.
+
+    Examples
+    --------
+    >>> parse_record("full"), parse_record("every:10"), parse_record("metrics")
+    ((0, 1), (1, 10), (2, 0))
+    """
+    if not isinstance(record, str):
+        raise TypeError(f"record must be a string, not {type(record).__name__}")
+    if record == "full":
+        return _FULL, 1
+    if record == "metrics":
+        return _METRICS, 0
+    head, _, tail = record.partition(":")
+    if head == "every" and tail.isascii() and tail.isdigit():
+        if len(tail) > 9 or not 1 <= int(tail) <= MAX_STRIDE:
+            raise ValueError(f"record 'every:K' needs 1 <= K <= {MAX_STRIDE}, not {tail[:20]}")
+        return _EVERY, int(tail)
+    raise ValueError(
+        f"record must be 'full', 'metrics' or 'every:K' with K >= 1, not {record[:40]!r}"
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """What :func:`simulate_batch` produced, for ``B`` scenarios.
+
+    Attributes
+    ----------
+    batch : ScenarioBatch
+        The packed input.
+    record : str
+        The record option used.
+    dtype : {"float64", "float32"}
+        Precision of the run.
+    metrics : ndarray, shape (sum R_b, len(METRIC_NAMES))
+        Metrics of every robot (rows as in ``batch``), see :func:`apfnav.physics.metrics.compute`.
+    trajectories, forces : ndarray or None
+        Flat buffers of the kept positions and forces (``None`` with ``record="metrics"``);
+        read them with :meth:`trajectory` and :meth:`force`.
+    iterations_run : ndarray of int64, shape (B,)
+        Iterations actually run per scenario (fewer than asked where ``stop_at_stall``
+        stopped it).
+    """
+
+    batch: ScenarioBatch
+    record: str
+    dtype: Dtype
+    metrics: NDArray[np.float64]
+    trajectories: NDArray[np.floating[Any]] | None
+    forces: NDArray[np.floating[Any]] | None
+    iterations_run: NDArray[np.int64]
+    _traj_off: NDArray[np.int64]
+    _force_off: NDArray[np.int64]
+    headings: NDArray[np.floating[Any]] | None = None
+
+    def __len__(self) -> int:
+        return len(self.batch)
+
+    def _robots_of(self, b: int) -> int:
+        # scenario b's robot count from the offsets (n_robots would diff all B of them)
+        off = self.batch.robot_offsets
+        return int(off[b + 1] - off[b])
+
+    def _index(self, b: Any) -> int:
+        # a scenario index: a Python or NumPy integer, negative counting from the end
+        if isinstance(b, bool | np.bool_) or not isinstance(b, numbers.Integral):
+            raise TypeError(f"scenario index must be an integer, not {type(b).__name__}")
+        if not -len(self) <= int(b) < len(self):
+            raise IndexError(f"scenario index {b} out of range for a batch of {len(self)}")
+        return int(b) % len(self)
+
+    def _rows(self, b: int, what: str) -> tuple[int, int]:
+        b = self._index(b)
+        mode, stride = parse_record(self.record)
+        if mode == _METRICS:
+            raise ValueError(f"record='metrics' keeps no {what}; use record='full' or 'every:K'")
+        n = int(self.iterations_run[b]) + (1 if what == "trajectory" else 0)
+        return (n + stride - 1) // stride, self._robots_of(b)
+
+    def _kept(
+        self,
+        b: int,
+        what: str,
+        buffer: NDArray[np.floating[Any]] | None,
+        offsets: NDArray[np.int64],
+    ) -> NDArray[Any]:
+        # scenario b's kept rows of a flat trajectory or force buffer, shaped (rows, R_b, 2)
+        b = self._index(b)
+        rows, n_r = self._rows(b, what)
+        assert buffer is not None
+        at = int(offsets[b])
+        return buffer[at : at + rows * n_r * 2].reshape(rows, n_r, 2)
+
+    def trajectory(self, b: int) -> NDArray[Any]:
+        """Kept positions of scenario ``b`` (positions ``0, k, 2k, ...`` with ``every:k``).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b, 2)
+            The positions, in the batch's precision.
+        """
+        return self._kept(b, "trajectory", self.trajectories, self._traj_off)
+
+    def force(self, b: int) -> NDArray[Any]:
+        """Kept forces of scenario ``b``.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b, 2)
+            The forces, in the batch's precision.
+        """
+        return self._kept(b, "force", self.forces, self._force_off)
+
+    def heading(self, b: int) -> NDArray[Any]:
+        """Kept headings of scenario ``b`` (see :func:`apfnav.physics.kernel.run`).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (rows, R_b)
+            The headings, in the batch's precision.
+        """
+        rows, n_r = self._rows(b, "trajectory")
+        assert self.headings is not None
+        at = int(self._traj_off[b]) // 2
+        return self.headings[at : at + rows * n_r].reshape(rows, n_r)
+
+    def metrics_of(self, b: int) -> NDArray[np.float64]:
+        """Metrics table of scenario ``b``.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        ndarray, shape (R_b, len(METRIC_NAMES))
+            A view of :attr:`metrics`.
+        """
+        b = self._index(b)
+        off = self.batch.robot_offsets
+        return self.metrics[off[b] : off[b + 1]]
+
+    def result(self, b: int) -> Result:
+        """Scenario ``b`` as a :class:`~apfnav.Result`, the same as :func:`apfnav.simulate`.
+
+        Needs ``record="full"`` and a batch built from scenarios.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        Result
+            The result, with every violation episode.
+        """
+        if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
+            raise ValueError("result() needs record='full' and a batch built from scenarios")
+        b = self._index(b)
+        trajectory = self.trajectory(b)
+        heading = self.heading(b)
+        table = self.metrics_of(b)
+        return Result(
+            scenario=self.batch.scenarios[b],
+            trajectory=trajectory,
+            force=self.force(b),
+            metrics=table,
+            violations=violation_events(
+                trajectory, heading, to_arrays(self.batch.scenarios[b]), table
+            ),
+            heading=heading,
+        )
+
+    def _from_metrics(self, b: int, kept: NDArray[Any] | None = None) -> Result:
+        # Result derives each robot's status from the metrics table alone
+        if self.batch.scenarios is None:
+            raise ValueError("summary() and status() need a batch built from scenarios")
+        b = self._index(b)
+        n_r = self._robots_of(b)
+        empty = np.empty((0, n_r, 2))
+        return Result(
+            scenario=self.batch.scenarios[b],
+            trajectory=empty if kept is None else kept,
+            force=empty,
+            metrics=self.metrics_of(b),
+        )
+
+    def status(self, b: int) -> Status:
+        """End status of scenario ``b``, the :attr:`apfnav.Result.status` of its run.
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        {"reached", "stalled", "collided", "max_iterations"}
+            The status, from the metrics alone (any record option).
+        """
+        return self._from_metrics(b).status
+
+    def summary(self, b: int) -> dict[str, Any]:
+        """JSON-ready record of scenario ``b``: the result contract, trajectories as kept.
+
+        With ``record="full"`` this is :meth:`apfnav.Result.to_dict`; otherwise the same
+        fields with the kept rows (``trajectory_stride``) or without trajectories, and
+        without ``leader_follower_distance``; each robot's ``violations`` then lists its
+        first episode only (the others need the full trajectory).
+
+        Parameters
+        ----------
+        b : int
+            Scenario index.
+
+        Returns
+        -------
+        dict
+            The record, with ``dtype`` (and, unless ``record="full"``, ``record``).
+        """
+        if self.batch.scenarios is None:
+            raise ValueError("summary() needs a batch built from scenarios")
+        b = self._index(b)
+        mode, stride = parse_record(self.record)
+        if mode == _FULL:
+            return self.result(b).to_dict() | {"dtype": self.dtype}
+        out = self._from_metrics(b, self.trajectory(b) if mode == _EVERY else None).to_dict()
+        out.pop("leader_follower_distance", None)
+        out["iterations"] = int(self.iterations_run[b])
+        out["record"] = self.record
+        out["dtype"] = self.dtype
+        if mode == _METRICS:
+            for robot in out["robots"]:
+                robot.pop("trajectory", None)
+        else:
+            out["trajectory_stride"] = stride
+        return out
+
+    def summaries(self) -> Iterator[dict[str, Any]]:
+        """:meth:`summary` of every scenario, in order.
+
+        Yields
+        ------
+        dict
+            One record per scenario.
+        """
+        for b in range(len(self)):
+            yield self.summary(b)
+
+    def save_jsonl(self, path: str | Path) -> Path:
+        """Write one JSON line per scenario (:meth:`summary`) atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file; untouched if anything fails.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+            for record in self.summaries():
+                fh.write(json.dumps(record, allow_nan=False) + "\n")
+            flush_to_disk(fh)
+        return Path(path)
