@@ -7,14 +7,16 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.analysis.follow import settling_iteration
+from apfnav.analysis.status import STATUSES, Status, run_status_codes, status_codes
 from apfnav.io.atomic import atomic_write_text
 from apfnav.physics.schema import STALL_KINDS, column
+from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -22,83 +24,39 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["STATUSES", "Result", "RobotResult", "Status", "run_status_codes", "status_codes"]
 
-Status = Literal["reached", "stalled", "collided", "max_iterations"]
-#: Every end status, in order of precedence (a collision outranks everything; an oscillation
-#: that passes through the target is a stall, never a success).
-STATUSES: tuple[Status, ...] = ("collided", "stalled", "reached", "max_iterations")
+
+# the metrics columns a robot's result reads
+_REACHED, _PATH_LENGTH, _FIRST_VIOLATION, _VIOLATED, _STALLED_AT = (
+    column(name)
+    for name in ("reached_at", "path_length", "first_violation", "violated_obstacle", "stalled_at")
+)
+_MIN_CLEARANCE, _FINAL_DISTANCE, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
+    column(name) for name in ("min_clearance", "final_distance", "min_robot_distance", "stall_kind")
+)
+
+
+class _Info(NamedTuple):
+    # what a result reads of its scenario, derived once per scenario object
+    names: list[str]
+    order: list[int]
+    leader: int
+    moving: bool
+
+
+_INFO: ScenarioCache[_Info] = ScenarioCache()
+
+
+def _info(s: Scenario) -> _Info:
+    return _INFO.get(s, _derive)
+
+
+def _derive(s: Scenario) -> _Info:
+    moving = any(o.kind == "moving" for o in s.obstacles)
+    return _Info(s.robot_names, s.obstacle_order, s.leader_index, moving)
 
 
 def _opt_int(v: float) -> int | None:
     return None if v < 0 else int(v)
-
-
-def status_codes(table: NDArray[np.float64]) -> NDArray[np.int8]:
-    """Each robot's end status from its metrics rows, as an index into :data:`STATUSES`.
-
-    The one place the precedence of a robot's status is decided: a violation first
-    (``collided``), then a final stall (``stalled``), then being at the target at the end
-    (``reached``), else ``max_iterations``. :attr:`RobotResult.status` is this code.
-
-    Parameters
-    ----------
-    table : ndarray, shape (..., len(METRIC_NAMES))
-        Metrics rows of :func:`apfnav.physics.metrics.compute`.
-
-    Returns
-    -------
-    ndarray of int8, shape (...)
-        0 collided, 1 stalled, 2 reached, 3 max_iterations.
-
-    Examples
-    --------
-    >>> from apfnav.physics.metrics import METRIC_NAMES, column
-    >>> rows = np.full((2, len(METRIC_NAMES)), -1.0)
-    >>> rows[0, column("at_target")] = 1.0
-    >>> rows[1, column("stalled_at")] = 40.0
-    >>> [STATUSES[c] for c in status_codes(rows)]
-    ['reached', 'stalled']
-    """
-    t = np.asarray(table, dtype=np.float64)
-    return np.select(
-        [
-            t[..., column("first_violation")] >= 0,
-            t[..., column("stalled_at")] >= 0,
-            t[..., column("at_target")] == 1.0,
-        ],
-        [0, 1, 2],
-        3,
-    ).astype(np.int8)
-
-
-def run_status_codes(codes: NDArray[np.int8], leader: int | NDArray[np.int64]) -> NDArray[np.int8]:
-    """The run's status from its robots' codes (:func:`status_codes`), as :attr:`Result.status`.
-
-    ``collided`` if any robot collided, else ``stalled`` if any robot ends stalled, else the
-    leader's status.
-
-    Parameters
-    ----------
-    codes : ndarray of int8, shape (B, R)
-        Every robot's code, one row per run.
-    leader : int or ndarray of int, shape (B,)
-        Index of the leader in each row.
-
-    Returns
-    -------
-    ndarray of int8, shape (B,)
-        The run's code, an index into :data:`STATUSES`.
-
-    Examples
-    --------
-    >>> [STATUSES[c] for c in run_status_codes(np.array([[2, 1], [2, 3]], np.int8), 0)]
-    ['stalled', 'reached']
-    """
-    c = np.asarray(codes, dtype=np.int8)
-    worst = c.min(axis=-1)
-    own = np.take_along_axis(
-        c, np.broadcast_to(np.asarray(leader, dtype=np.int64), c.shape[:-1])[..., None], axis=-1
-    )[..., 0]
-    return np.where(worst <= 1, worst, own).astype(np.int8)
 
 
 @dataclass(frozen=True)
@@ -202,34 +160,39 @@ class RobotResult:
             violation as ``[step, what]``; ``heading`` only for a unicycle and the
             ``formation_error`` keys only for a follower with an offset.
         """
-        out = {
-            "name": self.name,
-            "role": self.role,
-            "target": self.target,
-            "trajectory": self.trajectory.tolist(),
-            "status": self.status,
-            "reached_at": self.reached_at,
-            "min_clearance": _finite_or_none(self.min_clearance),
-            "first_violation": self.first_violation,
-            "violated": self.violated,
-            "path_length": self.path_length,
-            "final_distance": self.final_distance,
-            "stalled_at": self.stalled_at,
-            "min_robot_distance": _finite_or_none(self.min_robot_distance),
-            "violations": [list(v) for v in self.violations],
-            "stall_kind": self.stall_kind,
-            "path_ratio": self.path_ratio,
-            "settled_at": self.settled_at,
-        }
-        if times:
-            out["reached_at_time"] = self.reached_at_time
-        if self.heading is not None:
-            out["heading"] = self.heading.tolist()
-        if self.formation_error is not None:
-            out["formation_error"] = self.formation_error.tolist()
-            out["formation_error_mean"] = self.formation_error_mean
-            out["formation_error_max"] = self.formation_error_max
-        return out
+        return _robot_json(self.__dict__, times)
+
+
+def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
+    # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes)
+    out = {
+        "name": f["name"],
+        "role": f["role"],
+        "target": f["target"],
+        "trajectory": f["trajectory"].tolist(),
+        "status": f["status"],
+        "reached_at": f["reached_at"],
+        "min_clearance": _finite_or_none(f["min_clearance"]),
+        "first_violation": f["first_violation"],
+        "violated": f["violated"],
+        "path_length": f["path_length"],
+        "final_distance": f["final_distance"],
+        "stalled_at": f["stalled_at"],
+        "min_robot_distance": _finite_or_none(f["min_robot_distance"]),
+        "violations": [list(v) for v in f["violations"]],
+        "stall_kind": f["stall_kind"],
+        "path_ratio": f["path_ratio"],
+        "settled_at": f["settled_at"],
+    }
+    if times:
+        out["reached_at_time"] = f["reached_at_time"]
+    if f["heading"] is not None:
+        out["heading"] = f["heading"].tolist()
+    if f.get("formation_error") is not None:
+        out["formation_error"] = f["formation_error"].tolist()
+        out["formation_error_mean"] = f.get("formation_error_mean")
+        out["formation_error_max"] = f.get("formation_error_max")
+    return out
 
 
 def _formation_summary(error: NDArray[np.float64] | None, arrived: int | None) -> dict[str, Any]:
@@ -279,6 +242,9 @@ class Result:
     metrics: NDArray[np.float64]
     violations: NDArray[np.int64] | None = None
     heading: NDArray[np.float64] | None = None
+    #: The robots' :func:`~apfnav.analysis.status.status_codes` when the caller has them
+    #: (a batch computes every robot's at once); computed from :attr:`metrics` otherwise.
+    codes: NDArray[np.int8] | None = field(default=None, repr=False, compare=False)
 
     @property
     def method(self) -> str:
@@ -298,17 +264,22 @@ class Result:
     @cached_property
     def robots(self) -> list[RobotResult]:
         """One :class:`RobotResult` per robot, in scenario order."""
+        return [RobotResult(**fields) for fields in self._fields]
+
+    @cached_property
+    def _fields(self) -> list[dict[str, Any]]:
+        # each robot's RobotResult fields, computed once (to_dict reads them without the objects)
         out = []
-        names = self.scenario.robot_names
-        order = self.scenario.obstacle_order
+        names, order, leader, _ = _info(self.scenario)
         complete = self.iterations > 0 and self.trajectory.shape[0] == self.iterations + 1
         follow = self.leader_follower_distance if complete else {}
         formation = self.formation_error if complete else {}
-        leader_row = self.metrics[self.scenario.leader_index]
-        arrived = _opt_int(leader_row[column("reached_at")])
+        table = self.metrics.tolist()  # plain floats: one conversion for every field
+        codes = (status_codes(self.metrics) if self.codes is None else self.codes).tolist()
+        arrived = _opt_int(table[leader][_REACHED])
         for i, robot in enumerate(self.scenario.robots):
-            row = self.metrics[i]
-            path_length = float(row[column("path_length")])
+            row = table[i]
+            path_length = row[_PATH_LENGTH]
             path_ratio = settled_at = None
             if robot.follows is None:
                 straight = math.dist(self.scenario.goal.position, robot.start)
@@ -317,23 +288,23 @@ class Result:
                 settled_at = settling_iteration(
                     follow[robot.name], robot.min_distance, self.scenario.dt * robot.k_a
                 )
-            violation = _opt_int(row[column("first_violation")])
-            v = int(row[column("violated_obstacle")])
+            violation = _opt_int(row[_FIRST_VIOLATION])
+            v = int(row[_VIOLATED])
             violated = (
                 None
                 if violation is None
                 else (f"obstacles[{order[v]}]" if v >= 0 else names[-2 - v])
             )
-            stalled_at = _opt_int(row[column("stalled_at")])
-            status = STATUSES[int(status_codes(row))]
+            stalled_at = _opt_int(row[_STALLED_AT])
+            status = STATUSES[codes[i]]
             events = (
                 [(k, w) for r, k, w in self.violations.tolist() if r == i]
                 if self.violations is not None
                 else ([] if violation is None else [(violation, v)])
             )
-            reached_at = _opt_int(row[column("reached_at")])
+            reached_at = _opt_int(row[_REACHED])
             out.append(
-                RobotResult(
+                dict(
                     name=robot.name,
                     role=robot.role,
                     target="goal" if robot.follows is None else robot.follows,
@@ -341,18 +312,18 @@ class Result:
                     status=status,
                     reached_at=reached_at,
                     reached_at_time=None if reached_at is None else reached_at * self.scenario.dt,
-                    min_clearance=float(row[column("min_clearance")]),
+                    min_clearance=row[_MIN_CLEARANCE],
                     first_violation=violation,
                     violated=violated,
                     path_length=path_length,
-                    final_distance=float(row[column("final_distance")]),
+                    final_distance=row[_FINAL_DISTANCE],
                     stalled_at=stalled_at,
-                    min_robot_distance=float(row[column("min_robot_distance")]),
+                    min_robot_distance=row[_MIN_ROBOT_DISTANCE],
                     violations=[
                         (k, f"obstacles[{order[w]}]" if w >= 0 else names[-2 - w])
                         for k, w in events
                     ],
-                    stall_kind=STALL_KINDS[int(row[column("stall_kind")])],
+                    stall_kind=STALL_KINDS[int(row[_STALL_KIND])],
                     path_ratio=path_ratio,
                     settled_at=settled_at,
                     heading=(
@@ -380,11 +351,11 @@ class Result:
         stalled follower is never hidden behind a leader that reached its goal), else the
         leader's status.
         """
-        statuses = {r.status for r in self.robots}
+        statuses = [f["status"] for f in self._fields]
         for failure in ("collided", "stalled"):
             if failure in statuses:
                 return failure
-        return self.leader.status
+        return statuses[_info(self.scenario).leader]  # type: ignore[no-any-return]
 
     @property
     def goal_distance(self) -> NDArray[np.float64]:
@@ -438,8 +409,8 @@ class Result:
         ``k·dt``); empty when no obstacle moves or only part of the run was kept.
         """
         s = self.scenario
-        if self.trajectory.shape[0] != self.iterations + 1:
-            return {}  # only part of the run kept
+        if not _info(s).moving or self.trajectory.shape[0] != self.iterations + 1:
+            return {}  # nothing moves, or only part of the run kept
         times = np.arange(self.trajectory.shape[0], dtype=np.float64) * s.dt
         return {
             f"obstacles[{j}]": o.track(times)
@@ -466,31 +437,44 @@ class Result:
                 rows.append(moving.get(f"obstacles[{j}]", o.track(np.zeros(n))))
         return np.stack(rows, axis=1)
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, *, parameters: dict[str, Any] | None = None) -> dict[str, Any]:
         """Return the result as a JSON-ready dictionary (the result contract of the README).
+
+        Parameters
+        ----------
+        parameters : dict, optional
+            The scenario's :meth:`~apfnav.Scenario.parameters` when the caller has them
+            (put in as given, not copied); computed here otherwise.
 
         Returns
         -------
         dict
             ``apfnav_version``, ``parameters`` (:meth:`apfnav.Scenario.parameters`),
             ``scenario``, ``method``, ``side``, ``iterations``, ``dt``, ``status``,
-            ``robots`` (:meth:`RobotResult.to_dict` each) and ``leader_follower_distance``.
+            ``robots`` (:meth:`RobotResult.to_dict` each) and, when the whole trajectory is
+            kept, ``leader_follower_distance``.
         """
         from apfnav._version import __version__
 
         return {
             "apfnav_version": __version__,
-            "parameters": self.scenario.parameters(),
+            "parameters": self.scenario.parameters() if parameters is None else parameters,
             "scenario": self.scenario.name,
             "method": self.method,
             "side": self.side,
             "iterations": self.iterations,
             "dt": self.scenario.dt,
             "status": self.status,
-            "robots": [r.to_dict(times=self.scenario.duration is not None) for r in self.robots],
-            "leader_follower_distance": {
-                k: v.tolist() for k, v in self.leader_follower_distance.items()
-            },
+            "robots": [_robot_json(f, self.scenario.duration is not None) for f in self._fields],
+            **(
+                {
+                    "leader_follower_distance": {
+                        k: v.tolist() for k, v in self.leader_follower_distance.items()
+                    }
+                }
+                if self.trajectory.shape[0] == self.iterations + 1
+                else {}  # a result that keeps part of the trajectory (a batch's) has none
+            ),
             **(
                 {"obstacle_positions": {k: v.tolist() for k, v in moving.items()}}
                 if (moving := self.obstacle_positions)

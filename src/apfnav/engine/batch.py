@@ -43,6 +43,13 @@ _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": 
 _SUB_CHUNK = 32
 
 
+def _offsets(lengths: NDArray[np.int64]) -> NDArray[np.int64]:
+    # the B + 1 offsets of back-to-back lengths
+    out = np.zeros(lengths.shape[0] + 1, dtype=np.int64)
+    np.cumsum(lengths, out=out[1:])
+    return out
+
+
 def _kept(n: NDArray[np.int64], stride: int) -> NDArray[np.int64]:
     # rows 0, stride, 2 stride, ... < n
     return np.asarray((n + stride - 1) // stride, dtype=np.int64)
@@ -353,8 +360,8 @@ stop_at_stall : optional
     else:
         t_len = _kept(n + 1, stride) * n_r * 2
         f_len = _kept(n, stride) * n_r * 2
-    t_off = np.concatenate([[0], np.cumsum(t_len)]).astype(np.int64)
-    f_off = np.concatenate([[0], np.cumsum(f_len)]).astype(np.int64)
+    t_off = _offsets(t_len)
+    f_off = t_off if f_len is t_len else _offsets(f_len)
     check_memory(
         batch_bytes(batch, t_off, f_off, np.dtype(real).itemsize, threads),
         f"a batch of {len(batch)} scenarios with record={record!r}",
@@ -385,28 +392,21 @@ stop_at_stall : optional
         iterations_run=n_run,
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
-    previous = numba.get_num_threads()
     if threads is None and len(batch) <= _SUB_CHUNK:
         # one sub-chunk: one thread does all the work anyway, and waking the others costs
         # milliseconds on a busy machine (the results are the same for any thread count)
         threads = 1
-    if threads is not None:
-        numba.set_num_threads(int(threads))
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
     quick = batch.interactions if len(batch) <= _SUB_CHUNK else None
-    old_chunksize = numba.set_parallel_chunksize(1)  # hand out sub-chunks dynamically
-    try:
-        for b0 in range(0, len(batch), chunk):
-            b1 = min(b0 + chunk, len(batch))
-            interruptible(
-                functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
-                size=quick,
-            )
-            if progress is not None:
-                progress(b1 - b0)
-    finally:
-        numba.set_parallel_chunksize(old_chunksize)
-        numba.set_num_threads(previous)
+    # the thread count and the chunk size are set by _run_threaded, in the thread that runs
+    for b0 in range(0, len(batch), chunk):
+        b1 = min(b0 + chunk, len(batch))
+        interruptible(
+            functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
+            size=quick,
+        )
+        if progress is not None:
+            progress(b1 - b0)
     return BatchResult(
         batch=batch,
         record=record,

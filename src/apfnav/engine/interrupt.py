@@ -45,8 +45,8 @@ def interruptible(work: Callable[[], T], *, size: int | None = None) -> T:
     Any
         What ``work`` returned; an exception it raised is raised here.
     """
-    if threading.current_thread() is not threading.main_thread() or (
-        size is not None and size <= QUICK
+    if (size is not None and size <= QUICK) or (
+        threading.current_thread() is not threading.main_thread()
     ):
         return work()
     box: dict[str, object] = {}

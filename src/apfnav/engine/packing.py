@@ -16,24 +16,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from itertools import chain
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfnav.engine.methods import method_setting
-from apfnav.engine.simulate import (
-    disc_records,
-    resolve,
-    robot_records,
-    route_records,
-    scalar_record,
-    shape_tables,
-)
+from apfnav.engine.simulate import resolve
+from apfnav.engine.tables import to_arrays
 from apfnav.physics import structs
 from apfnav.physics.laws import side_code
-from apfnav.physics.structs import DISC, ROBOT, SCALARS, WAYPOINT, Obstacles
+from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
 from apfnav.world.scenario import Scenario
 
 __all__ = ["ScenarioBatch"]
@@ -61,6 +54,9 @@ class ScenarioBatch:
         side, step, spatial index, detection and iterations.
     scenarios : tuple of Scenario, optional
         The scenarios themselves, when the batch was built from them.
+
+    The counts (:attr:`n_robots`, :attr:`n_obstacles`, :attr:`interactions`) are computed
+    once: a batch's tables are not changed after it is packed.
     """
 
     robots: NDArray[Any]
@@ -78,17 +74,17 @@ class ScenarioBatch:
         """Iterations per scenario, shape ``(B,)``."""
         return np.asarray(self.scalars["iterations"])
 
-    @property
+    @cached_property
     def n_robots(self) -> NDArray[np.int64]:
         """Robots per scenario, shape ``(B,)``."""
         return np.diff(self.robot_offsets)
 
-    @property
+    @cached_property
     def n_obstacles(self) -> NDArray[np.int64]:
         """Obstacles per scenario (of every kind), shape ``(B,)``."""
-        return np.asarray(sum(np.diff(offsets) for offsets in self.obstacle_offsets))
+        return np.asarray(np.diff(np.sum(np.stack(self.obstacle_offsets), axis=0)), dtype=np.int64)
 
-    @property
+    @cached_property
     def interactions(self) -> int:
         """Robot–obstacle pairs summed over every step of every scenario."""
         return int(np.sum(self.iterations * self.n_robots * self.n_obstacles))
@@ -134,37 +130,16 @@ class ScenarioBatch:
         ]
         if not scenarios:
             raise ValueError("a batch needs at least one scenario")
-        # every scenario's records (the mapping of to_arrays), each table built in one call
-        robots = [robot_records(s) for s in scenarios]
-        discs = [disc_records(s) for s in scenarios]
-        settings = [method_setting(s) for s in scenarios]
-        routes = [route_records(m) for m in settings]
-        # the polygon, vertex, mover and track tables, each packed with its offsets
-        polygons, vertices, movers, tracks = (
-            structs.stack(kind) for kind in zip(*map(shape_tables, scenarios), strict=True)
-        )
+        # every scenario's tables (built once per scenario object), back to back
+        arrays = [to_arrays(s) for s in scenarios]
+        robots, robot_offsets = _stack([a.robots for a in arrays])
+        kinds = [_stack(list(kind)) for kind in zip(*(a.obstacles for a in arrays), strict=True)]
         return cls(
-            robots=structs.rows(ROBOT, chain.from_iterable(robots)),
-            robot_offsets=_offsets([len(r) for r in robots]),
-            obstacles=Obstacles(
-                discs=structs.rows(DISC, chain.from_iterable(discs)),
-                polygons=polygons[0],
-                vertices=vertices[0],
-                movers=movers[0],
-                tracks=tracks[0],
-                route=structs.rows(WAYPOINT, chain.from_iterable(routes)),
-            ),
-            obstacle_offsets=Obstacles(
-                discs=_offsets([len(d) for d in discs]),
-                polygons=polygons[1],
-                vertices=vertices[1],
-                movers=movers[1],
-                tracks=tracks[1],
-                route=_offsets([len(r) for r in routes]),
-            ),
-            scalars=structs.rows(
-                SCALARS, [scalar_record(s, m) for s, m in zip(scenarios, settings, strict=True)]
-            ),
+            robots=robots,
+            robot_offsets=robot_offsets,
+            obstacles=Obstacles(*(k[0] for k in kinds)),
+            obstacle_offsets=Obstacles(*(k[1] for k in kinds)),
+            scalars=_stack([a.scalars for a in arrays])[0],
             scenarios=tuple(scenarios),
         )
 
@@ -335,8 +310,16 @@ class ScenarioBatch:
             raise ValueError("tolerance, k_r, epsilon, dt and influence_radius must be positive")
 
 
-def _offsets(counts: list[int]) -> NDArray[np.int64]:
-    # rows per scenario -> the B + 1 offsets of a packed table
-    out = np.zeros(len(counts) + 1, dtype=np.int64)
-    np.cumsum(counts, out=out[1:])
-    return out
+def _stack(tables: list[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[np.int64]]:
+    # tables of one dtype back to back, and their B + 1 offsets; structured rows are joined
+    # as bytes (np.concatenate would promote the fields of every one of the B tables)
+    offsets = np.zeros(len(tables) + 1, dtype=np.int64)
+    np.cumsum(np.fromiter(map(len, tables), np.int64, len(tables)), out=offsets[1:])
+    first = tables[0]
+    if first.dtype.names is None:
+        return np.concatenate(tables), offsets
+    out = np.empty(int(offsets[-1]), dtype=first.dtype)
+    if out.size:
+        joined = b"".join([t.tobytes() for t in tables])
+        out.view(np.uint8)[:] = np.frombuffer(joined, dtype=np.uint8)
+    return out, offsets

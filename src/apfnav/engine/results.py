@@ -11,16 +11,21 @@ import json
 import numbers
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.analysis.result import Result, Status
+from apfnav.analysis.result import Result
+from apfnav.analysis.status import Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
-from apfnav.engine.simulate import to_arrays, violation_events
+from apfnav.engine.simulate import violation_events
+from apfnav.engine.tables import to_arrays
 from apfnav.io.atomic import atomic_path, flush_to_disk
+from apfnav.world.cache import ScenarioCache
+from apfnav.world.scenario import Scenario
 
 __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
@@ -116,7 +121,7 @@ class BatchResult:
 
     def _rows(self, b: int, what: str) -> tuple[int, int]:
         b = self._index(b)
-        mode, stride = parse_record(self.record)
+        mode, stride = self._mode
         if mode == _METRICS:
             raise ValueError(f"record='metrics' keeps no {what}; use record='full' or 'every:K'")
         n = int(self.iterations_run[b]) + (1 if what == "trajectory" else 0)
@@ -216,9 +221,13 @@ class BatchResult:
         Result
             The result, with every violation episode.
         """
-        if parse_record(self.record)[0] != _FULL or self.batch.scenarios is None:
+        if self._mode[0] != _FULL or self.batch.scenarios is None:
             raise ValueError("result() needs record='full' and a batch built from scenarios")
-        b = self._index(b)
+        return self._result(self._index(b))
+
+    def _result(self, b: int) -> Result:
+        # result() of a checked index
+        assert self.batch.scenarios is not None
         trajectory = self.trajectory(b)
         heading = self.heading(b)
         table = self.metrics_of(b)
@@ -231,20 +240,35 @@ class BatchResult:
                 trajectory, heading, to_arrays(self.batch.scenarios[b]), table
             ),
             heading=heading,
+            codes=self._codes_of(b),
         )
+
+    @cached_property
+    def _mode(self) -> tuple[int, int]:
+        return parse_record(self.record)
+
+    @cached_property
+    def _codes(self) -> NDArray[np.int8]:
+        # every robot's status code, computed for the whole table at once
+        return status_codes(self.metrics)
+
+    def _codes_of(self, b: int) -> NDArray[np.int8]:
+        off = self.batch.robot_offsets
+        return self._codes[off[b] : off[b + 1]]
 
     def _from_metrics(self, b: int, kept: NDArray[Any] | None = None) -> Result:
         # Result derives each robot's status from the metrics table alone
         if self.batch.scenarios is None:
             raise ValueError("summary() and status() need a batch built from scenarios")
-        b = self._index(b)
-        n_r = self._robots_of(b)
-        empty = np.empty((0, n_r, 2))
+        off = self.batch.robot_offsets
+        r0, r1 = int(off[b]), int(off[b + 1])
+        empty = np.empty((0, r1 - r0, 2))
         return Result(
             scenario=self.batch.scenarios[b],
             trajectory=empty if kept is None else kept,
             force=empty,
-            metrics=self.metrics_of(b),
+            metrics=self.metrics[r0:r1],
+            codes=self._codes[r0:r1],
         )
 
     def status(self, b: int) -> Status:
@@ -260,7 +284,7 @@ class BatchResult:
         {"reached", "stalled", "collided", "max_iterations"}
             The status, from the metrics alone (any record option).
         """
-        return self._from_metrics(b).status
+        return self._from_metrics(self._index(b)).status
 
     def summary(self, b: int) -> dict[str, Any]:
         """JSON-ready record of scenario ``b``: the result contract, trajectories as kept.
@@ -268,7 +292,9 @@ class BatchResult:
         With ``record="full"`` this is :meth:`apfnav.Result.to_dict`; otherwise the same
         fields with the kept rows (``trajectory_stride``) or without trajectories, and
         without ``leader_follower_distance``; each robot's ``violations`` then lists its
-        first episode only (the others need the full trajectory).
+        first episode only (the others need the full trajectory). Its ``parameters`` are
+        computed once per scenario object and shared by every record of that object: copy
+        them before changing them.
 
         Parameters
         ----------
@@ -282,11 +308,17 @@ class BatchResult:
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
-        b = self._index(b)
-        mode, stride = parse_record(self.record)
+        return self._summary(self._index(b))
+
+    def _summary(self, b: int) -> dict[str, Any]:
+        # summary() of a checked index
+        assert self.batch.scenarios is not None
+        parameters = _PARAMETERS.get(self.batch.scenarios[b], Scenario.parameters)
+        mode, stride = self._mode
         if mode == _FULL:
-            return self.result(b).to_dict() | {"dtype": self.dtype}
-        out = self._from_metrics(b, self.trajectory(b) if mode == _EVERY else None).to_dict()
+            return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
+        kept = self.trajectory(b) if mode == _EVERY else None
+        out = self._from_metrics(b, kept).to_dict(parameters=parameters)
         out.pop("leader_follower_distance", None)
         out["iterations"] = int(self.iterations_run[b])
         out["record"] = self.record
@@ -306,8 +338,10 @@ class BatchResult:
         dict
             One record per scenario.
         """
+        if self.batch.scenarios is None:
+            raise ValueError("summary() needs a batch built from scenarios")
         for b in range(len(self)):
-            yield self.summary(b)
+            yield self._summary(b)
 
     def save_jsonl(self, path: str | Path) -> Path:
         """Write one JSON line per scenario (:meth:`summary`) atomically.
@@ -327,3 +361,7 @@ class BatchResult:
                 fh.write(json.dumps(record, allow_nan=False) + "\n")
             flush_to_disk(fh)
         return Path(path)
+
+
+#: Each scenario's :meth:`~apfnav.Scenario.parameters`, computed once per scenario object.
+_PARAMETERS: ScenarioCache[dict[str, Any]] = ScenarioCache()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -12,10 +11,17 @@ from apfnav.analysis.result import Result
 from apfnav.engine.args import as_bool, as_choice, as_float, as_int, as_scenario
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
-from apfnav.engine.methods import MethodSetting, method_setting
-from apfnav.physics import kernel, metrics, structs
-from apfnav.physics.kernel import LAW_CODES
-from apfnav.physics.structs import DISC, MOVER, POLYGON, ROBOT, SCALARS, WAYPOINT, Obstacles
+from apfnav.engine.tables import (
+    ScenarioArrays,
+    disc_records,
+    obstacle_tables,
+    robot_records,
+    route_records,
+    scalar_record,
+    shape_tables,
+    to_arrays,
+)
+from apfnav.physics import kernel, metrics
 from apfnav.world.scenario import Scenario
 
 __all__ = [
@@ -24,6 +30,7 @@ __all__ = [
     "obstacle_tables",
     "resolve",
     "robot_records",
+    "route_records",
     "run_bytes",
     "scalar_record",
     "shape_tables",
@@ -31,249 +38,6 @@ __all__ = [
     "to_arrays",
     "violation_events",
 ]
-
-
-@dataclass(frozen=True)
-class ScenarioArrays:
-    """A scenario as the tables the compiled kernels take (see :mod:`apfnav.physics.structs`).
-
-    Attributes
-    ----------
-    robots : ndarray of ROBOT, shape (R,)
-        The team.
-    obstacles : Obstacles
-        The obstacles, one table per kind.
-    scalars : ndarray of SCALARS, shape (1,)
-        The scenario's scalars, a table of one row.
-    """
-
-    robots: NDArray[Any]
-    obstacles: Obstacles
-    scalars: NDArray[Any]
-
-    @property
-    def iterations(self) -> int:
-        """Iterations of the scenario."""
-        return int(self.scalars["iterations"][0])
-
-
-def to_arrays(scenario: Scenario) -> ScenarioArrays:
-    """Convert a scenario to the kernels' tables.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A validated scenario; its ``method`` and ``side`` choose the perpendicular side.
-
-    Returns
-    -------
-    ScenarioArrays
-        The tables.
-
-    Examples
-    --------
-    >>> from apfnav import builtin
-    >>> a = to_arrays(builtin("paper-2"))
-    >>> a.robots["target"].tolist(), a.obstacles.discs.shape, int(a.scalars["side"][0])
-    ([-1, 0], (4,), 1)
-    """
-    m = method_setting(scenario)
-    return ScenarioArrays(
-        robots=structs.rows(ROBOT, robot_records(scenario)),
-        obstacles=obstacle_tables(scenario, m),
-        scalars=structs.rows(SCALARS, [scalar_record(scenario, m)]),
-    )
-
-
-def robot_records(scenario: Scenario) -> list[dict[str, Any]]:
-    """The rows of :data:`~apfnav.physics.structs.ROBOT` for a scenario's team.
-
-    The one mapping from a scenario to the tables: :func:`to_arrays` builds one scenario's
-    tables from these records, :meth:`~apfnav.engine.packing.ScenarioBatch.from_scenarios`
-    every scenario's at once.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A validated scenario.
-
-    Returns
-    -------
-    list of dict
-        One record per robot, in order.
-    """
-    index = {r.name: i for i, r in enumerate(scenario.robots)}
-    return [
-        {
-            "start": r.start,
-            "target": -1 if r.follows is None else index[r.follows],
-            "k_a": r.k_a,
-            "min_distance": r.min_distance,
-            "max_step": r.max_step,
-            "radius": r.radius,
-            "unicycle": r.kinematics == "unicycle",
-            "heading": heading,
-            "max_speed": r.max_speed,
-            "max_turn_rate": r.max_turn_rate,
-            "max_accel": r.max_accel,
-            "offset": r.offset,
-        }
-        for r, heading in zip(scenario.robots, scenario.initial_headings(), strict=True)
-    ]
-
-
-def disc_records(scenario: Scenario) -> list[dict[str, Any]]:
-    """The rows of :data:`~apfnav.physics.structs.DISC` for a scenario's static discs.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A validated scenario.
-
-    Returns
-    -------
-    list of dict
-        One record per static disc, in scenario order.
-    """
-    return [
-        {"centre": o.position, "radius": o.radius} for o in scenario.obstacles if o.kind == "disc"
-    ]
-
-
-def route_records(setting: MethodSetting) -> list[dict[str, Any]]:
-    """The rows of :data:`~apfnav.physics.structs.WAYPOINT` of a run's guide route.
-
-    Parameters
-    ----------
-    setting : MethodSetting
-        The run's method setting (:func:`~apfnav.engine.methods.method_setting`).
-
-    Returns
-    -------
-    list of dict
-        One record per way point (none without a guide).
-    """
-    return [{"point": p} for p in setting.route]
-
-
-def scalar_record(scenario: Scenario, setting: MethodSetting | None = None) -> dict[str, Any]:
-    """The row of :data:`~apfnav.physics.structs.SCALARS` of a scenario.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        A validated scenario; its ``method`` and ``side`` choose the perpendicular side.
-    setting : MethodSetting, optional
-        Its method setting, when the caller has it already (computed here otherwise).
-
-    Returns
-    -------
-    dict
-        The record.
-    """
-    f = scenario.forces
-    det = scenario.detection
-    m = method_setting(scenario) if setting is None else setting
-    return {
-        "goal": scenario.goal.position,
-        "tolerance": scenario.goal.tolerance,
-        "k_r": f.k_r,
-        "safety_distance": f.safety_distance,
-        "epsilon": f.epsilon,
-        "influence_radius": f.influence_radius,
-        "side": m.side,
-        "dt": scenario.dt,
-        "stall_window": det.stall_window,
-        "stall_threshold": det.stall_threshold,
-        "oscillation_period": det.oscillation_period,
-        "oscillation_tolerance": det.oscillation_tolerance,
-        "stop_at_stall": det.stop_at_stall,
-        "iterations": scenario.iterations,
-        "gate_cos": m.gate_cos,
-        "goal_scaling": m.goal_scaling,
-        "escape": m.escape,
-        "escape_window": m.escape_window,
-        "escape_progress": m.escape_progress,
-        "lookahead": m.lookahead,
-        "progress_window": det.progress_window,
-        "progress_threshold": det.progress_threshold,
-        "law": LAW_CODES[scenario.baseline.law],
-        "k_t": scenario.baseline.tangential_gain,
-        "d_star": scenario.baseline.quadratic_radius,
-        "random_steps": scenario.baseline.random_steps,
-        "seed": scenario.baseline.seed,
-        "follower_repulsion": scenario.team.follower_repulsion,
-        "frames": any(r.offset != (0.0, 0.0) for r in scenario.robots),
-    }
-
-
-def obstacle_tables(scenario: Scenario, setting: MethodSetting | None = None) -> Obstacles:
-    """A scenario's obstacles as the compiled tables, one per kind, and its guide route.
-
-    Static discs (:func:`disc_records`), polygons (with their vertex table) and moving discs
-    (with their tracks over every position ``k`` at time ``k·dt``), each in scenario order
-    (see :attr:`apfnav.world.model.Scenario.obstacle_order`), and the guide's route
-    (:func:`route_records`).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The scenario.
-    setting : MethodSetting, optional
-        Its method setting, when the caller has it already (computed here otherwise).
-
-    Returns
-    -------
-    Obstacles
-        The tables.
-    """
-    m = method_setting(scenario) if setting is None else setting
-    polygons, vertices, movers, tracks = shape_tables(scenario)
-    return Obstacles(
-        discs=structs.rows(DISC, disc_records(scenario)),
-        polygons=polygons,
-        vertices=vertices,
-        movers=movers,
-        tracks=tracks,
-        route=structs.rows(WAYPOINT, route_records(m)),
-    )
-
-
-_NO_SHAPES = Obstacles(np.zeros(0, dtype=DISC))
-
-
-def shape_tables(
-    scenario: Scenario,
-) -> tuple[NDArray[Any], NDArray[np.float64], NDArray[Any], NDArray[np.float64]]:
-    """The polygon, vertex, moving-disc and track tables of a scenario (beyond the paper).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The scenario.
-
-    Returns
-    -------
-    tuple of ndarray
-        ``polygons``, ``vertices``, ``movers`` and ``tracks`` of
-        :class:`~apfnav.physics.structs.Obstacles` (empty for a world of static discs).
-    """
-    polygons = [o.vertices for o in scenario.obstacles if o.vertices is not None]
-    movers = [o for o in scenario.obstacles if o.kind == "moving"]
-    if not polygons and not movers:
-        e = _NO_SHAPES
-        return e.polygons, e.vertices, e.movers, e.tracks
-    counts = [len(v) for v in polygons]
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-    times = np.arange(scenario.iterations + 1, dtype=np.float64) * scenario.dt
-    return (
-        structs.table(POLYGON, len(polygons), first=first, count=counts),
-        np.array([p for v in polygons for p in v], dtype=np.float64).reshape(-1, 2),
-        structs.table(MOVER, len(movers), radius=[o.radius for o in movers]),
-        np.concatenate([o.track(times) for o in movers]).reshape(-1, 2)
-        if movers
-        else np.zeros((0, 2)),
-    )
 
 
 def resolve(
@@ -312,14 +76,6 @@ oscillation_tolerance, stop_at_stall : optional
     (True, 'classic')
     """
     scenario = as_scenario(scenario)
-    method = as_choice(method, "method", ("classic", "perpendicular"))
-    side = as_choice(side, "side", ("right", "left", "auto"))
-    iterations = as_int(iterations, "iterations", minimum=1)
-    stall_window = as_int(stall_window, "stall_window")
-    stall_threshold = as_float(stall_threshold, "stall_threshold")
-    oscillation_period = as_int(oscillation_period, "oscillation_period")
-    oscillation_tolerance = as_float(oscillation_tolerance, "oscillation_tolerance")
-    stop_at_stall = as_bool(stop_at_stall, "stop_at_stall")
     if (
         method is None
         and side is None
@@ -330,7 +86,15 @@ oscillation_tolerance, stop_at_stall : optional
         and oscillation_tolerance is None
         and stop_at_stall is None
     ):
-        return scenario  # the common call: nothing to override
+        return scenario  # the common call: nothing to override (and nothing to check)
+    method = as_choice(method, "method", ("classic", "perpendicular"))
+    side = as_choice(side, "side", ("right", "left", "auto"))
+    iterations = as_int(iterations, "iterations", minimum=1)
+    stall_window = as_int(stall_window, "stall_window")
+    stall_threshold = as_float(stall_threshold, "stall_threshold")
+    oscillation_period = as_int(oscillation_period, "oscillation_period")
+    oscillation_tolerance = as_float(oscillation_tolerance, "oscillation_tolerance")
+    stop_at_stall = as_bool(stop_at_stall, "stop_at_stall")
     top: dict[str, Any] = {"method": method, "side": side, "iterations": iterations}
     top = {k: v for k, v in top.items() if v is not None and v != getattr(scenario, k)}
     detect = {
@@ -476,6 +240,9 @@ def _run(scenario: Scenario) -> Result:
     )
 
 
+_N_VIOLATIONS = metrics.column("n_violations")
+
+
 def violation_events(
     trajectory: NDArray[np.floating],
     heading: NDArray[np.floating],
@@ -500,7 +267,7 @@ def violation_events(
     ndarray of int64, shape (n, 3)
         See :func:`apfnav.physics.metrics.violations`.
     """
-    if not table[:, metrics.column("n_violations")].any():
+    if not np.count_nonzero(table[:, _N_VIOLATIONS]):
         return np.empty((0, 3), dtype=np.int64)
     positions = np.asarray(trajectory, dtype=np.float64)
     return np.asarray(

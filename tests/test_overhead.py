@@ -1,0 +1,127 @@
+"""The Python around the compiled code: what is derived once per scenario, and stays exact."""
+
+from __future__ import annotations
+
+import gc
+from typing import Any
+
+import numpy as np
+import pytest
+
+from apfnav import Scenario, ScenarioBatch, builtin, simulate, simulate_batch
+from apfnav.engine import tables
+from apfnav.world.cache import ScenarioCache
+
+NAMES = ("paper-1", "paper-2", "unicycle-pair", "polygon-corridor", "moving-crossing")
+
+
+@pytest.fixture(scope="module")
+def worlds() -> list[Scenario]:
+    return [builtin(name) for name in NAMES]
+
+
+def test_a_cache_entry_lives_as_long_as_its_scenario() -> None:
+    cache: ScenarioCache[list[str]] = ScenarioCache()
+    calls: list[str] = []
+
+    def names(s: Scenario) -> list[str]:
+        calls.append(s.name)
+        return s.robot_names
+
+    s = builtin("paper-2")
+    first = cache.get(s, names)
+    assert cache.get(s, names) is first and calls == ["paper-2"]
+    twin = s.model_copy()  # equal, but another object: its own entry
+    assert cache.get(twin, names) == first and calls == ["paper-2", "paper-2"]
+    assert len(cache) == 2
+    del s, twin
+    gc.collect()
+    assert len(cache) == 0
+    # a new object, even at a reused address, is computed afresh
+    other = builtin("paper-1")
+    assert cache.get(other, names) == ["leader"] and calls[-1] == "paper-1"
+
+
+def _same_table(a: np.ndarray, b: np.ndarray) -> None:
+    assert a.dtype == b.dtype and a.shape == b.shape
+    for name in a.dtype.names or ():
+        np.testing.assert_array_equal(a[name], b[name], strict=True)
+    if a.dtype.names is None:
+        np.testing.assert_array_equal(a, b, strict=True)
+
+
+def test_packing_from_kept_tables_equals_building_them(worlds: list[Scenario]) -> None:
+    mixed = [*worlds, worlds[1], worlds[0].model_copy()]  # repeated and equal objects too
+    batch = ScenarioBatch.from_scenarios(mixed)
+    assert tables.to_arrays(worlds[1]) is tables.to_arrays(worlds[1])
+    for b, scenario in enumerate(mixed):
+        fresh = tables._build(scenario)  # what to_arrays keeps, built anew
+        r0, r1 = batch.robot_offsets[b], batch.robot_offsets[b + 1]
+        _same_table(batch.robots[r0:r1], fresh.robots)
+        _same_table(batch.scalars[b : b + 1], fresh.scalars)
+        for kind, offsets, want in zip(
+            batch.obstacles, batch.obstacle_offsets, fresh.obstacles, strict=True
+        ):
+            _same_table(kind[offsets[b] : offsets[b + 1]], want)
+    assert batch.n_obstacles.tolist() == [
+        sum(len(t) for t in tables._build(s).obstacles) for s in mixed
+    ]
+    assert batch.interactions == int(np.sum(batch.iterations * batch.n_robots * batch.n_obstacles))
+
+
+def test_overrides_pack_the_scenario_as_run(worlds: list[Scenario]) -> None:
+    batch = ScenarioBatch.from_scenarios(worlds, method="classic", iterations=7)
+    assert batch.iterations.tolist() == [7] * len(worlds)
+    assert batch.scenarios is not None
+    for b, s in enumerate(batch.scenarios):
+        assert s.method == "classic" and s is not worlds[b]
+        _same_table(batch.scalars[b : b + 1], tables._build(s).scalars)
+
+
+def _metrics_view(record: dict[str, Any], record_option: str) -> dict[str, Any]:
+    # a full record as record="metrics" gives it: nothing per position, the first episodes only
+    dropped = ("leader_follower_distance", "obstacle_positions", "dtype")
+    out = {k: v for k, v in record.items() if k not in dropped}
+    per_position = ("trajectory", "heading", "formation_error")
+    out["robots"] = [
+        {k: v for k, v in r.items() if not k.startswith(per_position)}
+        | {"violations": r["violations"][:1], "settled_at": None}
+        for r in record["robots"]
+    ]
+    return out | {"record": record_option, "dtype": record["dtype"]}
+
+
+def test_summaries_equal_the_full_results(worlds: list[Scenario]) -> None:
+    full = simulate_batch(worlds)
+    short = simulate_batch(worlds, record="metrics")
+    for b, (long, brief) in enumerate(zip(full.summaries(), short.summaries(), strict=True)):
+        single = simulate(worlds[b])
+        assert long == single.to_dict() | {"dtype": "float64"}
+        assert brief == _metrics_view(long, "metrics")
+        assert long["status"] == single.status == short.status(b)
+        assert long["robots"] == [r.to_dict() for r in single.robots]
+        assert long["parameters"] == worlds[b].parameters()
+
+
+def test_records_of_one_scenario_share_its_parameters(worlds: list[Scenario]) -> None:
+    out = simulate_batch([worlds[0], worlds[0]], record="metrics")
+    first, second = out.summaries()
+    assert first["parameters"] is second["parameters"]
+    assert first["parameters"] == worlds[0].parameters()
+
+
+def test_a_result_computes_its_status_codes_when_not_given(worlds: list[Scenario]) -> None:
+    out = simulate_batch(worlds)
+    for b, s in enumerate(worlds):
+        given = out.result(b)
+        alone = type(given)(
+            scenario=s,
+            trajectory=given.trajectory,
+            force=given.force,
+            metrics=given.metrics,
+            violations=given.violations,
+            heading=given.heading,
+        )
+        assert alone.codes is None and given.codes is not None
+        assert alone.to_dict() == given.to_dict()
+        assert [r.status for r in alone.robots] == [r.status for r in given.robots]
