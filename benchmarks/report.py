@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,11 @@ def _table(rows: list[Row], columns: list[tuple[str, str, str]]) -> str:
 
 def _met(ok: bool) -> str:
     return "yes" if ok else "**no**"
+
+
+def _first(row: dict[str, Any], key: str, show: Callable[[float], str]) -> str:
+    # the first call on fresh scenario objects, when the run measured it
+    return f"; fresh objects, first call: {show(row[key])}" if key in row else ""
 
 
 def targets(data: dict[str, Any]) -> list[str]:
@@ -90,13 +96,15 @@ def targets(data: dict[str, Any]) -> list[str]:
         (
             "5. packing 10,000 `Scenario`s / the `simulate_batch` call",
             "≤ 15%",
-            f"{o['pack_share']:.0%} ({o['pack_s']:.3f} of {o['call_s']:.3f} s)",
+            f"{o['pack_share']:.0%} ({o['pack_s']:.3f} of {o['call_s']:.3f} s)"
+            + _first(o, "pack_first_share", lambda v: f"{v:.0%}"),
             _met(o["pack_share"] <= 0.15),
         ),
         (
             "5. `BatchResult.summaries()` per scenario",
             "≤ 10 µs",
-            f"{o['summaries_us']:.1f} µs",
+            f"{o['summaries_us']:.1f} µs"
+            + _first(o, "summaries_first_us", lambda v: f"{v:.1f} µs"),
             _met(o["summaries_us"] <= 10),
         ),
         (

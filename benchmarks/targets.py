@@ -101,12 +101,27 @@ def grid_metrics(repeats: int) -> Row:
     return {"B": 10, "R": 2, "M": 10_000, "seed": 450, "metrics_over_simulation": cost}
 
 
+def _once(fn: Callable[[], Any]) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
 def overhead(repeats: int) -> Row:
-    """Item 5: the Python around the compiled code."""
+    """Item 5: the Python around the compiled code.
+
+    A scenario's tables and parameters are derived once per scenario object, so the first
+    packing and the first summaries of fresh objects (``*_first``, measured once) cost more
+    than the repeated ones (best of ``repeats``).
+    """
     paper = builtin("paper-2")
-    scenarios = [paper.model_copy() for _ in range(10_000)]  # distinct objects, as from files
+    fresh = [paper.model_copy() for _ in range(10_000)]  # distinct objects, as from files
+    pack_first = _once(lambda: ScenarioBatch.from_scenarios(fresh))
+    scenarios = [paper.model_copy() for _ in range(10_000)]
     pack = best_of(lambda: ScenarioBatch.from_scenarios(scenarios), max(1, repeats // 2))
     call = best_of(lambda: simulate_batch(scenarios, record="metrics"), max(1, repeats // 2))
+    first = simulate_batch(fresh, record="metrics")
+    summaries_first = _once(lambda: list(first.summaries()))
     out = simulate_batch(scenarios, record="metrics")
     summaries = best_of(lambda: list(out.summaries()), max(1, repeats // 2))
     one = builtin("paper-1")
@@ -118,7 +133,10 @@ def overhead(repeats: int) -> Row:
         "pack_s": pack,
         "call_s": call,
         "pack_share": pack / call,
+        "pack_first_s": pack_first,
+        "pack_first_share": pack_first / (call - pack + pack_first),
         "summaries_us": summaries / len(scenarios) * 1e6,
+        "summaries_first_us": summaries_first / len(fresh) * 1e6,
         "simulate_paper1_us": t_sim * 1e6,
         "batch_fixed_us": fixed * 1e6,
     }

@@ -102,9 +102,9 @@ def _build(scenario: Scenario) -> ScenarioArrays:
 def robot_records(scenario: Scenario) -> list[dict[str, Any]]:
     """The rows of :data:`~apfnav.physics.structs.ROBOT` for a scenario's team.
 
-    The one mapping from a scenario to the tables: :func:`to_arrays` builds one scenario's
-    tables from these records, :meth:`~apfnav.engine.packing.ScenarioBatch.from_scenarios`
-    every scenario's at once.
+    The one mapping from a scenario to the tables: :func:`to_arrays` builds a scenario's
+    tables from these records, and
+    :meth:`~apfnav.engine.packing.ScenarioBatch.from_scenarios` packs those tables.
 
     Parameters
     ----------
@@ -249,7 +249,7 @@ def obstacle_tables(scenario: Scenario, setting: MethodSetting | None = None) ->
         vertices=vertices,
         movers=movers,
         tracks=tracks,
-        route=structs.rows(WAYPOINT, route_records(m)),
+        route=structs.rows(WAYPOINT, route) if (route := route_records(m)) else structs.NO_ROUTE,
     )
 
 
