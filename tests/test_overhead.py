@@ -125,3 +125,14 @@ def test_a_result_computes_its_status_codes_when_not_given(worlds: list[Scenario
         assert alone.codes is None and given.codes is not None
         assert alone.to_dict() == given.to_dict()
         assert [r.status for r in alone.robots] == [r.status for r in given.robots]
+
+
+def test_interactions_follow_the_iterations_set_after_packing(worlds: list[Scenario]) -> None:
+    # the sweep sets each scenario's iterations in a packed batch's scalars
+    batch = ScenarioBatch.from_arrays(
+        start=np.zeros((3, 1, 2)), goal=[10.0, 10.0], obstacles=np.full((3, 2, 2), 5.0)
+    )
+    assert batch.interactions == 3 * 100 * 2
+    batch.scalars["iterations"] = [1, 2, 3]
+    assert batch.interactions == (1 + 2 + 3) * 2
+    assert batch.n_obstacles.tolist() == [2, 2, 2]

@@ -55,8 +55,8 @@ class ScenarioBatch:
     scenarios : tuple of Scenario, optional
         The scenarios themselves, when the batch was built from them.
 
-    The counts (:attr:`n_robots`, :attr:`n_obstacles`, :attr:`interactions`) are computed
-    once: a batch's tables are not changed after it is packed.
+    :attr:`n_robots` and :attr:`n_obstacles` are computed once, from the offsets (which never
+    change after packing; the scalars, iterations among them, may).
     """
 
     robots: NDArray[Any]
@@ -84,7 +84,7 @@ class ScenarioBatch:
         """Obstacles per scenario (of every kind), shape ``(B,)``."""
         return np.asarray(np.diff(np.sum(np.stack(self.obstacle_offsets), axis=0)), dtype=np.int64)
 
-    @cached_property
+    @property
     def interactions(self) -> int:
         """Robot–obstacle pairs summed over every step of every scenario."""
         return int(np.sum(self.iterations * self.n_robots * self.n_obstacles))
