@@ -193,9 +193,6 @@ MAX_MODULE_LINES = 520
 TOO_LONG_FOR_NOW = {
     "physics/kernel.py",  # the time loop: split in progress
     "physics/metrics.py",  # the compiled measures: split in progress
-    "engine/batch.py",  # simulate_batch: split in progress
-    "engine/simulate.py",  # simulate: split in progress
-    "analysis/result.py",  # the result objects: split in progress
 }
 
 
