@@ -300,6 +300,20 @@ def report(data: dict[str, Any]) -> str:
             ],
         ),
         "",
+        "A bench suite as the sweep's base (`benchmarks/sweep.py --suite`): every `sarog` case"
+        " crossed with 10 gains and both methods, in-process: building the scenarios from the"
+        " suite's cases, the engine alone on them, and the whole sweep into a store.",
+        "",
+        _table(
+            [data["suite_sweep"]] if "suite_sweep" in data else [],
+            [
+                ("scenarios", "scenarios", ""),
+                ("build_per_s", "built scenarios/s", ".3g"),
+                ("engine_per_s", "engine scenarios/s", ".3g"),
+                ("in_process_per_s", "stored scenarios/s", ".3g"),
+            ],
+        ),
+        "",
         "## Spatial index: grid against all pairs (finite influence radius)",
         "",
         "Obstacles at a fixed density (0.05 per unit area), so the field grows with M; B = 20"

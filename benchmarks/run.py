@@ -32,6 +32,7 @@ from benchmarks.baselines import numpy_run, padded, python_run
 from benchmarks.cases import grid_case, random_case
 from benchmarks.report import plots, report
 from benchmarks.sweep import measure as sweep_measure
+from benchmarks.sweep import measure_suite as suite_sweep_measure
 
 Row = dict[str, Any]
 
@@ -260,6 +261,7 @@ def main(argv: list[str] | None = None) -> int:
         ("memory", lambda: memory(args.quick)),
         ("targets", lambda: issue_targets(args.repeats, not (args.quick or args.no_cold))),
         ("param_sweep", lambda: sweep_measure(sweep_size)),
+        ("suite_sweep", suite_sweep_measure),
     ]
     sweep_size = args.sweep_scenarios or (100_000 if args.quick else 1_000_000)
     for name, step in steps:
