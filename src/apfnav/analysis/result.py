@@ -3,75 +3,24 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.analysis.follow import settling_iteration
+from apfnav.analysis.fields import _info, record_head, robot_fields, run_status, side
 from apfnav.analysis.robot import RobotResult, _robot_json
 from apfnav.analysis.status import STATUSES, Status, run_status_codes, status_codes
 from apfnav.io.atomic import atomic_write_text
-from apfnav.physics.schema import STALL_KINDS, column
-from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
 __all__ = ["STATUSES", "Result", "RobotResult", "Status", "run_status_codes", "status_codes"]
-
-
-# the metrics columns a robot's result reads
-_REACHED, _PATH_LENGTH, _FIRST_VIOLATION, _VIOLATED, _STALLED_AT = (
-    column(name)
-    for name in ("reached_at", "path_length", "first_violation", "violated_obstacle", "stalled_at")
-)
-_MIN_CLEARANCE, _FINAL_DISTANCE, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
-    column(name) for name in ("min_clearance", "final_distance", "min_robot_distance", "stall_kind")
-)
-
-
-class _Info(NamedTuple):
-    # what a result reads of its scenario, derived once per scenario object
-    names: list[str]
-    order: list[int]
-    leader: int
-    moving: bool
-
-
-_INFO: ScenarioCache[_Info] = ScenarioCache()
-
-
-def _info(s: Scenario) -> _Info:
-    return _INFO.get(s, _derive)
-
-
-def _derive(s: Scenario) -> _Info:
-    moving = any(o.kind == "moving" for o in s.obstacles)
-    return _Info(s.robot_names, s.obstacle_order, s.leader_index, moving)
-
-
-def _opt_int(v: float) -> int | None:
-    return None if v < 0 else int(v)
-
-
-def _formation_summary(error: NDArray[np.float64] | None, arrived: int | None) -> dict[str, Any]:
-    # the formation error of one follower, and its mean and maximum from the leader's arrival
-    if error is None:
-        return {}
-    if arrived is None:
-        return {"formation_error": error}
-    after = error[arrived:]
-    return {
-        "formation_error": error,
-        "formation_error_mean": float(np.mean(after)),
-        "formation_error_max": float(np.max(after)),
-    }
 
 
 @dataclass(frozen=True)
@@ -115,7 +64,7 @@ class Result:
     @property
     def side(self) -> str | None:
         """The perpendicular side, or ``None`` for the classic method."""
-        return None if self.scenario.method == "classic" else self.scenario.side
+        return side(self.scenario)
 
     @property
     def iterations(self) -> int:
@@ -128,76 +77,26 @@ class Result:
         return [RobotResult(**fields) for fields in self._fields]
 
     @cached_property
+    def _codes(self) -> list[int]:
+        # each robot's status code (given by a batch, or from the metrics table)
+        codes = status_codes(self.metrics) if self.codes is None else self.codes
+        out: list[int] = codes.tolist()
+        return out
+
+    @cached_property
     def _fields(self) -> list[dict[str, Any]]:
         # each robot's RobotResult fields, computed once (to_dict reads them without the objects)
-        out = []
-        names, order, leader, _ = _info(self.scenario)
         complete = self.iterations > 0 and self.trajectory.shape[0] == self.iterations + 1
-        follow = self.leader_follower_distance if complete else {}
-        formation = self.formation_error if complete else {}
-        table = self.metrics.tolist()  # plain floats: one conversion for every field
-        codes = (status_codes(self.metrics) if self.codes is None else self.codes).tolist()
-        arrived = _opt_int(table[leader][_REACHED])
-        for i, robot in enumerate(self.scenario.robots):
-            row = table[i]
-            path_length = row[_PATH_LENGTH]
-            path_ratio = settled_at = None
-            if robot.follows is None:
-                straight = math.dist(self.scenario.goal.position, robot.start)
-                path_ratio = path_length / straight if straight > 0.0 else None
-            elif complete:
-                settled_at = settling_iteration(
-                    follow[robot.name], robot.min_distance, self.scenario.dt * robot.k_a
-                )
-            violation = _opt_int(row[_FIRST_VIOLATION])
-            v = int(row[_VIOLATED])
-            violated = (
-                None
-                if violation is None
-                else (f"obstacles[{order[v]}]" if v >= 0 else names[-2 - v])
-            )
-            stalled_at = _opt_int(row[_STALLED_AT])
-            status = STATUSES[codes[i]]
-            events = (
-                [(k, w) for r, k, w in self.violations.tolist() if r == i]
-                if self.violations is not None
-                else ([] if violation is None else [(violation, v)])
-            )
-            reached_at = _opt_int(row[_REACHED])
-            out.append(
-                dict(
-                    name=robot.name,
-                    role=robot.role,
-                    target="goal" if robot.follows is None else robot.follows,
-                    trajectory=self.trajectory[:, i, :],
-                    status=status,
-                    reached_at=reached_at,
-                    reached_at_time=None if reached_at is None else reached_at * self.scenario.dt,
-                    min_clearance=row[_MIN_CLEARANCE],
-                    first_violation=violation,
-                    violated=violated,
-                    path_length=path_length,
-                    final_distance=row[_FINAL_DISTANCE],
-                    stalled_at=stalled_at,
-                    min_robot_distance=row[_MIN_ROBOT_DISTANCE],
-                    violations=[
-                        (k, f"obstacles[{order[w]}]" if w >= 0 else names[-2 - w])
-                        for k, w in events
-                    ],
-                    stall_kind=STALL_KINDS[int(row[_STALL_KIND])],
-                    path_ratio=path_ratio,
-                    settled_at=settled_at,
-                    heading=(
-                        self.heading[:, i]
-                        if self.heading is not None
-                        and robot.kinematics == "unicycle"
-                        and self.heading.shape[0] == self.trajectory.shape[0]
-                        else None
-                    ),
-                    **_formation_summary(formation.get(robot.name), arrived),
-                )
-            )
-        return out
+        return robot_fields(
+            self.scenario,
+            self.metrics.tolist(),  # plain floats: one conversion for every field
+            self._codes,
+            self.trajectory,
+            violations=self.violations,
+            heading=self.heading,
+            follow=self.leader_follower_distance if complete else None,
+            formation=self.formation_error if complete else {},
+        )
 
     @property
     def leader(self) -> RobotResult:
@@ -212,11 +111,7 @@ class Result:
         stalled follower is never hidden behind a leader that reached its goal), else the
         leader's status.
         """
-        statuses = [f["status"] for f in self._fields]
-        for failure in ("collided", "stalled"):
-            if failure in statuses:
-                return failure
-        return statuses[_info(self.scenario).leader]  # type: ignore[no-any-return]
+        return run_status(self._codes, _info(self.scenario).leader)
 
     @property
     def goal_distance(self) -> NDArray[np.float64]:
@@ -315,33 +210,21 @@ class Result:
             ``robots`` (:meth:`RobotResult.to_dict` each) and, when the whole trajectory is
             kept, ``leader_follower_distance``.
         """
-        from apfnav._version import __version__
-
-        return {
-            "apfnav_version": __version__,
-            "parameters": self.scenario.parameters() if parameters is None else parameters,
-            "scenario": self.scenario.name,
-            "method": self.method,
-            "side": self.side,
-            "iterations": self.iterations,
-            "dt": self.scenario.dt,
-            "status": self.status,
-            "robots": [_robot_json(f, self.scenario.duration is not None) for f in self._fields],
-            **(
-                {
-                    "leader_follower_distance": {
-                        k: v.tolist() for k, v in self.leader_follower_distance.items()
-                    }
-                }
-                if self.trajectory.shape[0] == self.iterations + 1
-                else {}  # a result that keeps part of the trajectory (a batch's) has none
-            ),
-            **(
-                {"obstacle_positions": {k: v.tolist() for k, v in moving.items()}}
-                if (moving := self.obstacle_positions)
-                else {}
-            ),
-        }
+        out = record_head(
+            self.scenario,
+            self.scenario.parameters() if parameters is None else parameters,
+            self.iterations,
+            self.status,
+            [_robot_json(f, self.scenario.duration is not None) for f in self._fields],
+        )
+        if self.trajectory.shape[0] == self.iterations + 1:
+            # a result that keeps part of the trajectory (a batch's) has none
+            out["leader_follower_distance"] = {
+                k: v.tolist() for k, v in self.leader_follower_distance.items()
+            }
+        if moving := self.obstacle_positions:
+            out["obstacle_positions"] = {k: v.tolist() for k, v in moving.items()}
+        return out
 
     def to_json(self) -> str:
         """Return :meth:`to_dict` as strict JSON text (no NaN or infinity).

@@ -1,0 +1,257 @@
+"""A run's record, from its metrics table: each robot's fields, the run's status and head.
+
+:class:`apfnav.analysis.result.Result` and a batch's summaries
+(:meth:`apfnav.engine.results.BatchResult.summary`) both build their records here, so the
+two stay the same field for field.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.analysis.follow import settling_iteration
+from apfnav.analysis.status import STATUSES, Status
+from apfnav.physics.schema import STALL_KINDS, column
+from apfnav.world.cache import ScenarioCache
+from apfnav.world.scenario import Scenario
+
+__all__ = ["record_head", "robot_fields", "run_status", "side"]
+
+
+# the metrics columns a robot's result reads
+_REACHED, _PATH_LENGTH, _FIRST_VIOLATION, _VIOLATED, _STALLED_AT = (
+    column(name)
+    for name in ("reached_at", "path_length", "first_violation", "violated_obstacle", "stalled_at")
+)
+_MIN_CLEARANCE, _FINAL_DISTANCE, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
+    column(name) for name in ("min_clearance", "final_distance", "min_robot_distance", "stall_kind")
+)
+
+
+class _Info(NamedTuple):
+    # what a result reads of its scenario, derived once per scenario object
+    names: list[str]
+    order: list[int]
+    leader: int
+    moving: bool
+    #: each robot's straight start-goal distance (the leader's path ratio), None for a follower
+    straight: list[float | None]
+
+
+_INFO: ScenarioCache[_Info] = ScenarioCache()
+
+
+def _info(s: Scenario) -> _Info:
+    return _INFO.get(s, _derive)
+
+
+def _derive(s: Scenario) -> _Info:
+    moving = any(o.kind == "moving" for o in s.obstacles)
+    goal = s.goal.position
+    straight = [math.dist(goal, r.start) if r.follows is None else None for r in s.robots]
+    return _Info(s.robot_names, s.obstacle_order, s.leader_index, moving, straight)
+
+
+def _opt_int(v: float) -> int | None:
+    return None if v < 0 else int(v)
+
+
+def _formation_summary(error: NDArray[np.float64] | None, arrived: int | None) -> dict[str, Any]:
+    # the formation error of one follower, and its mean and maximum from the leader's arrival
+    if error is None:
+        return {}
+    if arrived is None:
+        return {"formation_error": error}
+    after = error[arrived:]
+    return {
+        "formation_error": error,
+        "formation_error_mean": float(np.mean(after)),
+        "formation_error_max": float(np.max(after)),
+    }
+
+
+def robot_fields(
+    s: Scenario,
+    table: list[list[float]],
+    codes: list[int],
+    trajectory: NDArray[np.float64],
+    *,
+    violations: NDArray[np.int64] | None = None,
+    heading: NDArray[np.float64] | None = None,
+    follow: dict[str, NDArray[np.float64]] | None = None,
+    formation: dict[str, NDArray[np.float64]] | None = None,
+) -> list[dict[str, Any]]:
+    """Each robot's :class:`RobotResult` fields, from its metrics row and status code.
+
+    The one place a robot's outcome is read from the metrics table: :class:`Result` and a
+    batch's summaries (:meth:`apfnav.engine.results.BatchResult.summary`) both use it.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario as run.
+    table : list of list of float
+        Its metrics rows (``metrics.tolist()``), one per robot.
+    codes : list of int
+        Each robot's :func:`~apfnav.analysis.status.status_codes`.
+    trajectory : ndarray, shape (positions, R, 2)
+        The kept positions.
+    violations : ndarray, shape (K, 3), optional
+        Every violation episode; if ``None``, each robot's first one (from the table).
+    heading : ndarray, shape (positions, R), optional
+        The headings, when kept.
+    follow : dict, optional
+        :attr:`Result.leader_follower_distance` of a complete trajectory (``None``: no
+        ``settled_at``).
+    formation : dict, optional
+        :attr:`Result.formation_error` of a complete trajectory.
+
+    Returns
+    -------
+    list of dict
+        The keyword arguments of each robot's :class:`RobotResult`, in scenario order.
+    """
+    out = []
+    names, order, leader, _, straight = _info(s)
+    formation = formation or {}
+    arrived = _opt_int(table[leader][_REACHED])
+    events = None if violations is None else violations.tolist()
+    keep_heading = heading is not None and heading.shape[0] == trajectory.shape[0]
+    for i, robot in enumerate(s.robots):
+        row = table[i]
+        path_length = row[_PATH_LENGTH]
+        path_ratio = settled_at = None
+        line = straight[i]
+        if line is not None:
+            path_ratio = path_length / line if line > 0.0 else None
+        elif follow is not None:
+            step = s.dt * robot.k_a
+            settled_at = settling_iteration(follow[robot.name], robot.min_distance, step)
+        violation = _opt_int(row[_FIRST_VIOLATION])
+        v = int(row[_VIOLATED])
+        violated = (
+            None if violation is None else (f"obstacles[{order[v]}]" if v >= 0 else names[-2 - v])
+        )
+        mine = (
+            [(k, w) for r, k, w in events if r == i]
+            if events is not None
+            else ([] if violation is None else [(violation, v)])
+        )
+        reached_at = _opt_int(row[_REACHED])
+        out.append(
+            dict(
+                name=robot.name,
+                role=robot.role,
+                target="goal" if robot.follows is None else robot.follows,
+                trajectory=trajectory[:, i, :],
+                status=STATUSES[codes[i]],
+                reached_at=reached_at,
+                reached_at_time=None if reached_at is None else reached_at * s.dt,
+                min_clearance=row[_MIN_CLEARANCE],
+                first_violation=violation,
+                violated=violated,
+                path_length=path_length,
+                final_distance=row[_FINAL_DISTANCE],
+                stalled_at=_opt_int(row[_STALLED_AT]),
+                min_robot_distance=row[_MIN_ROBOT_DISTANCE],
+                violations=[
+                    (k, f"obstacles[{order[w]}]" if w >= 0 else names[-2 - w]) for k, w in mine
+                ],
+                stall_kind=STALL_KINDS[int(row[_STALL_KIND])],
+                path_ratio=path_ratio,
+                settled_at=settled_at,
+                heading=(
+                    heading[:, i]  # type: ignore[index]
+                    if keep_heading and robot.kinematics == "unicycle"
+                    else None
+                ),
+                **_formation_summary(formation.get(robot.name), arrived),
+            )
+        )
+    return out
+
+
+def run_status(codes: list[int], leader: int) -> Status:
+    """A run's status from its robots' status codes, as :attr:`Result.status`.
+
+    ``collided`` if any robot collided, else ``stalled`` if any robot ends stalled (a
+    stalled follower is never hidden behind a leader that reached its goal), else the
+    leader's status (:func:`~apfnav.analysis.status.run_status_codes` for many runs at once).
+
+    Parameters
+    ----------
+    codes : list of int
+        Each robot's :func:`~apfnav.analysis.status.status_codes`.
+    leader : int
+        Index of the leader.
+
+    Returns
+    -------
+    {"reached", "stalled", "collided", "max_iterations"}
+        The status.
+    """
+    worst = min(codes)
+    return STATUSES[worst if worst <= 1 else codes[leader]]
+
+
+def record_head(
+    s: Scenario,
+    parameters: dict[str, Any],
+    iterations: int,
+    status: Status,
+    robots: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """The fields every result record starts with, in the contract's order.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario as run.
+    parameters : dict
+        Its :meth:`~apfnav.Scenario.parameters` (put in as given).
+    iterations : int
+        Iterations run.
+    status : str
+        The run's status.
+    robots : list of dict
+        Each robot's JSON record.
+
+    Returns
+    -------
+    dict
+        ``apfnav_version``, ``parameters``, ``scenario``, ``method``, ``side``,
+        ``iterations``, ``dt``, ``status`` and ``robots``.
+    """
+    from apfnav._version import __version__
+
+    return {
+        "apfnav_version": __version__,
+        "parameters": parameters,
+        "scenario": s.name,
+        "method": s.method,
+        "side": side(s),
+        "iterations": iterations,
+        "dt": s.dt,
+        "status": status,
+        "robots": robots,
+    }
+
+
+def side(s: Scenario) -> str | None:
+    """The perpendicular side of a scenario's method, or ``None`` for the classic method.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario.
+
+    Returns
+    -------
+    str or None
+        ``s.side``, or ``None`` when ``s.method`` is ``"classic"``.
+    """
+    return None if s.method == "classic" else s.side
