@@ -13,13 +13,14 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav._version import __version__
 from apfnav.analysis.follow import settling_iteration
 from apfnav.analysis.status import STATUSES, Status
 from apfnav.physics.schema import STALL_KINDS, column
 from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Scenario
 
-__all__ = ["record_head", "robot_fields", "run_status", "side"]
+__all__ = ["leader_of", "record_head", "robot_fields", "run_status", "side"]
 
 
 # the metrics columns a robot's result reads
@@ -34,12 +35,24 @@ _MIN_CLEARANCE, _FINAL_DISTANCE, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
 
 class _Info(NamedTuple):
     # what a result reads of its scenario, derived once per scenario object
-    names: list[str]
-    order: list[int]
     leader: int
     moving: bool
-    #: each robot's straight start-goal distance (the leader's path ratio), None for a follower
-    straight: list[float | None]
+    #: what is violated, by the metrics' index v: ``labels[v]`` (``obstacles[j]`` for an
+    #: obstacle v >= 0, the robot's name for a robot, v = -2 - i)
+    labels: _Labels
+    #: each robot's name, role, target and straight start-goal distance (None: a follower)
+    robots: list[tuple[str, str, str, float | None]]
+
+
+class _Labels:
+    # labels[v] of a violated index v: an obstacle (v >= 0) or a robot (v = -2 - i)
+    __slots__ = ("obstacles", "robots")
+
+    def __init__(self, obstacles: list[str], robots: list[str]) -> None:
+        self.obstacles, self.robots = obstacles, robots
+
+    def __getitem__(self, v: int) -> str:
+        return self.obstacles[v] if v >= 0 else self.robots[-2 - v]
 
 
 _INFO: ScenarioCache[_Info] = ScenarioCache()
@@ -49,11 +62,36 @@ def _info(s: Scenario) -> _Info:
     return _INFO.get(s, _derive)
 
 
+def leader_of(s: Scenario) -> int:
+    """Index of the leader of ``s`` (:attr:`~apfnav.Scenario.leader_index`), kept per object.
+
+    Parameters
+    ----------
+    s : Scenario
+        The scenario.
+
+    Returns
+    -------
+    int
+        The index.
+    """
+    return _info(s).leader
+
+
 def _derive(s: Scenario) -> _Info:
     moving = any(o.kind == "moving" for o in s.obstacles)
     goal = s.goal.position
-    straight = [math.dist(goal, r.start) if r.follows is None else None for r in s.robots]
-    return _Info(s.robot_names, s.obstacle_order, s.leader_index, moving, straight)
+    robots: list[tuple[str, str, str, float | None]] = [
+        (
+            r.name,
+            r.role,
+            "goal" if r.follows is None else r.follows,
+            math.dist(goal, r.start) if r.follows is None else None,
+        )
+        for r in s.robots
+    ]
+    labels = _Labels([f"obstacles[{j}]" for j in s.obstacle_order], s.robot_names)
+    return _Info(s.leader_index, moving, labels, robots)
 
 
 def _opt_int(v: float) -> int | None:
@@ -78,7 +116,7 @@ def robot_fields(
     s: Scenario,
     table: list[list[float]],
     codes: list[int],
-    trajectory: NDArray[np.float64],
+    trajectory: NDArray[np.float64] | None,
     *,
     violations: NDArray[np.int64] | None = None,
     heading: NDArray[np.float64] | None = None,
@@ -98,8 +136,8 @@ def robot_fields(
         Its metrics rows (``metrics.tolist()``), one per robot.
     codes : list of int
         Each robot's :func:`~apfnav.analysis.status.status_codes`.
-    trajectory : ndarray, shape (positions, R, 2)
-        The kept positions.
+    trajectory : ndarray, shape (positions, R, 2), or None
+        The kept positions (``None``: none kept, a batch's ``record="metrics"``).
     violations : ndarray, shape (K, 3), optional
         Every violation episode; if ``None``, each robot's first one (from the table).
     heading : ndarray, shape (positions, R), optional
@@ -116,62 +154,60 @@ def robot_fields(
         The keyword arguments of each robot's :class:`RobotResult`, in scenario order.
     """
     out = []
-    names, order, leader, _, straight = _info(s)
+    info = _info(s)
+    labels, leader, dt = info.labels, info.leader, s.dt
     formation = formation or {}
     arrived = _opt_int(table[leader][_REACHED])
     events = None if violations is None else violations.tolist()
-    keep_heading = heading is not None and heading.shape[0] == trajectory.shape[0]
-    for i, robot in enumerate(s.robots):
+    keep_heading = (
+        heading is not None and trajectory is not None and heading.shape[0] == trajectory.shape[0]
+    )
+    statics = zip(s.robots, info.robots, strict=True)
+    for i, (robot, (name, role, target, line)) in enumerate(statics):
         row = table[i]
         path_length = row[_PATH_LENGTH]
         path_ratio = settled_at = None
-        line = straight[i]
         if line is not None:
             path_ratio = path_length / line if line > 0.0 else None
         elif follow is not None:
-            step = s.dt * robot.k_a
-            settled_at = settling_iteration(follow[robot.name], robot.min_distance, step)
+            step = dt * robot.k_a
+            settled_at = settling_iteration(follow[name], robot.min_distance, step)
         violation = _opt_int(row[_FIRST_VIOLATION])
         v = int(row[_VIOLATED])
-        violated = (
-            None if violation is None else (f"obstacles[{order[v]}]" if v >= 0 else names[-2 - v])
-        )
         mine = (
             [(k, w) for r, k, w in events if r == i]
             if events is not None
             else ([] if violation is None else [(violation, v)])
         )
         reached_at = _opt_int(row[_REACHED])
-        out.append(
-            dict(
-                name=robot.name,
-                role=robot.role,
-                target="goal" if robot.follows is None else robot.follows,
-                trajectory=trajectory[:, i, :],
-                status=STATUSES[codes[i]],
-                reached_at=reached_at,
-                reached_at_time=None if reached_at is None else reached_at * s.dt,
-                min_clearance=row[_MIN_CLEARANCE],
-                first_violation=violation,
-                violated=violated,
-                path_length=path_length,
-                final_distance=row[_FINAL_DISTANCE],
-                stalled_at=_opt_int(row[_STALLED_AT]),
-                min_robot_distance=row[_MIN_ROBOT_DISTANCE],
-                violations=[
-                    (k, f"obstacles[{order[w]}]" if w >= 0 else names[-2 - w]) for k, w in mine
-                ],
-                stall_kind=STALL_KINDS[int(row[_STALL_KIND])],
-                path_ratio=path_ratio,
-                settled_at=settled_at,
-                heading=(
-                    heading[:, i]  # type: ignore[index]
-                    if keep_heading and robot.kinematics == "unicycle"
-                    else None
-                ),
-                **_formation_summary(formation.get(robot.name), arrived),
-            )
-        )
+        fields = {
+            "name": name,
+            "role": role,
+            "target": target,
+            "trajectory": None if trajectory is None else trajectory[:, i, :],
+            "status": STATUSES[codes[i]],
+            "reached_at": reached_at,
+            "reached_at_time": None if reached_at is None else reached_at * dt,
+            "min_clearance": row[_MIN_CLEARANCE],
+            "first_violation": violation,
+            "violated": None if violation is None else labels[v],
+            "path_length": path_length,
+            "final_distance": row[_FINAL_DISTANCE],
+            "stalled_at": _opt_int(row[_STALLED_AT]),
+            "min_robot_distance": row[_MIN_ROBOT_DISTANCE],
+            "violations": [(k, labels[w]) for k, w in mine],
+            "stall_kind": STALL_KINDS[int(row[_STALL_KIND])],
+            "path_ratio": path_ratio,
+            "settled_at": settled_at,
+            "heading": (
+                heading[:, i]  # type: ignore[index]
+                if keep_heading and robot.kinematics == "unicycle"
+                else None
+            ),
+        }
+        if formation:
+            fields.update(_formation_summary(formation.get(name), arrived))
+        out.append(fields)
     return out
 
 
@@ -226,8 +262,6 @@ def record_head(
         ``apfnav_version``, ``parameters``, ``scenario``, ``method``, ``side``,
         ``iterations``, ``dt``, ``status`` and ``robots``.
     """
-    from apfnav._version import __version__
-
     return {
         "apfnav_version": __version__,
         "parameters": parameters,

@@ -120,11 +120,10 @@ class RobotResult:
 
 def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
     # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes)
-    out = {
-        "name": f["name"],
-        "role": f["role"],
-        "target": f["target"],
-        "trajectory": f["trajectory"].tolist(),
+    out = {"name": f["name"], "role": f["role"], "target": f["target"]}
+    if f["trajectory"] is not None:  # none kept (only a batch's summaries have none)
+        out["trajectory"] = f["trajectory"].tolist()
+    out |= {
         "status": f["status"],
         "reached_at": f["reached_at"],
         "min_clearance": _finite_or_none(f["min_clearance"]),

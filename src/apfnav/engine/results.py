@@ -18,7 +18,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.analysis.fields import leader_of, record_head, robot_fields, run_status
 from apfnav.analysis.result import Result
+from apfnav.analysis.robot import _robot_json
 from apfnav.analysis.status import Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import violation_events
@@ -31,6 +33,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
 Dtype = Literal["float64", "float32"]
 _FULL, _EVERY, _METRICS = 0, 1, 2
+# metrics rows, status codes and robot offsets: a batch's tables as Python lists
+_Lists = tuple[list[list[float]], list[int], list[int]]
 #: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
 MAX_STRIDE = 10_000_000
 
@@ -310,25 +314,48 @@ class BatchResult:
             raise ValueError("summary() needs a batch built from scenarios")
         return self._summary(self._index(b))
 
-    def _summary(self, b: int) -> dict[str, Any]:
-        # summary() of a checked index
+    def _summary(self, b: int, lists: _Lists | None = None) -> dict[str, Any]:
+        # summary() of a checked index; summaries() converts the tables once for every b
         assert self.batch.scenarios is not None
-        parameters = _PARAMETERS.get(self.batch.scenarios[b], Scenario.parameters)
+        scenario = self.batch.scenarios[b]
+        parameters = _PARAMETERS.get(scenario, Scenario.parameters)
         mode, stride = self._mode
         if mode == _FULL:
             return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
         kept = self.trajectory(b) if mode == _EVERY else None
-        out = self._from_metrics(b, kept).to_dict(parameters=parameters)
-        out.pop("leader_follower_distance", None)
+        if kept is not None and kept.shape[0] == 1:
+            # one kept position: Result.to_dict sees a whole trajectory (moving obstacles)
+            out = self._from_metrics(b, kept).to_dict(parameters=parameters)
+            out.pop("leader_follower_distance", None)
+        else:
+            table, codes, offsets = lists or self._lists(b)
+            at = 0 if lists is None else b
+            r0, r1 = offsets[at], offsets[at + 1]
+            mine = codes[r0:r1]
+            fields = robot_fields(scenario, table[r0:r1], mine, kept)
+            times = scenario.duration is not None
+            out = record_head(
+                scenario,
+                parameters,
+                0,
+                run_status(mine, leader_of(scenario)),
+                [_robot_json(f, times) for f in fields],
+            )
         out["iterations"] = int(self.iterations_run[b])
         out["record"] = self.record
         out["dtype"] = self.dtype
-        if mode == _METRICS:
-            for robot in out["robots"]:
-                robot.pop("trajectory", None)
-        else:
+        if mode == _EVERY:
             out["trajectory_stride"] = stride
         return out
+
+    def _lists(self, b: int | None = None) -> _Lists:
+        # the metrics rows, status codes and robot offsets as Python lists: of scenario b
+        # alone, or (None) of the whole batch
+        off = self.batch.robot_offsets
+        if b is None:
+            return (self.metrics.tolist(), self._codes.tolist(), off.tolist())
+        r0, r1 = int(off[b]), int(off[b + 1])
+        return (self.metrics[r0:r1].tolist(), self._codes[r0:r1].tolist(), [0, r1 - r0])
 
     def summaries(self) -> Iterator[dict[str, Any]]:
         """:meth:`summary` of every scenario, in order.
@@ -340,8 +367,9 @@ class BatchResult:
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
+        lists = None if self._mode[0] == _FULL else self._lists()
         for b in range(len(self)):
-            yield self._summary(b)
+            yield self._summary(b, lists)
 
     def save_jsonl(self, path: str | Path) -> Path:
         """Write one JSON line per scenario (:meth:`summary`) atomically.
