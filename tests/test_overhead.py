@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import json
 from typing import Any
 
 import numpy as np
@@ -136,3 +137,63 @@ def test_interactions_follow_the_iterations_set_after_packing(worlds: list[Scena
     batch.scalars["iterations"] = [1, 2, 3]
     assert batch.interactions == (1 + 2 + 3) * 2
     assert batch.n_obstacles.tolist() == [2, 2, 2]
+
+
+def _mixed() -> list[Scenario]:
+    # every method, robot model and obstacle kind, a run given by its duration, collisions
+    from apfnav import parse_scenario
+    from apfnav.world.registry import BUILTIN
+
+    out = [builtin(name) for name in BUILTIN]
+    out += [s.with_overrides(method="classic") for s in out[:5]]
+    timed = {k: v for k, v in builtin("paper-1").parameters().items() if k != "iterations"}
+    out.append(parse_scenario(timed | {"name": "timed", "duration": 60.0}))
+    for name, safety in (("paper-2", 2.0), ("v-formation", 3.0), ("moving-crossing", 3.0)):
+        near = builtin(name).parameters()  # violations of robots and obstacles
+        near["forces"]["safety_distance"] = safety
+        out.append(parse_scenario(near | {"name": f"near {name}"}))
+    return out
+
+
+def _kept_view(full: dict[str, Any], option: str, stride: int) -> dict[str, Any]:
+    # the record simulate() gives, as a batch keeps it with record="every:K" (stride K)
+    out = _metrics_view(full, option)
+    rows = -(-(full["iterations"] + 1) // stride)
+    for robot, whole in zip(out["robots"], full["robots"], strict=True):
+        order = list(robot)
+        robot["trajectory"] = whole["trajectory"][::stride]
+        order.insert(order.index("target") + 1, "trajectory")
+        robot_items = {k: robot[k] for k in order}
+        robot.clear()
+        robot.update(robot_items)
+    if rows == 1 and "obstacle_positions" in full:  # one position kept: the run's first
+        tail = {k: out.pop(k) for k in ("record", "dtype")}
+        out["obstacle_positions"] = {k: v[:1] for k, v in full["obstacle_positions"].items()}
+        out |= tail
+    return out | {"trajectory_stride": stride}
+
+
+@pytest.mark.parametrize("option", ["metrics", "every:7", "every:1", "every:100000"])
+def test_batch_records_equal_the_single_runs_json(option: str) -> None:
+    worlds = _mixed()
+    statuses = set()
+    out = simulate_batch(worlds, record=option)
+    records = list(out.summaries())
+    for b, s in enumerate(worlds):
+        full = json.loads(simulate(s).to_json()) | {"dtype": "float64"}
+        want = (
+            _metrics_view(full, option)
+            if option == "metrics"
+            else _kept_view(full, option, int(option.split(":")[1]))
+        )
+        got = json.loads(json.dumps(records[b], allow_nan=False))
+        assert got == want, s.name
+        assert list(got) == list(want) and [list(r) for r in got["robots"]] == [
+            list(r) for r in want["robots"]
+        ]
+        assert json.dumps(out.summary(b)) == json.dumps(records[b])
+        statuses.add(records[b]["status"])
+    assert {"reached", "collided", "stalled", "max_iterations"} <= statuses
+    violated = {r["violated"] for rec in records for r in rec["robots"]}
+    assert {"leader", "obstacles[0]", "obstacles[5]"} <= violated
+    assert any("reached_at_time" in r for rec in records for r in rec["robots"])
