@@ -39,6 +39,7 @@ from apfnav.world.scenario import Scenario, check_float32
 __all__ = ["MAX_STRIDE", "BatchResult", "ScenarioBatch", "parse_record", "simulate_batch"]
 
 _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
+_DTYPE_NAMES = tuple(_DTYPES)
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
 
@@ -334,7 +335,7 @@ stop_at_stall : optional
         "stop_at_stall": stop_at_stall,
     }
     mode, stride = parse_record(record)
-    as_choice(dtype, "dtype", tuple(_DTYPES))
+    as_choice(dtype, "dtype", _DTYPE_NAMES)
     threads = as_int(threads, "threads", minimum=1)
     chunk = int(as_int(chunk, "chunk", minimum=1) or 0)
     if progress is not None and not callable(progress):
@@ -352,19 +353,17 @@ stop_at_stall : optional
         for b, scenario in enumerate(batch.scenarios):
             check_float32(scenario, source=f"scenarios[{b}] ({scenario.name})")
     real = _DTYPES[dtype]
-    n_r = batch.n_robots
-    n = batch.iterations
-    if mode == _METRICS:
-        t_len = np.zeros(len(batch), dtype=np.int64)
-        f_len = t_len
+    size = len(batch)
+    if mode == _METRICS:  # nothing kept: every offset is 0 (the compiled loop only reads them)
+        t_off = f_off = h_off = np.zeros(size + 1, dtype=np.int64)
     else:
-        t_len = _kept(n + 1, stride) * n_r * 2
-        f_len = _kept(n, stride) * n_r * 2
-    t_off = _offsets(t_len)
-    f_off = t_off if f_len is t_len else _offsets(f_len)
+        n_r, n = batch.n_robots, batch.iterations
+        t_off = _offsets(_kept(n + 1, stride) * n_r * 2)
+        f_off = _offsets(_kept(n, stride) * n_r * 2)
+        h_off = t_off // 2
     check_memory(
         batch_bytes(batch, t_off, f_off, np.dtype(real).itemsize, threads),
-        f"a batch of {len(batch)} scenarios with record={record!r}",
+        f"a batch of {size} scenarios with record={record!r}",
         "use fewer iterations, robots or scenarios per call"
         + (
             ""
@@ -373,9 +372,12 @@ stop_at_stall : optional
             " still needs its whole trajectory while it runs)"
         ),
     )
-    traj_out = np.empty(int(t_off[-1]), dtype=real)
-    force_out = np.empty(int(f_off[-1]), dtype=real)
-    heading_out = np.empty(int(t_off[-1]) // 2, dtype=real)
+    if mode == _METRICS:  # one empty buffer for the three (nothing is written to them)
+        traj_out = force_out = heading_out = np.empty(0, dtype=real)
+    else:
+        traj_out = np.empty(int(t_off[-1]), dtype=real)
+        force_out = np.empty(int(f_off[-1]), dtype=real)
+        heading_out = np.empty(int(t_off[-1]) // 2, dtype=real)
     table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
     n_run = batch.iterations.copy()
     out = _Outputs(
@@ -387,20 +389,20 @@ stop_at_stall : optional
         forces=force_out,
         force_offsets=f_off,
         headings=heading_out,
-        heading_offsets=t_off // 2,
+        heading_offsets=h_off,
         metrics=table,
         iterations_run=n_run,
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
-    if threads is None and len(batch) <= _SUB_CHUNK:
+    if threads is None and size <= _SUB_CHUNK:
         # one sub-chunk: one thread does all the work anyway, and waking the others costs
         # milliseconds on a busy machine (the results are the same for any thread count)
         threads = 1
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
-    quick = batch.interactions if len(batch) <= _SUB_CHUNK else None
+    quick = batch.interactions if size <= _SUB_CHUNK else None
     # the thread count and the chunk size are set by _run_threaded, in the thread that runs
-    for b0 in range(0, len(batch), chunk):
-        b1 = min(b0 + chunk, len(batch))
+    for b0 in range(0, size, chunk):
+        b1 = min(b0 + chunk, size)
         interruptible(
             functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
             size=quick,

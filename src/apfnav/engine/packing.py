@@ -87,7 +87,8 @@ class ScenarioBatch:
     @property
     def interactions(self) -> int:
         """Robot–obstacle pairs summed over every step of every scenario."""
-        return int(np.sum(self.iterations * self.n_robots * self.n_obstacles))
+        # one product of int64 vectors (a sum of products, as np.sum of the three's product)
+        return int(np.dot(self.iterations, self.n_robots * self.n_obstacles))
 
     @classmethod
     def from_scenarios(
