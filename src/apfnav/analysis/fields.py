@@ -172,14 +172,17 @@ def robot_fields(
         elif follow is not None:
             step = dt * robot.k_a
             settled_at = settling_iteration(follow[name], robot.min_distance, step)
-        violation = _opt_int(row[_FIRST_VIOLATION])
-        v = int(row[_VIOLATED])
-        mine = (
-            [(k, w) for r, k, w in events if r == i]
-            if events is not None
-            else ([] if violation is None else [(violation, v)])
-        )
-        reached_at = _opt_int(row[_REACHED])
+        first = row[_FIRST_VIOLATION]
+        violation = None if first < 0 else int(first)
+        violated = None if violation is None else labels[int(row[_VIOLATED])]
+        mine: list[tuple[int, str]] = []
+        if events is not None:
+            mine = [(k, labels[w]) for r, k, w in events if r == i]
+        elif violation is not None and violated is not None:
+            mine = [(violation, violated)]
+        reached = row[_REACHED]
+        reached_at = None if reached < 0 else int(reached)
+        stalled = row[_STALLED_AT]
         fields = {
             "name": name,
             "role": role,
@@ -190,12 +193,12 @@ def robot_fields(
             "reached_at_time": None if reached_at is None else reached_at * dt,
             "min_clearance": row[_MIN_CLEARANCE],
             "first_violation": violation,
-            "violated": None if violation is None else labels[v],
+            "violated": violated,
             "path_length": path_length,
             "final_distance": row[_FINAL_DISTANCE],
-            "stalled_at": _opt_int(row[_STALLED_AT]),
+            "stalled_at": None if stalled < 0 else int(stalled),
             "min_robot_distance": row[_MIN_ROBOT_DISTANCE],
-            "violations": [(k, labels[w]) for k, w in mine],
+            "violations": mine,
             "stall_kind": STALL_KINDS[int(row[_STALL_KIND])],
             "path_ratio": path_ratio,
             "settled_at": settled_at,

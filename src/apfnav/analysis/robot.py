@@ -120,10 +120,12 @@ class RobotResult:
 
 def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
     # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes)
-    out = {"name": f["name"], "role": f["role"], "target": f["target"]}
-    if f["trajectory"] is not None:  # none kept (only a batch's summaries have none)
-        out["trajectory"] = f["trajectory"].tolist()
-    out |= {
+    trajectory = f["trajectory"]
+    out = {
+        "name": f["name"],
+        "role": f["role"],
+        "target": f["target"],
+        "trajectory": None if trajectory is None else trajectory.tolist(),
         "status": f["status"],
         "reached_at": f["reached_at"],
         "min_clearance": _finite_or_none(f["min_clearance"]),
@@ -138,6 +140,8 @@ def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
         "path_ratio": f["path_ratio"],
         "settled_at": f["settled_at"],
     }
+    if trajectory is None:  # none kept (only a batch's summaries have none)
+        del out["trajectory"]
     if times:
         out["reached_at_time"] = f["reached_at_time"]
     if f["heading"] is not None:
