@@ -33,8 +33,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
 Dtype = Literal["float64", "float32"]
 _FULL, _EVERY, _METRICS = 0, 1, 2
-# metrics rows, status codes and robot offsets: a batch's tables as Python lists
-_Lists = tuple[list[list[float]], list[int], list[int]]
+# status codes and robot offsets of a batch, as Python lists
+_Lists = tuple[list[int], list[int]]
 #: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
 MAX_STRIDE = 10_000_000
 
@@ -328,11 +328,12 @@ class BatchResult:
             out = self._from_metrics(b, kept).to_dict(parameters=parameters)
             out.pop("leader_follower_distance", None)
         else:
-            table, codes, offsets = lists or self._lists(b)
-            at = 0 if lists is None else b
-            r0, r1 = offsets[at], offsets[at + 1]
+            codes, offsets = lists or self._lists()
+            r0, r1 = offsets[b], offsets[b + 1]
             mine = codes[r0:r1]
-            fields = robot_fields(scenario, table[r0:r1], mine, kept)
+            # this scenario's rows only: rows of the whole batch, kept alive while the records
+            # are built, would make Python's collector walk them again and again
+            fields = robot_fields(scenario, self.metrics[r0:r1].tolist(), mine, kept)
             times = scenario.duration is not None
             out = record_head(
                 scenario,
@@ -348,14 +349,10 @@ class BatchResult:
             out["trajectory_stride"] = stride
         return out
 
-    def _lists(self, b: int | None = None) -> _Lists:
-        # the metrics rows, status codes and robot offsets as Python lists: of scenario b
-        # alone, or (None) of the whole batch
-        off = self.batch.robot_offsets
-        if b is None:
-            return (self.metrics.tolist(), self._codes.tolist(), off.tolist())
-        r0, r1 = int(off[b]), int(off[b + 1])
-        return (self.metrics[r0:r1].tolist(), self._codes[r0:r1].tolist(), [0, r1 - r0])
+    def _lists(self) -> _Lists:
+        # every status code and robot offset as Python ints (lists of ints: nothing for
+        # the collector to walk)
+        return self._codes.tolist(), self.batch.robot_offsets.tolist()
 
     def summaries(self) -> Iterator[dict[str, Any]]:
         """:meth:`summary` of every scenario, in order.
