@@ -18,7 +18,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.analysis.fields import leader_of, record_head, robot_fields, run_status
 from apfnav.analysis.result import Result
+from apfnav.analysis.robot import _robot_json
 from apfnav.analysis.status import Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import violation_events
@@ -31,6 +33,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
 Dtype = Literal["float64", "float32"]
 _FULL, _EVERY, _METRICS = 0, 1, 2
+# status codes and robot offsets of a batch, as Python lists
+_Lists = tuple[list[int], list[int]]
 #: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
 MAX_STRIDE = 10_000_000
 
@@ -310,25 +314,45 @@ class BatchResult:
             raise ValueError("summary() needs a batch built from scenarios")
         return self._summary(self._index(b))
 
-    def _summary(self, b: int) -> dict[str, Any]:
-        # summary() of a checked index
+    def _summary(self, b: int, lists: _Lists | None = None) -> dict[str, Any]:
+        # summary() of a checked index; summaries() converts the tables once for every b
         assert self.batch.scenarios is not None
-        parameters = _PARAMETERS.get(self.batch.scenarios[b], Scenario.parameters)
+        scenario = self.batch.scenarios[b]
+        parameters = _PARAMETERS.get(scenario, Scenario.parameters)
         mode, stride = self._mode
         if mode == _FULL:
             return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
         kept = self.trajectory(b) if mode == _EVERY else None
-        out = self._from_metrics(b, kept).to_dict(parameters=parameters)
-        out.pop("leader_follower_distance", None)
+        if kept is not None and kept.shape[0] == 1:
+            # one kept position: Result.to_dict sees a whole trajectory (moving obstacles)
+            out = self._from_metrics(b, kept).to_dict(parameters=parameters)
+            out.pop("leader_follower_distance", None)
+        else:
+            codes, offsets = lists or self._lists()
+            r0, r1 = offsets[b], offsets[b + 1]
+            mine = codes[r0:r1]
+            # this scenario's rows only: rows of the whole batch, kept alive while the records
+            # are built, would make Python's collector walk them again and again
+            fields = robot_fields(scenario, self.metrics[r0:r1].tolist(), mine, kept)
+            times = scenario.duration is not None
+            out = record_head(
+                scenario,
+                parameters,
+                0,
+                run_status(mine, leader_of(scenario)),
+                [_robot_json(f, times) for f in fields],
+            )
         out["iterations"] = int(self.iterations_run[b])
         out["record"] = self.record
         out["dtype"] = self.dtype
-        if mode == _METRICS:
-            for robot in out["robots"]:
-                robot.pop("trajectory", None)
-        else:
+        if mode == _EVERY:
             out["trajectory_stride"] = stride
         return out
+
+    def _lists(self) -> _Lists:
+        # every status code and robot offset as Python ints (lists of ints: nothing for
+        # the collector to walk)
+        return self._codes.tolist(), self.batch.robot_offsets.tolist()
 
     def summaries(self) -> Iterator[dict[str, Any]]:
         """:meth:`summary` of every scenario, in order.
@@ -340,8 +364,9 @@ class BatchResult:
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
+        lists = None if self._mode[0] == _FULL else self._lists()
         for b in range(len(self)):
-            yield self._summary(b)
+            yield self._summary(b, lists)
 
     def save_jsonl(self, path: str | Path) -> Path:
         """Write one JSON line per scenario (:meth:`summary`) atomically.
