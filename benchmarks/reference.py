@@ -57,6 +57,26 @@ def _scenario_lanes(
         held = np.zeros((n_r, w), dtype=np.bool_)
         fx = np.empty(w, dtype=qx.dtype)
         fy = np.empty(w, dtype=qx.dtype)
+        # the block's parameters and obstacles, contiguous: every inner loop reads unit
+        # strides only, the lanes being the block's scenarios
+        p = par[:, b0:b1].copy()
+        gx, gy, tol, k_r, d_s, eps, infl, side, dt = (
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            p[4],
+            p[5],
+            p[6],
+            p[7],
+            p[8],
+        )
+        oxb = ox[:, b0:b1].copy()
+        oyb = oy[:, b0:b1].copy()
+        rb = rad[:, b0:b1].copy()
+        kab = k_a[:, b0:b1].copy()
+        mdb = min_d[:, b0:b1].copy()
+        msb = max_step[:, b0:b1].copy()
         keep = out.shape[0] > 1
         if keep:
             out[0, :, 0, b0:b1] = qx
@@ -64,62 +84,68 @@ def _scenario_lanes(
         for k in range(iterations):
             for i in range(n_r):
                 j = target[i]
+                qxi = qx[i]
+                qyi = qy[i]
+                gain_i = kab[i]
                 for ln in range(w):
-                    b = b0 + ln
                     if j < 0:
-                        dx = par[0, b] - qx[i, ln]
-                        dy = par[1, b] - qy[i, ln]
+                        dx = gx[ln] - qxi[ln]
+                        dy = gy[ln] - qyi[ln]
                         dist = math.sqrt(dx * dx + dy * dy)
-                        if dist <= par[2, b]:
+                        if dist <= tol[ln]:
                             held[i, ln] = True
-                        gain = k_a[i, b]
+                        gain = gain_i[ln]
                     else:
-                        dx = qx[j, ln] - qx[i, ln]
-                        dy = qy[j, ln] - qy[i, ln]
+                        dx = qx[j, ln] - qxi[ln]
+                        dy = qy[j, ln] - qyi[ln]
                         dist = math.sqrt(dx * dx + dy * dy)
-                        gain = k_a[i, b] if dist >= min_d[i, b] else zero
+                        gain = gain_i[ln] if dist >= mdb[i, ln] else zero
                     n = max(dist, tiny)
                     fx[ln] = gain * (dx / n)
                     fy[ln] = gain * (dy / n)
                 for m in range(n_m):
+                    oxm = oxb[m]
+                    oym = oyb[m]
+                    rm = rb[m]
                     for ln in range(w):  # the lanes: scenarios
-                        b = b0 + ln
-                        rx = qx[i, ln] - ox[m, b]
-                        ry = qy[i, ln] - oy[m, b]
+                        rx = qxi[ln] - oxm[ln]
+                        ry = qyi[ln] - oym[ln]
                         c = math.sqrt(rx * rx + ry * ry)
-                        dd = c - rad[m, b]
-                        s = max(dd - par[4, b], zero) + par[5, b]
-                        g = par[3, b] / (s * s * (c if c > zero else one))
-                        g = zero if (dd > par[6, b] or c <= zero) else g
-                        fx[ln] += g * (rx - par[7, b] * ry)
-                        fy[ln] += g * (ry + par[7, b] * rx)
+                        dd = c - rm[ln]
+                        s = max(dd - d_s[ln], zero) + eps[ln]
+                        g = k_r[ln] / (s * s * (c if c > zero else one))
+                        g = zero if (dd > infl[ln] or c <= zero) else g
+                        fx[ln] += g * (rx - side[ln] * ry)
+                        fy[ln] += g * (ry + side[ln] * rx)
                 if j < 0:
                     for r in range(n_r):
                         if r == i:
                             continue
+                        qxr = qx[r]
+                        qyr = qy[r]
                         for ln in range(w):
-                            b = b0 + ln
-                            rx = qx[i, ln] - qx[r, ln]
-                            ry = qy[i, ln] - qy[r, ln]
+                            rx = qxi[ln] - qxr[ln]
+                            ry = qyi[ln] - qyr[ln]
                             c = math.sqrt(rx * rx + ry * ry)
-                            s = max(c - par[4, b], zero) + par[5, b]
-                            g = par[3, b] / (s * s * (c if c > zero else one))
-                            g = zero if (c > par[6, b] or c <= zero) else g
-                            fx[ln] += g * (rx - par[7, b] * ry)
-                            fy[ln] += g * (ry + par[7, b] * rx)
+                            s = max(c - d_s[ln], zero) + eps[ln]
+                            g = k_r[ln] / (s * s * (c if c > zero else one))
+                            g = zero if (c > infl[ln] or c <= zero) else g
+                            fx[ln] += g * (rx - side[ln] * ry)
+                            fy[ln] += g * (ry + side[ln] * rx)
+                nxi = nx[i]
+                nyi = ny[i]
                 for ln in range(w):
-                    b = b0 + ln
-                    sx = par[8, b] * fx[ln]
-                    sy = par[8, b] * fy[ln]
+                    sx = dt[ln] * fx[ln]
+                    sy = dt[ln] * fy[ln]
                     n = math.sqrt(sx * sx + sy * sy)
-                    if n > max_step[i, b]:
-                        sx = sx * (max_step[i, b] / n)
-                        sy = sy * (max_step[i, b] / n)
+                    if n > msb[i, ln]:
+                        sx = sx * (msb[i, ln] / n)
+                        sy = sy * (msb[i, ln] / n)
                     if held[i, ln]:
                         sx = zero
                         sy = zero
-                    nx[i, ln] = qx[i, ln] + sx
-                    ny[i, ln] = qy[i, ln] + sy
+                    nxi[ln] = qxi[ln] + sx
+                    nyi[ln] = qyi[ln] + sy
             qx, nx = nx, qx
             qy, ny = ny, qy
             if keep:

@@ -43,6 +43,9 @@ _FULL, _EVERY, _METRICS = 0, 1, 2
 MAX_STRIDE = 10_000_000
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
+#: A batch of at most this much work (robot steps times one plus their obstacles) runs on
+#: one thread.
+_PARALLEL_WORK = 2_000_000
 
 
 def parse_record(record: str) -> tuple[int, int]:
@@ -147,9 +150,10 @@ def _run_batch(
     obstacle_offsets: structs.Obstacles,
     scalars: NDArray[Any],
     out: _Outputs,
+    sub: int,
 ) -> None:
     # Scenarios b0 .. b1 - 1 of a packed batch (see ScenarioBatch), each by kernel.run and
-    # metrics.compute on its own rows of the tables.
+    # metrics.compute on its own rows of the tables, handed to the threads `sub` at a time.
     # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
     # output is taken out of `out` before it
     mode = out.mode
@@ -163,10 +167,10 @@ def _run_batch(
     head_off = out.heading_offsets
     table = out.metrics
     n_run = out.iterations_run
-    n_sub = (b1 - b0 + _SUB_CHUNK - 1) // _SUB_CHUNK
+    n_sub = (b1 - b0 + sub - 1) // sub
     for c in numba.prange(n_sub):
-        lo = b0 + c * _SUB_CHUNK
-        hi = min(lo + _SUB_CHUNK, b1)
+        lo = b0 + c * sub
+        hi = min(lo + sub, b1)
         # one scratch trajectory and force buffer per thread's share, sized for its largest
         need = 0
         for b in range(lo, hi):
@@ -230,14 +234,24 @@ def _run_batch(
             )
 
 
+def _one_thread(batch: ScenarioBatch) -> bool:
+    # a batch too small to share: waking the other threads costs milliseconds on a busy
+    # machine, more than the work (the results are the same for any thread count)
+    steps = batch.iterations * batch.n_robots  # robot steps, each with its obstacles
+    return len(batch) <= 1 or int(np.sum(steps * (batch.n_obstacles + 1))) <= _PARALLEL_WORK
+
+
 def _run_threaded(threads: int | None, b0: int, b1: int, args: tuple[Any, ...]) -> None:
     # Numba's thread count and chunk size are per calling thread: set them in this one
     previous = numba.get_num_threads()
     if threads is not None:
         numba.set_num_threads(threads)
     old_chunksize = numba.set_parallel_chunksize(1)
+    # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every thread
+    # gets a share (each scenario is run alone: the split never changes a result)
+    sub = max(1, min(_SUB_CHUNK, (b1 - b0) // (4 * numba.get_num_threads())))
     try:
-        _run_batch(b0, b1, *args)
+        _run_batch(b0, b1, *args, sub)
     finally:
         numba.set_parallel_chunksize(old_chunksize)
         numba.set_num_threads(previous)
@@ -687,9 +701,7 @@ stop_at_stall : optional
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
     previous = numba.get_num_threads()
-    if threads is None and len(batch) <= _SUB_CHUNK:
-        # one sub-chunk: one thread does all the work anyway, and waking the others costs
-        # milliseconds on a busy machine (the results are the same for any thread count)
+    if threads is None and _one_thread(batch):
         threads = 1
     if threads is not None:
         numba.set_num_threads(int(threads))

@@ -58,26 +58,20 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+# the cache stamp and the compile notice, in place before anything here compiles
+from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.baselines import (
-    _conic_quadratic_xy,
-    _firas_xy,
     _random_unit_xy,
-    _tangential_xy,
 )
-from apfnav.physics.escape import LAST, MODE, PLACE, RANDOM, STATE_COLUMNS, _update
-from apfnav.physics.formation import headings_or_initial, offset_point
-from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range, obstacle_layout
-from apfnav.physics.guide import _aim
+from apfnav.physics.escape import LAST, PLACE, RANDOM, STATE_COLUMNS, _update
+from apfnav.physics.force import LAW_CODES, _force_on
+from apfnav.physics.formation import headings_or_initial
+from apfnav.physics.grid import obstacle_layout
 from apfnav.physics.laws import (
-    _attraction_xy,
-    _follower_attraction_xy,
     _lit,
-    _obstacle_turn_force_xy,
 )
-from apfnav.physics.metrics import team_settled
-from apfnav.physics.shapes import shapes_force
-from apfnav.physics.steer import _follow_xy, _goal_scale, _turn
-from apfnav.physics.structs import GATE_OFF, Obstacles
+from apfnav.physics.stall import team_settled
+from apfnav.physics.structs import Obstacles
 from apfnav.physics.unicycle import arc_step, unicycle_command
 
 __all__ = [
@@ -98,240 +92,6 @@ _inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, in
 
 Table = NDArray[Any]  # a structured array of apfnav.physics.structs
 Record = Any  # one record of such a table
-
-
-# --------------------------------------------------------------------------------------------
-# The obstacle sum
-# --------------------------------------------------------------------------------------------
-#: Codes of the obstacle law (``scalars.law``): the paper's ``F_r + F_p`` (eqs 7, 11), the
-#: classic repulsion plus a tangential field, Khatib's FIRAS (:mod:`apfnav.physics.baselines`).
-LAW_CODES = {"paper": 0, "tangential": 1, "khatib": 2}
-
-
-@_inline
-def _law_xy(
-    rx: float,
-    ry: float,
-    radius: float,
-    k_r: float,
-    d_s: float,
-    eps: float,
-    infl: float,
-    side: int,
-    turn: float,
-    law: int,
-    k_t: float,
-) -> tuple[float, float]:
-    """One obstacle's force by the scenario's law (the paper's unless a baseline is chosen).
-
-    The paper's law takes the ``turn`` of :func:`apfnav.physics.steer._turn` (``side`` itself
-    for the paper's fixed sides); the tangential baseline turns to ``side``.
-    """
-    if law == 0:
-        px, py = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, turn)
-        return px, py
-    if law == 1:
-        fx, fy = _obstacle_turn_force_xy(rx, ry, radius, k_r, d_s, eps, infl, _lit(0.0, rx))
-        tx, ty = _tangential_xy(rx, ry, radius, k_t, d_s, infl, side)
-        return fx + tx, fy + ty
-    hx, hy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
-    return hx, hy
-
-
-@_inline
-def _obstacle_sum(
-    qx: float,
-    qy: float,
-    ax: float,
-    ay: float,
-    size: float,
-    side: int,
-    gate_cos: float,
-    scaled: bool,
-    work: NDArray[np.floating],
-    cells: NDArray[np.int64],
-    grid: NDArray[np.float64],
-    scalars: Record,
-) -> tuple[float, float]:
-    """Sum of the obstacle forces (F_r + turn F_p) on a robot at ``(qx, qy)``, in lane order.
-
-    ``(ax, ay)`` is the way to the robot's target and ``size`` its radius; ``side``,
-    ``gate_cos`` and ``scaled`` choose the turn and the goal scaling (:mod:`.steer`). For the
-    paper's methods (a fixed side, no gate, no scaling, radius 0) this is eq (8)'s sum exactly.
-    """
-    k_r = _lit(scalars.k_r, qx)
-    d_s = _lit(scalars.safety_distance, qx)
-    eps = _lit(scalars.epsilon, qx)
-    infl = _lit(scalars.influence_radius, qx)
-    rho_g = math.sqrt(ax * ax + ay * ay)
-    law = scalars.law
-    k_t = _lit(scalars.k_t, qx)
-    zero = _lit(0.0, qx)  # a zero of the run's precision
-    x0 = x1 = x2 = x3 = x4 = x5 = x6 = x7 = zero
-    y0 = y1 = y2 = y3 = y4 = y5 = y6 = y7 = zero
-    nx = int(grid[4])
-    ny = int(grid[5])
-    choice = scalars.spatial_index  # -1 automatic, 0 never, 1 always
-    use_grid = nx * ny > 1 and (choice > 0 or (choice < 0 and cells[-1] >= GRID_MIN_OBSTACLES))
-    if use_grid:
-        ix0, ix1 = cell_range(float(qx), grid[0], grid[2], grid[3], nx)
-        iy0, iy1 = cell_range(float(qy), grid[1], grid[2], grid[3], ny)
-    else:
-        ix0, ix1, iy0, iy1 = 0, 0, 0, 0
-        nx = 1
-    for iy in range(iy0, iy1 + 1):
-        if ix0 > ix1:
-            break
-        a = cells[iy * nx + ix0] if use_grid else 0
-        b = cells[iy * nx + ix1 + 1] if use_grid else cells[-1]
-        if a >= b:
-            continue
-        # whole blocks of LANES around [a, b); counting t from 0 (and the max) lets the
-        # compiler see that every index is non-negative, which it needs to vectorise
-        start = max(a - a % LANES, 0)
-        span = (b - start + LANES - 1) // LANES * LANES
-        for t in range(span):  # the law over obstacles: vectorised
-            p = start + t
-            rx = qx - work[0, p]
-            ry = qy - work[1, p]
-            rad = work[2, p] + size
-            t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-            fx, fy = _law_xy(rx, ry, rad, k_r, d_s, eps, infl, side, t, law, k_t)
-            if scaled:
-                f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - rad)
-                fx = fx * f
-                fy = fy * f
-            keep = (p >= a) & (p < b)
-            work[3, p] = fx if keep else zero
-            work[4, p] = fy if keep else zero
-        for t in range(0, span, LANES):  # partial sum p % LANES, in increasing p
-            p = start + t
-            x0 += work[3, p]
-            x1 += work[3, p + 1]
-            x2 += work[3, p + 2]
-            x3 += work[3, p + 3]
-            x4 += work[3, p + 4]
-            x5 += work[3, p + 5]
-            x6 += work[3, p + 6]
-            x7 += work[3, p + 7]
-            y0 += work[4, p]
-            y1 += work[4, p + 1]
-            y2 += work[4, p + 2]
-            y3 += work[4, p + 3]
-            y4 += work[4, p + 4]
-            y5 += work[4, p + 5]
-            y6 += work[4, p + 6]
-            y7 += work[4, p + 7]
-    return ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)), (
-        ((y0 + y1) + (y2 + y3)) + ((y4 + y5) + (y6 + y7))
-    )
-
-
-# --------------------------------------------------------------------------------------------
-# One robot, one step, one run
-# --------------------------------------------------------------------------------------------
-@_inline
-def _force_on(
-    i: int,
-    k: int,
-    trajectory: NDArray[np.floating],
-    heading: NDArray[np.floating],
-    robots: Table,
-    obstacles: Obstacles,
-    state: NDArray[np.float64],
-    work: NDArray[np.floating],
-    cells: NDArray[np.int64],
-    grid: NDArray[np.float64],
-    scalars: Record,
-) -> tuple[float, float]:
-    # Total force on robot i from the snapshot trajectory[k], eqs (8)/(9) or (12)/(13); beyond
-    # the paper, the leader may aim at a guide route and escape (state[i], .escape).
-    qx = trajectory[k, i, 0]
-    qy = trajectory[k, i, 1]
-    robot = robots[i]
-    j = robot.target
-    k_a = _lit(robot.k_a, qx)
-    size = _lit(robot.radius, qx)
-    if j < 0:
-        tx = _lit(scalars.goal[0], qx)
-        ty = _lit(scalars.goal[1], qx)
-        route = obstacles.route
-        if scalars.lookahead > 0.0 and route.shape[0] > 0:
-            px, py, place = _aim(qx, qy, route, int(state[i, PLACE]), scalars.lookahead)
-            state[i, PLACE] = place
-            tx = _lit(px, qx)
-            ty = _lit(py, qx)
-        if scalars.law == 2:  # Khatib's baseline: the conic/quadratic attraction
-            fx, fy = _conic_quadratic_xy(tx - qx, ty - qy, k_a, _lit(scalars.d_star, qx))
-        else:
-            fx, fy = _attraction_xy(tx - qx, ty - qy, k_a)
-    else:
-        # the offset point in the frame of the robot followed (itself for a zero offset)
-        tx, ty = offset_point(
-            trajectory[k, j, 0],
-            trajectory[k, j, 1],
-            heading[k, j],
-            _lit(robot.offset[0], qx),
-            _lit(robot.offset[1], qx),
-        )
-        fx, fy = _follower_attraction_xy(tx - qx, ty - qy, k_a, _lit(robot.min_distance, qx))
-    side = scalars.side
-    gate_cos = _lit(scalars.gate_cos, qx)
-    scaled = scalars.goal_scaling
-    mode = int(state[i, MODE])
-    if mode != 0 and scalars.escape == 1:  # switching: the paper's force, side `mode`
-        side = mode
-        gate_cos = _lit(GATE_OFF, qx)
-    elif mode != 0:  # following: the repulsion alone, the boundary's tangent for a pull
-        side = 0
-        scaled = False
-    ax = tx - qx
-    ay = ty - qy
-    ox, oy = _obstacle_sum(qx, qy, ax, ay, size, side, gate_cos, scaled, work, cells, grid, scalars)
-    if mode != 0 and scalars.escape == 2 and (ox != 0.0 or oy != 0.0):
-        fx, fy = _follow_xy(ox, oy, k_a, mode)
-    fx += ox
-    fy += oy
-    if obstacles.polygons.shape[0] > 0 or obstacles.movers.shape[0] > 0:
-        # beyond the paper: polygons and moving discs (apfnav.physics.shapes), the paper's law
-        # with the scenario's fixed side (the auto side turns right here; no gate, goal
-        # scaling or escape rule), the boundaries nearer by the robot's radius
-        ox, oy = shapes_force(
-            qx,
-            qy,
-            k,
-            obstacles.polygons,
-            obstacles.vertices,
-            obstacles.movers,
-            obstacles.tracks,
-            _lit(scalars.k_r, qx),
-            _lit(scalars.safety_distance, qx),
-            _lit(scalars.epsilon, qx),
-            _lit(scalars.influence_radius, qx),
-            scalars.side if -1 <= scalars.side <= 1 else 1,
-            size,
-        )
-        fx += ox
-        fy += oy
-    if j < 0 or scalars.follower_repulsion:
-        k_r = _lit(scalars.k_r, qx)
-        d_s = _lit(scalars.safety_distance, qx)
-        eps = _lit(scalars.epsilon, qx)
-        infl = _lit(scalars.influence_radius, qx)
-        for r in range(trajectory.shape[1]):
-            # the leader: every other robot (eq 12); a follower, with follower_repulsion
-            # (beyond the paper): every other follower
-            if r != i and (j < 0 or robots[r].target >= 0):
-                rx = qx - trajectory[k, r, 0]
-                ry = qy - trajectory[k, r, 1]
-                rad = size + _lit(robots[r].radius, qx)
-                t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-                ox, oy = _law_xy(
-                    rx, ry, rad, k_r, d_s, eps, infl, side, t, scalars.law, _lit(scalars.k_t, qx)
-                )
-                fx += ox
-                fy += oy
-    return fx, fy
 
 
 @_inline
@@ -632,7 +392,7 @@ def run(
 
     ``trajectory[0]`` is the start; ``trajectory[k + 1] = trajectory[k] + dt * force[k]``
     (up to holding at the goal and the speed limit). With the scalars' ``stop_at_stall`` the run
-    stops early at the first position where :func:`apfnav.physics.metrics.team_settled`
+    stops early at the first position where :func:`apfnav.physics.stall.team_settled`
     holds. Compiled.
 
     Parameters
