@@ -72,7 +72,16 @@ def _case(seed: int, n_discs: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
 def test_the_scan_equals_all_pairs(seed: int, n_discs: int) -> None:
     t, centre, radius, size, d_s = _case(seed, n_discs)
     scalars = table(
-        SCALARS, 1, goal=(1e3, 1e3), tolerance=1.0, safety_distance=d_s, influence_radius=math.inf
+        SCALARS,
+        1,
+        goal=(1e3, 1e3),
+        tolerance=1.0,
+        k_r=1.0,
+        safety_distance=d_s,
+        epsilon=1e-3,
+        influence_radius=math.inf,
+        side=0,
+        dt=1.0,
     )
     robots = table(ROBOT, 1, start=t[:1], target=[-1], radius=size)
     world = Obstacles(table(DISC, n_discs, centre=centre, radius=radius))

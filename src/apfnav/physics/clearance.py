@@ -33,6 +33,10 @@ from apfnav.physics.unicycle import arc_bulge
 __all__ = ["DISC", "MOVER", "POLYGON", "ROBOT", "disc_index", "scan"]
 
 _jit = numba.njit(cache=True, nogil=True)
+# the scan allocates nothing, so it is compiled without reference counting: with it, every
+# array handed to an inlined helper costs atomic reference-count updates per segment, more
+# than the geometry (as in the kernel's time loop)
+_scan_jit = numba.njit(cache=True, nogil=True, _nrt=False)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
 
 Table = NDArray[Any]  # a structured array of apfnav.physics.structs
@@ -46,7 +50,7 @@ DISC, POLYGON, MOVER, ROBOT = 0, 1, 2, 3
 _SAFE = 1.0 + 1e-12
 #: The budget of path between two rebuilds of the list of near discs, in lengths of the
 #: segment where it is built (more: fewer rebuilds, longer lists).
-_BUDGET_STEPS = 4.0
+_BUDGET_STEPS = 8.0
 #: Relative margin of the bounds that leave a disc out (far above any rounding error).
 _MARGIN = 1e-8
 
@@ -251,11 +255,34 @@ def _near_discs(
             near[kept] = near[t]
             kept += 1
     if nx * ny > 1:  # one cell holds the discs in index order already
-        near[:kept].sort()
+        _heapsort(near, kept)
     return kept
 
 
 @_inline
+def _sift(a: NDArray[np.int64], root: int, end: int) -> None:
+    # move a[root] down the max-heap a[:end]
+    while 2 * root + 1 < end:
+        child = 2 * root + 1
+        if child + 1 < end and a[child] < a[child + 1]:
+            child += 1
+        if a[root] >= a[child]:
+            return
+        a[root], a[child] = a[child], a[root]
+        root = child
+
+
+@_inline
+def _heapsort(a: NDArray[np.int64], n: int) -> None:
+    # sort a[:n] in place, allocating nothing (NumPy's sort needs the reference counting)
+    for start in range(n // 2 - 1, -1, -1):
+        _sift(a, start, n)
+    for end in range(n - 1, 0, -1):
+        a[0], a[end] = a[end], a[0]
+        _sift(a, 0, end)
+
+
+@_scan_jit
 def scan(
     trajectory: NDArray[np.float64],
     heading: NDArray[np.float64],
@@ -270,7 +297,7 @@ def scan(
 ) -> tuple[int, float, float]:
     """Every segment of robot ``i`` against every obstacle and every robot it interacts with.
 
-    Compiled, inlined.
+    Compiled (without reference counting: it allocates nothing).
 
     Parameters
     ----------

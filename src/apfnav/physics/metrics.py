@@ -61,7 +61,13 @@ from apfnav.physics.schema import (
     STALL_WINDOW,
     column,
 )
-from apfnav.physics.stall import stall_onset, stall_state, target_distance, team_settled
+from apfnav.physics.stall import (
+    stall_kind,
+    stall_onset,
+    stall_state,
+    target_distance,
+    team_settled,
+)
 from apfnav.physics.structs import Obstacles
 
 __all__ = [
@@ -173,13 +179,32 @@ def compute(
         The metrics are written into ``out``.
     """
     s = scalars[0]  # the scenario's record
-    n1 = trajectory.shape[0]
-    last = n1 - 1
-    h = headings_or_initial(heading, robots, n1, trajectory)
-    index = disc_index(obstacles.discs)
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     near = np.empty(obstacles.discs.shape[0], dtype=np.int64)
     gaps = np.empty(obstacles.discs.shape[0])
     first = np.full((1, 2), -1, dtype=np.int64)
+    _measure(
+        trajectory, h, robots, obstacles, s, out, disc_index(obstacles.discs), near, gaps, first
+    )
+
+
+# the measures allocate nothing: compiled without reference counting (see clearance)
+@numba.njit(cache=True, nogil=True, _nrt=False)
+def _measure(
+    trajectory: NDArray[np.float64],
+    h: NDArray[np.float64],
+    robots: Table,
+    obstacles: Obstacles,
+    s: Any,
+    out: NDArray[np.float64],
+    index: tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]],
+    near: NDArray[np.int64],
+    gaps: NDArray[np.float64],
+    first: NDArray[np.int64],
+) -> None:
+    # compute's work, a robot at a time, on the scratch compute allocates
+    n1 = trajectory.shape[0]
+    last = n1 - 1
     for i in range(trajectory.shape[1]):
         reached_at = -1
         path = 0.0
@@ -201,7 +226,7 @@ def compute(
             trajectory, h, robots, obstacles, s, i, first, index, near, gaps
         )
         # stall at the end, and where it began
-        kind, p, _ = stall_state(trajectory, last, i, robots, scalars, h)
+        kind, p, _ = stall_kind(trajectory, h, last, i, robots, s)
         stalled_at = stall_onset(trajectory, h, i, robots, s, kind, p)
         out[i, 0] = reached_at
         out[i, 1] = 1.0 if at_target else 0.0

@@ -20,7 +20,7 @@ from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.formation import headings_or_initial, offset_point
 from apfnav.physics.laws import _lit
 
-__all__ = ["stall_onset", "stall_state", "target_distance", "team_settled"]
+__all__ = ["stall_kind", "stall_onset", "stall_state", "target_distance", "team_settled"]
 
 _jit = numba.njit(cache=True, nogil=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
@@ -203,10 +203,45 @@ def stall_state(
         resting at its target.
     """
     s = scalars[0]  # the scenario's record
+    if s.stall_window < 1 or k < s.stall_window:
+        return 0, 0, False
+    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
+    kind, p, at_rest = stall_kind(trajectory, h, k, i, robots, s)
+    return kind, p, at_rest
+
+
+@_inline
+def stall_kind(
+    trajectory: NDArray[np.float64],
+    h: NDArray[np.float64],
+    k: int,
+    i: int,
+    robots: Table,
+    s: Record,
+) -> tuple[int, int, bool]:
+    """:func:`stall_state` with the headings given and the scenario's record: no allocation.
+
+    Compiled, inlined.
+
+    Parameters
+    ----------
+    trajectory, h : ndarray
+        Positions ``(N + 1, R, 2)`` and headings ``(N + 1, R)``.
+    k, i : int
+        The position and the robot.
+    robots : ndarray of ROBOT
+        The team.
+    s : record of SCALARS
+        The scenario's record.
+
+    Returns
+    -------
+    tuple
+        ``(kind, p, at_rest)`` as :func:`stall_state` returns them.
+    """
     window = s.stall_window
     if window < 1 or k < window:
         return 0, 0, False
-    h = headings_or_initial(heading, robots, trajectory.shape[0], trajectory)
     if _window_path(trajectory, k, i, window) < s.stall_threshold:
         _, ok = target_distance(trajectory, h, k, i, robots, s)
         return (0 if ok else 1), 0, True
