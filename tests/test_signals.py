@@ -31,7 +31,9 @@ def _slow_scenario(folder: Path) -> Path:
             {
                 "name": "slow",
                 "iterations": 1_000_000,
-                "goal": {"position": [100.0, 100.0]},
+                # never reached: the robot works at every step (a robot held at its goal
+                # costs nothing, and the metrics skip the obstacles far from its path)
+                "goal": {"position": [1e6, 1e6]},
                 "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}],
                 "obstacles": obstacles,
             }

@@ -106,6 +106,12 @@ def _disc_d2(trajectory: NDArray[np.float64], k: int, i: int, discs: Table, m: i
 
 
 @_inline
+def _disc_clearance(d2: float, radius: float, size: float, d_s: float, bulge: float) -> float:
+    # clearance of a segment whose squared distance from a disc's centre is d2
+    return math.sqrt(d2) - (radius + size) - d_s - bulge
+
+
+@_scan_jit
 def _clearance(
     kind: int,
     k: int,
@@ -118,13 +124,14 @@ def _clearance(
     d_s: float,
 ) -> float:
     # Clearance of segment k of robot i from obstacle j of a kind (less d_s: <= 0 violates),
+    # compiled once, not inlined (the scan calls it for every kind and every episode),
     # or from robot j (ROBOT: the least distance between their discs, <= d_s violates); a
     # unicycle's clearance is its chord's less the arc's bulge
     size = robots[i].radius
     bulge = _bulge(trajectory, heading, k, i, robots)
     if kind == DISC:
-        radius = obstacles.discs[j].radius + size
-        return math.sqrt(_disc_d2(trajectory, k, i, obstacles.discs, j)) - radius - d_s - bulge
+        d2 = _disc_d2(trajectory, k, i, obstacles.discs, j)
+        return float(_disc_clearance(d2, obstacles.discs[j].radius, size, d_s, bulge))
     if kind == POLYGON:
         c = polygon_clearance(trajectory, k, i, obstacles.polygons, obstacles.vertices, j)
         return float(c - size - d_s - bulge)
@@ -375,7 +382,7 @@ def scan(
             bound = max(min_clear, 0.0) + boundary
             if d2 > bound * bound * _SAFE:
                 continue  # neither a new least clearance nor a violation: skip the root
-            c = _clearance(DISC, k, i, m, trajectory, heading, robots, obstacles, d_s)
+            c = _disc_clearance(d2, discs[m].radius, size, d_s, bulge)
             min_clear = min(min_clear, c)
             n_episodes = _record(
                 c,
