@@ -328,16 +328,16 @@ def stall_onset(
             _window_path(trajectory, k - 1, i, window) < scalars.stall_threshold
         ):
             k -= 1
-        return k - window
+        return int(k - window)
     if kind == 2:
         q = last - scalars.stall_window
         while q - 1 - p >= 0 and _repeats(trajectory, q - 1, i, p, scalars.oscillation_tolerance):
             q -= 1
-        return q - p
+        return int(q - p)
     if kind == 3:
         window = scalars.progress_window
         k = last
         while k - 1 >= window and _no_progress(trajectory, heading, k - 1, i, robots, scalars):
             k -= 1
-        return k - window
+        return int(k - window)
     return -1
