@@ -42,6 +42,9 @@ _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": 
 _DTYPE_NAMES = tuple(_DTYPES)
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
+#: A batch of at most this much work (robot steps times one plus their obstacles) runs on
+#: one thread.
+_PARALLEL_WORK = 2_000_000
 
 
 def _offsets(lengths: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -118,9 +121,10 @@ def _run_batch(
     obstacle_offsets: structs.Obstacles,
     scalars: NDArray[Any],
     out: _Outputs,
+    sub: int,
 ) -> None:
     # Scenarios b0 .. b1 - 1 of a packed batch (see ScenarioBatch), each by kernel.run and
-    # metrics.compute on its own rows of the tables.
+    # metrics.compute on its own rows of the tables, handed to the threads `sub` at a time.
     # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
     # output is taken out of `out` before it
     mode = out.mode
@@ -134,10 +138,10 @@ def _run_batch(
     head_off = out.heading_offsets
     table = out.metrics
     n_run = out.iterations_run
-    n_sub = (b1 - b0 + _SUB_CHUNK - 1) // _SUB_CHUNK
+    n_sub = (b1 - b0 + sub - 1) // sub
     for c in numba.prange(n_sub):
-        lo = b0 + c * _SUB_CHUNK
-        hi = min(lo + _SUB_CHUNK, b1)
+        lo = b0 + c * sub
+        hi = min(lo + sub, b1)
         # one scratch trajectory and force buffer per thread's share, sized for its largest
         need = 0
         for b in range(lo, hi):
@@ -201,14 +205,24 @@ def _run_batch(
             )
 
 
+def _one_thread(batch: ScenarioBatch) -> bool:
+    # a batch too small to share: waking the other threads costs milliseconds on a busy
+    # machine, more than the work (the results are the same for any thread count)
+    steps = batch.iterations * batch.n_robots  # robot steps, each with its obstacles
+    return len(batch) <= 1 or int(np.sum(steps * (batch.n_obstacles + 1))) <= _PARALLEL_WORK
+
+
 def _run_threaded(threads: int | None, b0: int, b1: int, args: tuple[Any, ...]) -> None:
     # Numba's thread count and chunk size are per calling thread: set them in this one
     previous = numba.get_num_threads()
     if threads is not None:
         numba.set_num_threads(threads)
     old_chunksize = numba.set_parallel_chunksize(1)
+    # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every thread
+    # gets a share (each scenario is run alone: the split never changes a result)
+    sub = max(1, min(_SUB_CHUNK, (b1 - b0) // (4 * numba.get_num_threads())))
     try:
-        _run_batch(b0, b1, *args)
+        _run_batch(b0, b1, *args, sub)
     finally:
         numba.set_parallel_chunksize(old_chunksize)
         numba.set_num_threads(previous)
@@ -394,9 +408,7 @@ stop_at_stall : optional
         iterations_run=n_run,
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
-    if threads is None and size <= _SUB_CHUNK:
-        # one sub-chunk: one thread does all the work anyway, and waking the others costs
-        # milliseconds on a busy machine (the results are the same for any thread count)
+    if threads is None and _one_thread(batch):
         threads = 1
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
     quick = batch.interactions if size <= _SUB_CHUNK else None
