@@ -66,7 +66,7 @@ def targets(data: dict[str, Any]) -> list[str]:
         (
             "1. metrics cost over the simulation, grid, 10,000 obstacles",
             "≪ 100×",
-            f"{g['metrics_over_simulation']:.0f}×",
+            f"{g['metrics_over_simulation']:.2g}×",
             _met(g["metrics_over_simulation"] < 10),
         )
     )
