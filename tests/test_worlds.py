@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import shapely
 
-from apfnav import builtin, parse_scenario, simulate, simulate_batch
+from apfnav import ScenarioError, builtin, parse_scenario, simulate, simulate_batch
 from apfnav.physics.laws import attraction, obstacle_force
 from apfnav.physics.polygons import polygon_force
 
@@ -122,6 +122,23 @@ def _box_world(**extra: Any) -> dict[str, Any]:
     }
     doc.update(extra)
     return doc
+
+
+def test_a_robot_s_radius_counts_in_the_polygon_start_and_goal_checks() -> None:
+    # 1.0 above the box's top edge, safety distance 0.2: a point robot is clear there; a robot
+    # of radius 1.0 touches the edge (its disc's clearance is 0), so it is refused, as it is
+    # beside a disc obstacle
+    robot = {"name": "r", "role": "leader", "start": [14.0, 1.0], "max_step": 0.5}
+    assert parse_scenario(_box_world(robots=[robot])).robots[0].start == (14.0, 1.0)
+    with pytest.raises(ScenarioError, match="starts inside the safety distance") as err:
+        parse_scenario(_box_world(robots=[{**robot, "radius": 1.0}]))
+    assert err.value.field == "robots[0].start"
+    sized = {**robot, "start": [0.0, 0.0], "radius": 1.0}
+    with pytest.raises(ScenarioError, match=r"leader radius 1\.0") as err:
+        parse_scenario(_box_world(robots=[sized], goal={"position": [14.0, 1.0]}))
+    assert err.value.field == "goal.position"
+    clear = parse_scenario(_box_world(robots=[sized], goal={"position": [14.0, 1.5]}))
+    assert clear.goal.position == (14.0, 1.5)
 
 
 def test_a_robot_passing_a_polygon_corner_keeps_its_clearance() -> None:

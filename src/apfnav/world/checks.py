@@ -77,6 +77,9 @@ def polygon_vertices(v: list[tuple[float, float]] | None) -> list[tuple[float, f
 def check_polygons(s: Scenario, fail: Any) -> None:
     """Refuse a goal or a start inside a polygon or within the safety distance of one.
 
+    The distance is the robot's disc's (the leader's for the goal): its radius counts, as it
+    does for disc obstacles.
+
     Parameters
     ----------
     s : Scenario
@@ -90,17 +93,19 @@ def check_polygons(s: Scenario, fail: Any) -> None:
     from shapely import Point, Polygon
 
     d_s = s.forces.safety_distance
+    r_leader = s.leader.radius  # the robot's own disc counts, as for disc obstacles
     for j, vertices in polygons:
         shape = Polygon(vertices)
-        if shape.contains(Point(s.goal.position)) or (
-            shape.exterior.distance(Point(s.goal.position)) <= d_s
-        ):
+        goal = Point(s.goal.position)
+        if shape.contains(goal) or shape.exterior.distance(goal) - r_leader <= d_s:
+            size = f" + leader radius {r_leader}" if r_leader else ""
             fail(
-                f"the goal lies inside obstacles[{j}] (a polygon, + safety distance {d_s})",
+                f"the goal lies inside obstacles[{j}] (a polygon, + safety distance {d_s}{size})",
                 "goal.position",
             )
         for i, r in enumerate(s.robots):
-            if shape.contains(Point(r.start)) or shape.exterior.distance(Point(r.start)) <= d_s:
+            start = Point(r.start)
+            if shape.contains(start) or shape.exterior.distance(start) - r.radius <= d_s:
                 fail(
                     f"robot {r.name!r} starts inside the safety distance of obstacles[{j}]",
                     f"robots[{i}].start",
