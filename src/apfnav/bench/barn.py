@@ -193,7 +193,13 @@ def load_world(
         If the file is unreadable or not a valid world, naming the file and the field.
     """
     path = Path(path)
-    w = _read(path)
+    return _scenario(path, _read(path), team, parameters)
+
+
+def _scenario(
+    path: Path, w: dict[str, Any], team: bool, parameters: dict[str, float] | None
+) -> Scenario:
+    # the scenario of a world record read from ``path`` (see load_world)
     p = PARAMETERS | (parameters or {})
     dt = p["dt"]
     iterations = round(w["time_limit_s"] / dt)
@@ -316,6 +322,8 @@ def cases(folder: str | Path | None, *, seed: int = 0, team: bool = False) -> li
     suite = "barn-team" if team else "barn"
     out = []
     for path in world_files(folder):
-        s = load_world(path, team=team)
-        out.append(Case(suite, case_name(path), seed, s, optimal_path_length(path), team=team))
+        w = _read(path)  # once: a challenge world file is a few hundred kB of XML
+        s = _scenario(path, w, team, None)
+        length = float(w["optimal_path_length"])
+        out.append(Case(suite, case_name(path), seed, s, length, team=team))
     return out
