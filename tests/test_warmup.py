@@ -41,6 +41,9 @@ def test_after_warmup_run_batch_and_float32_compile_nothing(tmp_path: Path) -> N
         ["batch", "paper-1", "paper-2", "--out", out, "--record", "full"],
         ["batch", "paper-1", "paper-2", "--out", out, "--dtype", "float32"],
         ["batch", "paper-2", "--out", out, "--dtype", "float32", "--record", "every:7"],
+        # nine of one shape: the scenario-lane layout
+        ["batch", *["paper-2"] * 9, "--out", out],
+        ["batch", *["paper-1"] * 9, "--out", out, "--dtype", "float32", "--record", "full"],
     ]
     code = _COUNTER.replace("ARGVS", repr(argvs))
     proc = subprocess.run(

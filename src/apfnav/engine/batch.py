@@ -13,19 +13,19 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal
 
 import numba
-import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.engine import lanes
 from apfnav.engine.args import as_choice, as_int, as_scenarios
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
+from apfnav.engine.outputs import Outputs, finish
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.results import (
-    _EVERY,
     _FULL,
     _METRICS,
     MAX_STRIDE,
@@ -40,6 +40,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "ScenarioBatch", "parse_record", "simula
 
 _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
 _DTYPE_NAMES = tuple(_DTYPES)
+#: The layouts of simulate_batch, and the least block of the scenario-lane layout of each.
+_LAYOUTS = {"auto": lanes.MIN_WIDTH, "scenarios": 1, "obstacles": 0}
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
@@ -59,71 +61,18 @@ def _kept(n: NDArray[np.int64], stride: int) -> NDArray[np.int64]:
     return np.asarray((n + stride - 1) // stride, dtype=np.int64)
 
 
-def _as_float64(trajectory: NDArray[Any], scratch: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The trajectory in float64: itself, or (float32) its exact copy in ``scratch``."""
-    return np.asarray(trajectory, dtype=np.float64)
-
-
-@numba.extending.overload(_as_float64, inline="always")
-def _as_float64_overload(trajectory: Any, scratch: Any) -> Any:
-    if trajectory.dtype == numba.types.float64:
-
-        def same(trajectory: Any, scratch: Any) -> Any:
-            return trajectory
-
-        return same
-
-    def upcast(trajectory: Any, scratch: Any) -> Any:
-        out = scratch[: trajectory.size].reshape(trajectory.shape)
-        for k in range(trajectory.shape[0]):
-            for r in range(trajectory.shape[1]):
-                out[k, r, 0] = trajectory[k, r, 0]
-                out[k, r, 1] = trajectory[k, r, 1]
-        return out
-
-    if trajectory.ndim == 2:  # headings
-
-        def upcast2(trajectory: Any, scratch: Any) -> Any:
-            out = scratch[: trajectory.size].reshape(trajectory.shape)
-            for k in range(trajectory.shape[0]):
-                for r in range(trajectory.shape[1]):
-                    out[k, r] = trajectory[k, r]
-            return out
-
-        return upcast2
-
-    return upcast
-
-
-class _Outputs(NamedTuple):
-    """What the batch entry writes, and how (one place for every output of a batch)."""
-
-    mode: int  # _FULL, _EVERY or _METRICS
-    stride: int  # keep positions and forces 0, stride, 2 stride, ...
-    with_metrics: bool
-    trajectories: NDArray[Any]  # flat, in the run's precision (which it sets)
-    trajectory_offsets: NDArray[np.int64]  # scenario b's kept positions start here
-    forces: NDArray[Any]
-    force_offsets: NDArray[np.int64]
-    headings: NDArray[Any]  # flat, as the trajectories: one value per kept robot position
-    heading_offsets: NDArray[np.int64]
-    metrics: NDArray[np.float64]  # (sum R_b, len(METRIC_NAMES))
-    iterations_run: NDArray[np.int64]  # (B,)
-
-
 @numba.njit(cache=True, nogil=True, parallel=True)
 def _run_batch(
-    b0: int,
-    b1: int,
+    which: NDArray[np.int64],
     robots: NDArray[Any],
     robot_offsets: NDArray[np.int64],
     obstacles: structs.Obstacles,
     obstacle_offsets: structs.Obstacles,
     scalars: NDArray[Any],
-    out: _Outputs,
+    out: Outputs,
     sub: int,
 ) -> None:
-    # Scenarios b0 .. b1 - 1 of a packed batch (see ScenarioBatch), each by kernel.run and
+    # Scenarios `which` of a packed batch (see ScenarioBatch), each by kernel.run and
     # metrics.compute on its own rows of the tables, handed to the threads `sub` at a time.
     # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
     # output is taken out of `out` before it
@@ -138,13 +87,14 @@ def _run_batch(
     head_off = out.heading_offsets
     table = out.metrics
     n_run = out.iterations_run
-    n_sub = (b1 - b0 + sub - 1) // sub
+    n_sub = (which.shape[0] + sub - 1) // sub
     for c in numba.prange(n_sub):
-        lo = b0 + c * sub
-        hi = min(lo + sub, b1)
+        lo = c * sub
+        hi = min(lo + sub, which.shape[0])
         # one scratch trajectory and force buffer per thread's share, sized for its largest
         need = 0
-        for b in range(lo, hi):
+        for at in range(lo, hi):
+            b = which[at]
             n_r = robot_offsets[b + 1] - robot_offsets[b]
             need = max(need, (scalars[b].iterations + 1) * n_r * 2)
         scratch_t = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
@@ -152,7 +102,8 @@ def _run_batch(
         scratch_h = np.empty(need // 2 if mode != _FULL else 0, dtype=traj_out.dtype)
         scratch_64 = np.empty(need if traj_out.itemsize == 4 else 0, dtype=np.float64)
         scratch_h64 = np.empty(need // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
-        for b in range(lo, hi):
+        for at in range(lo, hi):
+            b = which[at]
             r0 = robot_offsets[b]
             r1 = robot_offsets[b + 1]
             sc = scalars[b : b + 1]  # the kernels take a table of one row
@@ -175,34 +126,11 @@ def _run_batch(
                 heading = scratch_h[: size_t // 2].reshape((n + 1, n_r))
             n = kernel.run(team, world, sc, trajectory, force, heading)
             n_run[b] = n
-            if mode == _EVERY:
-                t_at = t0
-                for k in range(0, n + 1, stride):
-                    for r in range(n_r):
-                        traj_out[t_at] = trajectory[k, r, 0]
-                        traj_out[t_at + 1] = trajectory[k, r, 1]
-                        t_at += 2
-                h_at = h0
-                for k in range(0, n + 1, stride):
-                    for r in range(n_r):
-                        head_out[h_at] = heading[k, r]
-                        h_at += 1
-                f_at = f0
-                for k in range(0, n, stride):
-                    for r in range(n_r):
-                        force_out[f_at] = force[k, r, 0]
-                        force_out[f_at + 1] = force[k, r, 1]
-                        f_at += 2
-            if not with_metrics:
-                continue
-            metrics.compute(
-                _as_float64(trajectory[: n + 1], scratch_64),
-                team,
-                world,
-                sc,
-                table[r0:r1],
-                _as_float64(heading[: n + 1], scratch_h64),
-            )
+            finish(
+                mode, stride, with_metrics, n, trajectory, force, heading,
+                traj_out, t0, force_out, f0, head_out, h0,
+                team, world, sc, table[r0:r1], scratch_64, scratch_h64,
+            )  # fmt: skip
 
 
 def _one_thread(batch: ScenarioBatch) -> bool:
@@ -212,17 +140,29 @@ def _one_thread(batch: ScenarioBatch) -> bool:
     return len(batch) <= 1 or int(np.sum(steps * (batch.n_obstacles + 1))) <= _PARALLEL_WORK
 
 
-def _run_threaded(threads: int | None, b0: int, b1: int, args: tuple[Any, ...]) -> None:
+def _run_threaded(
+    threads: int | None, b0: int, b1: int, args: tuple[Any, ...], min_width: int
+) -> None:
     # Numba's thread count and chunk size are per calling thread: set them in this one
     previous = numba.get_num_threads()
     if threads is not None:
         numba.set_num_threads(threads)
     old_chunksize = numba.set_parallel_chunksize(1)
-    # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every thread
-    # gets a share (each scenario is run alone: the split never changes a result)
-    sub = max(1, min(_SUB_CHUNK, (b1 - b0) // (4 * numba.get_num_threads())))
     try:
-        _run_batch(b0, b1, *args, sub)
+        n_threads = numba.get_num_threads()
+        robots, robot_offsets, _, obstacle_offsets, scalars, _ = args
+        which, members, widths = lanes.plan(
+            robots, robot_offsets, obstacle_offsets, scalars, b0, b1, n_threads, min_width
+        )
+        if widths.shape[0] > 0:  # blocks of small same-shaped scenarios, side by side
+            sub = max(1, widths.shape[0] // (4 * n_threads))
+            lanes.run_lanes(members, widths, *args, sub)
+        if which.shape[0] > 0:
+            # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every
+            # thread gets a share (each scenario is run alone: the split never changes a
+            # result)
+            sub = max(1, min(_SUB_CHUNK, which.shape[0] // (4 * n_threads)))
+            _run_batch(which, *args, sub)
     finally:
         numba.set_parallel_chunksize(old_chunksize)
         numba.set_num_threads(previous)
@@ -257,6 +197,8 @@ def batch_bytes(
     table = int(batch.robots.shape[0]) * len(metrics.METRIC_NAMES) * 8
     largest = int(np.max((batch.iterations + 1) * batch.n_robots)) * 2
     per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
+    # the blocks of the scenario-lane layout: their trajectories and forces
+    per_thread += min(largest * 2 * lanes.MAX_WIDTH, lanes.BLOCK_NUMBERS + largest) * itemsize
     n_threads: int = threads or int(numba.get_num_threads())
     return kept + table + per_thread * min(n_threads, len(batch))
 
@@ -278,6 +220,7 @@ def simulate_batch(
     progress: Callable[[int], object] | None = None,
     chunk: int = 8192,
     with_metrics: bool = True,
+    layout: Literal["auto", "scenarios", "obstacles"] = "auto",
 ) -> BatchResult:
     """Simulate many scenarios in one call, in parallel over scenarios.
 
@@ -315,6 +258,13 @@ stop_at_stall : optional
     with_metrics : bool, optional
         Compute the metrics (default). ``False`` leaves the metrics table NaN and costs
         only the simulation (the benchmark uses it to time the two apart).
+    layout : {"auto", "scenarios", "obstacles"}, optional
+        How the compiled loop is laid out; never what it computes (every layout gives each
+        scenario's results bit for bit). ``"obstacles"`` runs one scenario at a time, the
+        vector lanes over its obstacles; ``"scenarios"`` steps same-shaped scenarios side by
+        side, the lanes over scenarios (:mod:`apfnav.physics.lanes`), wherever that layout
+        can run them; ``"auto"`` (default) does so for groups of at least
+        :data:`apfnav.engine.lanes.MIN_WIDTH` such scenarios.
 
     Returns
     -------
@@ -350,6 +300,7 @@ stop_at_stall : optional
     }
     mode, stride = parse_record(record)
     as_choice(dtype, "dtype", _DTYPE_NAMES)
+    layout = as_choice(layout, "layout", tuple(_LAYOUTS)) or "auto"
     threads = as_int(threads, "threads", minimum=1)
     chunk = int(as_int(chunk, "chunk", minimum=1) or 0)
     if progress is not None and not callable(progress):
@@ -394,7 +345,7 @@ stop_at_stall : optional
         heading_out = np.empty(int(t_off[-1]) // 2, dtype=real)
     table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
     n_run = batch.iterations.copy()
-    out = _Outputs(
+    out = Outputs(
         mode=mode,
         stride=max(stride, 1),
         with_metrics=bool(with_metrics),
@@ -416,7 +367,9 @@ stop_at_stall : optional
     for b0 in range(0, size, chunk):
         b1 = min(b0 + chunk, size)
         interruptible(
-            functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
+            functools.partial(
+                _run_threaded, threads, b0, b1, (*tables, batch.scalars, out), _LAYOUTS[layout]
+            ),
             size=quick,
         )
         if progress is not None:

@@ -5,8 +5,9 @@ caches the result on disk. This module calls, on small scenarios, every compiled
 the commands take (``run``, ``batch``, ``reproduce``, the benchmarks): a single run with and
 without the early stop, a run that collides (the violation scan), one with enough
 obstacles for the spatial index, the batch engine in float64 and float32 for every record
-option, with and without metrics, each full batch result rebuilt as a :class:`Result`, and the
-laws' ufuncs. After it, no command compiles; with a warm cache it only loads.
+option (in both layouts), with and without metrics, each full batch result rebuilt as a
+:class:`Result`, and the laws' ufuncs. After it, no command compiles; with a warm cache it
+only loads.
 """
 
 from __future__ import annotations
@@ -110,12 +111,20 @@ def warmup() -> Warmup:
             simulate(s, method="classic", stop_at_stall=stop)
     for dtype in DTYPES:
         for record in RECORDS:
-            out = simulate_batch(scenarios, record=record, dtype=dtype)  # type: ignore[arg-type]
+            # layout "scenarios": the paper's scenarios in the scenario-lane layout, the
+            # crowded one (the spatial index) in the kernel's
+            out = simulate_batch(scenarios, record=record, dtype=dtype, layout="scenarios")  # type: ignore[arg-type]
             list(out.summaries())
             if record == "full":
                 for b in range(len(out)):
                     out.result(b)
-        simulate_batch(scenarios, record="metrics", dtype=dtype, with_metrics=False)  # type: ignore[arg-type]
+        simulate_batch(
+            scenarios,
+            record="metrics",
+            dtype=dtype,  # type: ignore[arg-type]
+            with_metrics=False,
+            layout="scenarios",
+        )
         simulate_batch(scenarios, record="metrics", dtype=dtype, stop_at_stall=True)  # type: ignore[arg-type]
     return Warmup(
         specialisations=inventory.specialisations(),

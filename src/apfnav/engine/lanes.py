@@ -1,0 +1,267 @@
+"""The batch engine's second layout: blocks of same-shaped small scenarios as vector lanes.
+
+:func:`plan` picks, per call, which scenarios of a batch run in the scenario-lane layout of
+:mod:`apfnav.physics.lanes` (groups of at least :data:`MIN_WIDTH` scenarios of one shape that
+the layout admits) and splits each group into blocks the threads share; :func:`run_lanes`
+runs the blocks and hands every scenario to the same :func:`apfnav.engine.outputs.finish` as
+the kernel's layout. Either way a scenario's trajectory, forces and metrics are those of
+:func:`apfnav.simulate`, bit for bit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from apfnav.engine.outputs import Outputs, finish
+from apfnav.engine.results import _FULL, _METRICS
+from apfnav.physics import structs
+from apfnav.physics.grid import LANES
+from apfnav.physics.lanes import lane_eligible, lane_run, lane_tables
+
+__all__ = ["BLOCK_NUMBERS", "MAX_WIDTH", "MIN_WIDTH", "VECTOR", "plan", "run_lanes"]
+
+#: Scenarios per block at most (the lanes of one thread's task).
+MAX_WIDTH = 64
+#: Scenarios per block at least: fewer fill the vector registers too little.
+MIN_WIDTH = 8
+#: A block runs a multiple of this many lanes (a vector register of float64 numbers on
+#: AVX-512): a loop over lanes with a remainder runs that remainder one lane at a time.
+VECTOR = 8
+#: Numbers a block keeps while it runs (its trajectories and forces) at most; scenarios
+#: with longer runs keep the kernel's layout, which needs one scenario's at a time.
+BLOCK_NUMBERS = 1 << 22
+
+
+def plan(
+    robots: NDArray[Any],
+    robot_offsets: NDArray[np.int64],
+    obstacle_offsets: structs.Obstacles,
+    scalars: NDArray[Any],
+    b0: int,
+    b1: int,
+    threads: int,
+    min_width: int = MIN_WIDTH,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Split scenarios ``b0 .. b1 - 1`` between the two layouts.
+
+    Parameters
+    ----------
+    robots, robot_offsets, obstacle_offsets, scalars
+        The packed tables (:class:`apfnav.engine.packing.ScenarioBatch`).
+    b0, b1 : int
+        The scenarios of this call.
+    threads : int
+        Threads that share the blocks.
+    min_width : int, optional
+        Scenarios per block at least (:data:`MIN_WIDTH`; 1 puts every scenario the layout
+        admits in a block, however few share its shape). ``0``: none.
+
+    Returns
+    -------
+    which : ndarray of int64
+        The scenarios the kernel's layout runs, in increasing order.
+    members : ndarray of int64, shape (blocks, MAX_WIDTH)
+        Each block's scenarios, then copies of its first (a block runs a whole number of
+        vectors, :data:`VECTOR` lanes each; the copies' results are dropped).
+    widths : ndarray of int64, shape (blocks,)
+        Scenarios per block.
+    """
+    every = np.arange(b0, b1, dtype=np.int64)
+    none = np.zeros((0, MAX_WIDTH), dtype=np.int64)
+    if min_width <= 0 or b1 - b0 < min_width:
+        return every, none, np.zeros(0, dtype=np.int64)
+    offsets = structs.Obstacles(*(o[b0 : b1 + 1] for o in obstacle_offsets))
+    ok = lane_eligible(robots, robot_offsets[b0 : b1 + 1], offsets, scalars[b0:b1])
+    n_r = np.diff(robot_offsets[b0 : b1 + 1])
+    n = scalars["iterations"][b0:b1]
+    ok &= (n + 1) * n_r * min(min_width, MIN_WIDTH) * 4 <= BLOCK_NUMBERS
+    blocks: list[NDArray[np.int64]] = []
+    for r in np.unique(n_r[ok]):
+        idx = every[ok & (n_r == r)]
+        if idx.shape[0] < min_width:
+            continue
+        targets = robots["target"][robot_offsets[idx][:, None] + np.arange(r)]
+        key = np.column_stack(
+            (
+                np.diff(obstacle_offsets.discs)[idx],
+                scalars["iterations"][idx],
+                scalars["follower_repulsion"][idx],
+                targets,
+            )
+        )
+        group = _groups(key)
+        for g in range(int(group.max()) + 1):
+            members = idx[group == g]
+            size = members.shape[0]
+            if size < min_width:
+                continue
+            steps = int(scalars["iterations"][members[0]]) + 1
+            widest = max(1, min(MAX_WIDTH, BLOCK_NUMBERS // (steps * int(r) * 4)))
+            count = -(-size // widest)
+            if count < 8 * threads:  # few blocks: as many per thread, so none waits
+                count = max(count, min(-(-count // threads) * threads, size // 4))
+            blocks.extend(np.array_split(members, count))
+    if not blocks:
+        return every, none, np.zeros(0, dtype=np.int64)
+    members_out = np.empty((len(blocks), MAX_WIDTH), dtype=np.int64)
+    widths = np.empty(len(blocks), dtype=np.int64)
+    laned = np.zeros(b1 - b0, dtype=np.bool_)
+    for c, block in enumerate(blocks):
+        members_out[c] = block[0]  # the lanes past the block's own: copies of its first
+        members_out[c, : block.shape[0]] = block
+        widths[c] = block.shape[0]
+        laned[block - b0] = True
+    return every[~laned], members_out, widths
+
+
+def _groups(key: NDArray[np.int64]) -> NDArray[np.int64]:
+    # the group of each row of `key` (equal rows, equal groups), numbered from 0; one
+    # column at a time (a row-wise unique sorts whole rows, ten times slower)
+    if bool(np.all(key == key[0])):  # the usual batch: one shape
+        return np.zeros(key.shape[0], dtype=np.int64)
+    group = np.zeros(key.shape[0], dtype=np.int64)
+    for column in key.T:
+        _, code = np.unique(column, return_inverse=True)
+        _, group = np.unique(group * (int(code.max()) + 1) + code.ravel(), return_inverse=True)
+        group = group.ravel()
+    return group
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def run_lanes(
+    members: NDArray[np.int64],
+    widths: NDArray[np.int64],
+    robots: NDArray[Any],
+    robot_offsets: NDArray[np.int64],
+    obstacles: structs.Obstacles,
+    obstacle_offsets: structs.Obstacles,
+    scalars: NDArray[Any],
+    out: Outputs,
+    sub: int,
+) -> None:
+    """Run the blocks of :func:`plan` in the scenario-lane layout and finish every scenario.
+
+    Parameters
+    ----------
+    members, widths
+        The blocks (:func:`plan`).
+    robots, robot_offsets, obstacles, obstacle_offsets, scalars
+        The packed tables (:class:`apfnav.engine.packing.ScenarioBatch`).
+    out : Outputs
+        Where the results go (as for the kernel's layout).
+    sub : int
+        Blocks handed to a thread at a time (it keeps one set of buffers for them).
+
+    Returns
+    -------
+    None
+        The results are written into ``out``.
+    """
+    # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
+    # output is taken out of `out` before it
+    mode = out.mode
+    stride = out.stride
+    with_metrics = out.with_metrics
+    traj_out = out.trajectories
+    traj_off = out.trajectory_offsets
+    force_out = out.forces
+    force_off = out.force_offsets
+    head_out = out.headings
+    head_off = out.heading_offsets
+    table = out.metrics
+    n_run = out.iterations_run
+    n_sub = (widths.shape[0] + sub - 1) // sub
+    for c in numba.prange(n_sub):
+        lo = c * sub
+        hi = min(lo + sub, widths.shape[0])
+        # one set of buffers per thread's share of blocks, sized for its largest (allocating
+        # them per block costs the page faults of fresh memory, which the threads take in
+        # turn)
+        need_t = 0
+        need_one = 0
+        for c_at in range(lo, hi):
+            first = members[c_at, 0]
+            n_r = robot_offsets[first + 1] - robot_offsets[first]
+            size = (scalars[first].iterations + 1) * n_r * 2
+            need_t = max(need_t, size * ((widths[c_at] + VECTOR - 1) // VECTOR * VECTOR))
+            need_one = max(need_one, size)
+        buf_t = np.empty(need_t, dtype=traj_out.dtype)
+        buf_f = np.empty(need_t, dtype=traj_out.dtype)
+        keep = mode != _FULL and (with_metrics or mode != _METRICS)
+        scratch_t = np.empty(need_one if keep else 0, dtype=traj_out.dtype)
+        scratch_f = np.empty(need_one if keep else 0, dtype=traj_out.dtype)
+        scratch_h = np.empty(need_one // 2 if keep else 0, dtype=traj_out.dtype)
+        scratch_64 = np.empty(need_one if traj_out.itemsize == 4 else 0, dtype=np.float64)
+        scratch_h64 = np.empty(need_one // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
+        for c_at in range(lo, hi):
+            real = widths[c_at]
+            w = (real + VECTOR - 1) // VECTOR * VECTOR
+            block = members[c_at, :w]
+            first = block[0]
+            r0 = robot_offsets[first]
+            n_r = robot_offsets[first + 1] - r0
+            n = scalars[first].iterations
+            n_m = obstacle_offsets.discs[first + 1] - obstacle_offsets.discs[first]
+            tables = lane_tables(
+                block, robots, robot_offsets, obstacles, obstacle_offsets, scalars, traj_out
+            )
+            trajectory = buf_t[: (n + 1) * n_r * 2 * w].reshape((n + 1, n_r, 2, w))
+            force = buf_f[: n * n_r * 2 * w].reshape((n, n_r, 2, w))
+            target = np.empty(n_r, dtype=np.int64)
+            for i in range(n_r):
+                target[i] = robots[r0 + i].target
+            for ln in range(w):
+                for i in range(n_r):
+                    robot = robots[robot_offsets[block[ln]] + i]
+                    trajectory[0, i, 0, ln] = robot.start[0]
+                    trajectory[0, i, 1, ln] = robot.start[1]
+            held = np.zeros((n_r, w), dtype=np.bool_)
+            acc = np.empty((2, LANES, w), dtype=traj_out.dtype)
+            fx = np.empty(w, dtype=traj_out.dtype)
+            fy = np.empty(w, dtype=traj_out.dtype)
+            lane_run(
+                n_m, target, scalars[first].follower_repulsion, tables, trajectory, force,
+                held, acc, fx, fy,
+            )  # fmt: skip
+            for ln in range(real):
+                n_run[block[ln]] = n
+            if mode == _METRICS and not with_metrics:
+                continue  # nothing to keep or measure
+            # each lane as the kernel's layout leaves a scenario: its rows, then finish
+            size_t = (n + 1) * n_r * 2
+            size_f = n * n_r * 2
+            for ln in range(real):
+                b = block[ln]
+                rb = robot_offsets[b]
+                t0 = traj_off[b]
+                f0 = force_off[b]
+                h0 = head_off[b]
+                if mode == _FULL:
+                    one_t = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
+                    one_f = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
+                    one_h = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
+                else:
+                    one_t = scratch_t[:size_t].reshape((n + 1, n_r, 2))
+                    one_f = scratch_f[:size_f].reshape((n, n_r, 2))
+                    one_h = scratch_h[: size_t // 2].reshape((n + 1, n_r))
+                for k in range(n + 1):
+                    for i in range(n_r):
+                        one_t[k, i, 0] = trajectory[k, i, 0, ln]
+                        one_t[k, i, 1] = trajectory[k, i, 1, ln]
+                        one_h[k, i] = robots[rb + i].heading
+                for k in range(n):
+                    for i in range(n_r):
+                        one_f[k, i, 0] = force[k, i, 0, ln]
+                        one_f[k, i, 1] = force[k, i, 1, ln]
+                sc = scalars[b : b + 1]
+                team = robots[rb : robot_offsets[b + 1]]
+                world = structs.obstacles_of(obstacles, obstacle_offsets, b)
+                finish(
+                    mode, stride, with_metrics, n, one_t, one_f, one_h,
+                    traj_out, t0, force_out, f0, head_out, h0,
+                    team, world, sc, table[rb : rb + n_r], scratch_64, scratch_h64,
+                )  # fmt: skip
