@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -46,7 +47,8 @@ def targets(data: dict[str, Any]) -> list[str]:
                 f"2. simulation only {size}: apfnav / reference ({r['reference_layout']} lanes)",
                 f"≥ {goal}" if goal else "—",
                 f"{r['apfnav_Gps']:.3f} / {r['reference_Gps']:.3f} G/s = {r['ratio_reference']:.2f}"
-                f" (apfnav at {r['apfnav_Gps'] / peak64:.2f} of the sqrt+div peak)",
+                f" (apfnav at {r['apfnav_Gps'] / peak64:.2f} of the sqrt+div peak; its"
+                f" obstacle layout alone {r.get('apfnav_obstacle_layout_Gps', math.nan):.3f} G/s)",
                 (_met(r["ratio_reference"] >= goal) + " (against this reference)") if goal else "—",
             )
         )

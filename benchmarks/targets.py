@@ -63,6 +63,8 @@ def throughput(repeats: int) -> list[Row]:
         batch = random_case(b, r, m, seed=400 + i)
         n = batch.interactions
         sim = _engine(batch, repeats, with_metrics=False)
+        # the kernel's own layout alone (what "auto" picks from: the scenario lanes or this)
+        kernel_layout = _engine(batch, repeats, with_metrics=False, layout="obstacles")
         full = _engine(batch, repeats)
         one = _engine(batch, repeats, with_metrics=False, threads=1)
         f32 = _engine(batch, repeats, with_metrics=False, dtype="float32")
@@ -77,6 +79,7 @@ def throughput(repeats: int) -> list[Row]:
                 "M": m,
                 "seed": 400 + i,
                 "apfnav_Gps": n / sim / 1e9,
+                "apfnav_obstacle_layout_Gps": n / kernel_layout / 1e9,
                 "reference_Gps": n / best / 1e9,
                 "reference_layout": min(ref, key=ref.__getitem__),
                 "reference_scenarios_Gps": n / ref["scenarios"] / 1e9,

@@ -183,3 +183,22 @@ def test_plan_groups_one_shape_per_block(groups: list[Scenario]) -> None:
 def test_a_bad_layout_is_refused(groups: list[Scenario]) -> None:
     with pytest.raises(ValueError, match="layout must be one of"):
         simulate_batch(groups[:2], layout="diagonal")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("record", ["full", "every:5"])
+def test_headings_are_kept_only_where_they_change(record: str) -> None:
+    # item 8 of the second performance pass: a batch where no robot turns keeps no
+    # headings, and heading(b) still gives a single run's (each robot's initial one)
+    still = [builtin("paper-1"), builtin("paper-2")] * 5
+    turning = [builtin("unicycle-pair"), builtin("v-formation"), builtin("paper-2")]
+    stride = 1 if record == "full" else 5
+    for scenarios, kept in ((still, False), (turning, True)):
+        out = simulate_batch(scenarios, record=record)
+        assert (out.headings is not None) == kept
+        for b, scenario in enumerate(scenarios):
+            single = simulate(scenario)
+            np.testing.assert_array_equal(
+                out.heading(b), single.heading[::stride].astype(np.float64), strict=True
+            )
+            np.testing.assert_array_equal(out.trajectory(b), single.trajectory[::stride])
+    assert np.ptp(simulate(builtin("unicycle-pair")).heading[:, 0]) > 0.1  # it does turn

@@ -99,7 +99,8 @@ def _run_batch(
             need = max(need, (scalars[b].iterations + 1) * n_r * 2)
         scratch_t = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
         scratch_f = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
-        scratch_h = np.empty(need // 2 if mode != _FULL else 0, dtype=traj_out.dtype)
+        own_h = mode == _FULL and head_out.shape[0] > 0  # headings kept in place
+        scratch_h = np.empty(0 if own_h else need // 2, dtype=traj_out.dtype)
         scratch_64 = np.empty(need if traj_out.itemsize == 4 else 0, dtype=np.float64)
         scratch_h64 = np.empty(need // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
         for at in range(lo, hi):
@@ -119,10 +120,12 @@ def _run_batch(
             if mode == _FULL:
                 trajectory = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
                 force = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
-                heading = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
             else:
                 trajectory = scratch_t[:size_t].reshape((n + 1, n_r, 2))
                 force = scratch_f[:size_f].reshape((n, n_r, 2))
+            if own_h:
+                heading = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
+            else:
                 heading = scratch_h[: size_t // 2].reshape((n + 1, n_r))
             n = kernel.run(team, world, sc, trajectory, force, heading)
             n_run[b] = n
@@ -131,6 +134,12 @@ def _run_batch(
                 traj_out, t0, force_out, f0, head_out, h0,
                 team, world, sc, table[r0:r1], scratch_64, scratch_h64,
             )  # fmt: skip
+
+
+def _turning(batch: ScenarioBatch) -> bool:
+    # whether some robot's heading changes during a run: a unicycle's pose, or a holonomic
+    # robot's direction of travel when followers have offsets (the scalars' frames)
+    return bool(batch.robots["unicycle"].any() or batch.scalars["frames"].any())
 
 
 def _one_thread(batch: ScenarioBatch) -> bool:
@@ -194,6 +203,8 @@ def batch_bytes(
         Bytes.
     """
     kept = (int(t_off[-1]) + int(f_off[-1])) * itemsize
+    if _turning(batch):  # the headings, half the trajectories' numbers
+        kept += int(t_off[-1]) // 2 * itemsize
     table = int(batch.robots.shape[0]) * len(metrics.METRIC_NAMES) * 8
     largest = int(np.max((batch.iterations + 1) * batch.n_robots)) * 2
     per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
@@ -342,7 +353,9 @@ stop_at_stall : optional
     else:
         traj_out = np.empty(int(t_off[-1]), dtype=real)
         force_out = np.empty(int(f_off[-1]), dtype=real)
-        heading_out = np.empty(int(t_off[-1]) // 2, dtype=real)
+        # headings are kept only where some change (item 8 of the second performance pass):
+        # elsewhere each is the robot's initial one, which BatchResult.heading gives
+        heading_out = np.empty(int(t_off[-1]) // 2 if _turning(batch) else 0, dtype=real)
     table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
     n_run = batch.iterations.copy()
     out = Outputs(
@@ -384,5 +397,5 @@ stop_at_stall : optional
         iterations_run=n_run,
         _traj_off=t_off,
         _force_off=f_off,
-        headings=None if mode == _METRICS else heading_out,
+        headings=None if mode == _METRICS or heading_out.shape[0] == 0 else heading_out,
     )

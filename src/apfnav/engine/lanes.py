@@ -194,7 +194,10 @@ def run_lanes(
         keep = mode != _FULL and (with_metrics or mode != _METRICS)
         scratch_t = np.empty(need_one if keep else 0, dtype=traj_out.dtype)
         scratch_f = np.empty(need_one if keep else 0, dtype=traj_out.dtype)
-        scratch_h = np.empty(need_one // 2 if keep else 0, dtype=traj_out.dtype)
+        own_h = mode == _FULL and head_out.shape[0] > 0  # headings kept in place
+        scratch_h = np.empty(
+            need_one // 2 if not own_h and (keep or mode == _FULL) else 0, dtype=traj_out.dtype
+        )
         scratch_64 = np.empty(need_one if traj_out.itemsize == 4 else 0, dtype=np.float64)
         scratch_h64 = np.empty(need_one // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
         for c_at in range(lo, hi):
@@ -243,16 +246,19 @@ def run_lanes(
                 if mode == _FULL:
                     one_t = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
                     one_f = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
-                    one_h = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
                 else:
                     one_t = scratch_t[:size_t].reshape((n + 1, n_r, 2))
                     one_f = scratch_f[:size_f].reshape((n, n_r, 2))
+                if own_h:
+                    one_h = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
+                else:
                     one_h = scratch_h[: size_t // 2].reshape((n + 1, n_r))
-                for k in range(n + 1):
-                    for i in range(n_r):
+                for i in range(n_r):
+                    theta = robots[rb + i].heading  # a holonomic robot's, all along
+                    for k in range(n + 1):
                         one_t[k, i, 0] = trajectory[k, i, 0, ln]
                         one_t[k, i, 1] = trajectory[k, i, 1, ln]
-                        one_h[k, i] = robots[rb + i].heading
+                        one_h[k, i] = theta
                 for k in range(n):
                     for i in range(n_r):
                         one_f[k, i, 0] = force[k, i, 0, ln]

@@ -127,11 +127,12 @@ def finish(
                 traj_out[t_at] = trajectory[k, r, 0]
                 traj_out[t_at + 1] = trajectory[k, r, 1]
                 t_at += 2
-        h_at = h0
-        for k in range(0, n + 1, stride):
-            for r in range(n_r):
-                head_out[h_at] = heading[k, r]
-                h_at += 1
+        if head_out.shape[0] > 0:  # headings kept (some robot turns)
+            h_at = h0
+            for k in range(0, n + 1, stride):
+                for r in range(n_r):
+                    head_out[h_at] = heading[k, r]
+                    h_at += 1
         f_at = f0
         for k in range(0, n, stride):
             for r in range(n_r):

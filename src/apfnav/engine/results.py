@@ -94,6 +94,10 @@ class BatchResult:
     iterations_run : ndarray of int64, shape (B,)
         Iterations actually run per scenario (fewer than asked where ``stop_at_stall``
         stopped it).
+    headings : ndarray or None
+        Flat buffer of the kept headings, where some robot's heading changes (a unicycle, or
+        followers with offsets); ``None`` where none does, every heading then being the
+        robot's initial one (:meth:`heading` gives them either way).
     """
 
     batch: ScenarioBatch
@@ -189,7 +193,10 @@ class BatchResult:
             The headings, in the batch's precision.
         """
         rows, n_r = self._rows(b, "trajectory")
-        assert self.headings is not None
+        if self.headings is None:  # nothing turned: each robot's initial heading throughout
+            r0 = int(self.batch.robot_offsets[self._index(b)])
+            initial = self.batch.robots["heading"][r0 : r0 + n_r].astype(self.dtype)
+            return np.repeat(initial[None, :], rows, axis=0)
         at = int(self._traj_off[b]) // 2
         return self.headings[at : at + rows * n_r].reshape(rows, n_r)
 

@@ -271,12 +271,16 @@ def lane_run(
             for p0 in range(0, n_p, LANES):
                 for lane in range(LANES):
                     p = p0 + lane
-                    keep = p < n_m
+                    ax = acc[0, lane]
+                    ay = acc[1, lane]
+                    if p >= n_m:  # the layout's padding, where the kernel adds an exact zero
+                        for ln in range(w):
+                            ax[ln] += zero
+                            ay[ln] += zero
+                        continue
                     oxp = t.ox[p]
                     oyp = t.oy[p]
                     orp = t.orad[p]
-                    ax = acc[0, lane]
-                    ay = acc[1, lane]
                     for ln in range(w):  # the vector lanes: scenarios
                         rx = qx[ln] - oxp[ln]
                         ry = qy[ln] - oyp[ln]
@@ -290,8 +294,8 @@ def lane_run(
                             t.influence[ln],
                             t.side[ln],
                         )
-                        ax[ln] += px if keep else zero
-                        ay[ln] += py if keep else zero
+                        ax[ln] += px
+                        ay[ln] += py
             sx0 = acc[0]
             sy0 = acc[1]
             for ln in range(w):
