@@ -4,9 +4,12 @@ Each scenario is run by :func:`apfnav.physics.kernel.run` and measured by
 :func:`apfnav.physics.metrics.compute`, the very functions :func:`apfnav.simulate` calls, on slices
 of packed arrays (:class:`~apfnav.engine.packing.ScenarioBatch`) that hold exactly that scenario's
 robots and obstacles. A scenario's result therefore equals running it alone, bit for bit.
-The scenarios are spread over the threads with ``numba.prange``; a thread reuses one scratch
-trajectory for every scenario it runs when the full trajectories are not kept, so memory does
-not grow with what nobody asked for.
+Groups of small scenarios of one shape run instead in the scenario-lane layout
+(:mod:`apfnav.engine.lanes`, :mod:`apfnav.physics.lanes`): side by side, the vector lanes over
+scenarios, with the same laws in the same order, so bit for bit too; the layout is chosen per
+call (``layout="auto"``). The scenarios are spread over the threads with ``numba.prange``; a
+thread reuses one scratch trajectory for every scenario it runs when the full trajectories are
+not kept, so memory does not grow with what nobody asked for.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from apfnav.engine import lanes
 from apfnav.engine.args import as_choice, as_int, as_scenarios
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
-from apfnav.engine.outputs import Outputs, finish
+from apfnav.engine.outputs import Outputs, finish, scratch
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.results import (
     _FULL,
@@ -76,17 +79,8 @@ def _run_batch(
     # metrics.compute on its own rows of the tables, handed to the threads `sub` at a time.
     # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
     # output is taken out of `out` before it
-    mode = out.mode
-    stride = out.stride
-    with_metrics = out.with_metrics
-    traj_out = out.trajectories
-    traj_off = out.trajectory_offsets
-    force_out = out.forces
-    force_off = out.force_offsets
-    head_out = out.headings
-    head_off = out.heading_offsets
-    table = out.metrics
-    n_run = out.iterations_run
+    (mode, stride, with_metrics, traj_out, traj_off, force_out, force_off, head_out, head_off,
+     table, n_run) = out  # fmt: skip
     n_sub = (which.shape[0] + sub - 1) // sub
     for c in numba.prange(n_sub):
         lo = c * sub
@@ -97,12 +91,10 @@ def _run_batch(
             b = which[at]
             n_r = robot_offsets[b + 1] - robot_offsets[b]
             need = max(need, (scalars[b].iterations + 1) * n_r * 2)
-        scratch_t = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
-        scratch_f = np.empty(need if mode != _FULL else 0, dtype=traj_out.dtype)
         own_h = mode == _FULL and head_out.shape[0] > 0  # headings kept in place
-        scratch_h = np.empty(0 if own_h else need // 2, dtype=traj_out.dtype)
-        scratch_64 = np.empty(need if traj_out.itemsize == 4 else 0, dtype=np.float64)
-        scratch_h64 = np.empty(need // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
+        scratch_t, scratch_f, scratch_h, scratch_64, scratch_h64 = scratch(
+            need, mode != _FULL, not own_h, traj_out
+        )
         for at in range(lo, hi):
             b = which[at]
             r0 = robot_offsets[b]

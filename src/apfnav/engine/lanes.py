@@ -16,7 +16,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.engine.outputs import Outputs, finish
+from apfnav.engine.outputs import Outputs, finish, scratch
 from apfnav.engine.results import _FULL, _METRICS
 from apfnav.physics import structs
 from apfnav.physics.grid import LANES
@@ -163,17 +163,8 @@ def run_lanes(
     """
     # Numba (0.68) loses writes through a named tuple's array inside a prange loop: every
     # output is taken out of `out` before it
-    mode = out.mode
-    stride = out.stride
-    with_metrics = out.with_metrics
-    traj_out = out.trajectories
-    traj_off = out.trajectory_offsets
-    force_out = out.forces
-    force_off = out.force_offsets
-    head_out = out.headings
-    head_off = out.heading_offsets
-    table = out.metrics
-    n_run = out.iterations_run
+    (mode, stride, with_metrics, traj_out, traj_off, force_out, force_off, head_out, head_off,
+     table, n_run) = out  # fmt: skip
     n_sub = (widths.shape[0] + sub - 1) // sub
     for c in numba.prange(n_sub):
         lo = c * sub
@@ -192,14 +183,10 @@ def run_lanes(
         buf_t = np.empty(need_t, dtype=traj_out.dtype)
         buf_f = np.empty(need_t, dtype=traj_out.dtype)
         keep = mode != _FULL and (with_metrics or mode != _METRICS)
-        scratch_t = np.empty(need_one if keep else 0, dtype=traj_out.dtype)
-        scratch_f = np.empty(need_one if keep else 0, dtype=traj_out.dtype)
         own_h = mode == _FULL and head_out.shape[0] > 0  # headings kept in place
-        scratch_h = np.empty(
-            need_one // 2 if not own_h and (keep or mode == _FULL) else 0, dtype=traj_out.dtype
+        scratch_t, scratch_f, scratch_h, scratch_64, scratch_h64 = scratch(
+            need_one, keep, not own_h and (keep or mode == _FULL), traj_out
         )
-        scratch_64 = np.empty(need_one if traj_out.itemsize == 4 else 0, dtype=np.float64)
-        scratch_h64 = np.empty(need_one // 2 if traj_out.itemsize == 4 else 0, dtype=np.float64)
         for c_at in range(lo, hi):
             real = widths[c_at]
             w = (real + VECTOR - 1) // VECTOR * VECTOR

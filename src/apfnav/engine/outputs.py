@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from apfnav.engine.results import _EVERY
 from apfnav.physics import metrics, structs
 
-__all__ = ["Outputs", "finish"]
+__all__ = ["Outputs", "finish", "scratch"]
 
 
 class Outputs(NamedTuple):
@@ -148,3 +148,36 @@ def finish(
             rows,
             _as_float64(heading[: n + 1], scratch_h64),
         )
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def scratch(
+    need: int, rows: bool, headings: bool, like: NDArray[Any]
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], NDArray[np.float64], NDArray[np.float64]]:
+    """A thread's buffers for one scenario at a time, of ``need`` numbers of its trajectory.
+
+    Parameters
+    ----------
+    need : int
+        Numbers of the largest trajectory (``(N + 1) R 2``) the thread will run.
+    rows : bool
+        Whether the trajectories and forces need room (they are not written in place).
+    headings : bool
+        Whether the headings need room.
+    like : ndarray
+        An array of the run's precision.
+
+    Returns
+    -------
+    tuple of ndarray
+        Room for a trajectory, its forces and its headings, in the run's precision, and for
+        a float64 copy of a float32 trajectory and its headings (empty where not needed).
+    """
+    single = like.itemsize == 4
+    return (
+        np.empty(need if rows else 0, dtype=like.dtype),
+        np.empty(need if rows else 0, dtype=like.dtype),
+        np.empty(need // 2 if headings else 0, dtype=like.dtype),
+        np.empty(need if single else 0, dtype=np.float64),
+        np.empty(need // 2 if single else 0, dtype=np.float64),
+    )

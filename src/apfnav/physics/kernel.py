@@ -3,7 +3,9 @@
 The loop calls the scalar laws of :mod:`apfnav.physics.laws` and nothing else for the physics. It is
 the one loop used by :func:`apfnav.simulate` (one scenario) and by the batch engine (many
 scenarios, each run by this same function), so a scenario gives bit-identical results
-whichever way it is run.
+whichever way it is run. The batch engine's scenario-lane layout (:mod:`apfnav.physics.lanes`)
+steps many small scenarios side by side with the same laws in the same order, and so gives
+them bit for bit too.
 
 What it takes (one scenario, ``R`` robots, ``M`` obstacles, ``N`` iterations): the named tables
 of :mod:`apfnav.physics.structs`, never positional slots:

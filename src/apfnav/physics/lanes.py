@@ -43,6 +43,7 @@ __all__ = ["Lanes", "lane_eligible", "lane_run", "lane_tables"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _loop_jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+_inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
 
 Table = NDArray[Any]
 
@@ -194,6 +195,37 @@ def lane_tables(
     )  # fmt: skip
 
 
+@_inline
+def _push(
+    qx: NDArray[Any],
+    qy: NDArray[Any],
+    ox: NDArray[Any],
+    oy: NDArray[Any],
+    radius: NDArray[Any],
+    size: NDArray[Any],
+    t: Lanes,
+    sum_x: NDArray[Any],
+    sum_y: NDArray[Any],
+) -> None:
+    # One obstacle (a disc, or another robot) in every lane: eq (11)'s F_r + F_p on the
+    # robots at (qx, qy) of radius `size`, added to (sum_x, sum_y). The vector lanes.
+    for ln in range(qx.shape[0]):
+        rx = qx[ln] - ox[ln]
+        ry = qy[ln] - oy[ln]
+        px, py = _obstacle_turn_force_xy(
+            rx,
+            ry,
+            radius[ln] + size[ln],
+            t.k_r[ln],
+            t.safety[ln],
+            t.epsilon[ln],
+            t.influence[ln],
+            t.side[ln],
+        )
+        sum_x[ln] += px
+        sum_y[ln] += py
+
+
 @_loop_jit
 def lane_run(
     n_m: int,
@@ -278,24 +310,7 @@ def lane_run(
                             ax[ln] += zero
                             ay[ln] += zero
                         continue
-                    oxp = t.ox[p]
-                    oyp = t.oy[p]
-                    orp = t.orad[p]
-                    for ln in range(w):  # the vector lanes: scenarios
-                        rx = qx[ln] - oxp[ln]
-                        ry = qy[ln] - oyp[ln]
-                        px, py = _obstacle_turn_force_xy(
-                            rx,
-                            ry,
-                            orp[ln] + size[ln],
-                            t.k_r[ln],
-                            t.safety[ln],
-                            t.epsilon[ln],
-                            t.influence[ln],
-                            t.side[ln],
-                        )
-                        ax[ln] += px
-                        ay[ln] += py
+                    _push(qx, qy, t.ox[p], t.oy[p], t.orad[p], size, t, ax, ay)
             sx0 = acc[0]
             sy0 = acc[1]
             for ln in range(w):
@@ -310,24 +325,9 @@ def lane_run(
                 for r in range(n_r):
                     if r == i or not (j < 0 or target[r] >= 0):
                         continue
-                    xr = trajectory[k, r, 0]
-                    yr = trajectory[k, r, 1]
-                    sr = t.size[r]
-                    for ln in range(w):
-                        rx = qx[ln] - xr[ln]
-                        ry = qy[ln] - yr[ln]
-                        px, py = _obstacle_turn_force_xy(
-                            rx,
-                            ry,
-                            size[ln] + sr[ln],
-                            t.k_r[ln],
-                            t.safety[ln],
-                            t.epsilon[ln],
-                            t.influence[ln],
-                            t.side[ln],
-                        )
-                        fx[ln] += px
-                        fy[ln] += py
+                    _push(
+                        qx, qy, trajectory[k, r, 0], trajectory[k, r, 1], t.size[r], size, t, fx, fy
+                    )
             # the step, limited to max_step; a held leader keeps its place
             lim = t.max_step[i]
             hold = held[i]
