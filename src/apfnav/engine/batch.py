@@ -12,7 +12,7 @@ not grow with what nobody asked for.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any, Literal, NamedTuple
 
 import numba
@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine.args import as_choice, as_int, as_scenarios
+from apfnav.engine.direct import Direct
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
 from apfnav.engine.packing import ScenarioBatch
@@ -45,6 +46,7 @@ _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
 #: one thread.
 _PARALLEL_WORK = 2_000_000
+_N_METRICS = len(metrics.METRIC_NAMES)
 
 
 def _offsets(lengths: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -212,20 +214,33 @@ def _one_thread(batch: ScenarioBatch) -> bool:
     return len(batch) <= 1 or int(np.sum(steps * (batch.n_obstacles + 1))) <= _PARALLEL_WORK
 
 
-def _run_threaded(threads: int | None, b0: int, b1: int, args: tuple[Any, ...]) -> None:
-    # Numba's thread count and chunk size are per calling thread: set them in this one
+#: _run_batch called through the overload its first call chose (apfnav.engine.direct), for a
+#: key naming the batch's table types and the precision (the outputs are made in one way)
+_RUN_BATCH = Direct(_run_batch)
+
+
+def _run_threaded(
+    threads: int | None, b0: int, b1: int, args: tuple[Any, ...], key: Hashable
+) -> None:
+    # Numba's thread count and chunk size are per calling thread: set them in this one where
+    # they differ (a get or a set costs about a microsecond), and put them back after
     previous = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(threads)
-    old_chunksize = numba.set_parallel_chunksize(1)
+    n_threads = previous if threads is None else threads
+    if n_threads != previous:
+        numba.set_num_threads(n_threads)
+    old_chunksize = numba.get_parallel_chunksize()
+    if old_chunksize != 1:
+        numba.set_parallel_chunksize(1)
     # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every thread
     # gets a share (each scenario is run alone: the split never changes a result)
-    sub = max(1, min(_SUB_CHUNK, (b1 - b0) // (4 * numba.get_num_threads())))
+    sub = max(1, min(_SUB_CHUNK, (b1 - b0) // (4 * n_threads)))
     try:
-        _run_batch(b0, b1, *args, sub)
+        _RUN_BATCH(key, b0, b1, *args, sub)
     finally:
-        numba.set_parallel_chunksize(old_chunksize)
-        numba.set_num_threads(previous)
+        if old_chunksize != 1:
+            numba.set_parallel_chunksize(old_chunksize)
+        if n_threads != previous:
+            numba.set_num_threads(previous)
 
 
 def batch_bytes(
@@ -254,11 +269,13 @@ def batch_bytes(
         Bytes.
     """
     kept = (int(t_off[-1]) + int(f_off[-1])) * itemsize
-    table = int(batch.robots.shape[0]) * len(metrics.METRIC_NAMES) * 8
-    largest = int(np.max((batch.iterations + 1) * batch.n_robots)) * 2
+    table = int(batch.robots.shape[0]) * _N_METRICS * 8
+    largest = int(((batch.iterations + 1) * batch.n_robots).max()) * 2
     per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
-    n_threads: int = threads or int(numba.get_num_threads())
-    return kept + table + per_thread * min(n_threads, len(batch))
+    size = len(batch)
+    # one scenario has one thread's scratch, whatever the thread count (not asked for then)
+    n_threads: int = 1 if size <= 1 else threads or int(numba.get_num_threads())
+    return kept + table + per_thread * min(n_threads, size)
 
 
 def simulate_batch(
@@ -392,7 +409,8 @@ stop_at_stall : optional
         traj_out = np.empty(int(t_off[-1]), dtype=real)
         force_out = np.empty(int(f_off[-1]), dtype=real)
         heading_out = np.empty(int(t_off[-1]) // 2, dtype=real)
-    table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
+    table = np.empty((batch.robots.shape[0], _N_METRICS))
+    table.fill(np.nan)
     n_run = batch.iterations.copy()
     out = _Outputs(
         mode=mode,
@@ -408,6 +426,7 @@ stop_at_stall : optional
         iterations_run=n_run,
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
+    types = (batch.type_key, dtype)  # the outputs' types follow from the precision
     if threads is None and _one_thread(batch):
         threads = 1
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
@@ -416,7 +435,7 @@ stop_at_stall : optional
     for b0 in range(0, size, chunk):
         b1 = min(b0 + chunk, size)
         interruptible(
-            functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out)),
+            functools.partial(_run_threaded, threads, b0, b1, (*tables, batch.scalars, out), types),
             size=quick,
         )
         if progress is not None:

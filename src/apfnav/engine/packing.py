@@ -22,6 +22,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from apfnav.engine.direct import type_key
 from apfnav.engine.simulate import resolve
 from apfnav.engine.tables import to_arrays
 from apfnav.physics import structs
@@ -83,6 +84,13 @@ class ScenarioBatch:
     def n_obstacles(self) -> NDArray[np.int64]:
         """Obstacles per scenario (of every kind), shape ``(B,)``."""
         return np.asarray(np.diff(np.sum(np.stack(self.obstacle_offsets), axis=0)), dtype=np.int64)
+
+    @cached_property
+    def type_key(self) -> int:
+        """What decides the tables' compiled types (see :func:`apfnav.engine.direct.type_key`)."""
+        return type_key(
+            (self.robots, self.robot_offsets, self.obstacles, self.obstacle_offsets, self.scalars)
+        )
 
     @property
     def interactions(self) -> int:

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.result import Result
 from apfnav.engine.args import as_bool, as_choice, as_float, as_int, as_scenario
+from apfnav.engine.direct import Direct
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
 from apfnav.engine.tables import (
@@ -218,18 +219,28 @@ def run_bytes(scenario: Scenario) -> int:
     return 16 * n_robots * (2 * scenario.iterations + 1)
 
 
+# the two compiled calls of a run; the outputs are always new C-ordered float64 arrays, so the
+# scenario's tables alone decide the argument types (apfnav.engine.direct)
+_KERNEL_RUN = Direct(kernel.run)
+_METRICS_COMPUTE = Direct(metrics.compute)
+_N_METRICS = len(metrics.METRIC_NAMES)
+
+
 def _run(scenario: Scenario) -> Result:
     a = to_arrays(scenario)
+    key = a.type_key
     n_robots = a.robots.shape[0]
-    trajectory = np.empty((a.iterations + 1, n_robots, 2), dtype=np.float64)
-    force = np.empty((a.iterations, n_robots, 2), dtype=np.float64)
-    heading = np.empty((a.iterations + 1, n_robots), dtype=np.float64)
-    n = kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force, heading)
-    trajectory = trajectory[: n + 1]
-    force = force[:n]
-    heading = heading[: n + 1]
-    table = np.empty((n_robots, len(metrics.METRIC_NAMES)), dtype=np.float64)
-    metrics.compute(trajectory, a.robots, a.obstacles, a.scalars, table, heading)
+    iterations = scenario.iterations  # the scalars' iterations (scalar_record)
+    trajectory = np.empty((iterations + 1, n_robots, 2), dtype=np.float64)
+    force = np.empty((iterations, n_robots, 2), dtype=np.float64)
+    heading = np.empty((iterations + 1, n_robots), dtype=np.float64)
+    n = _KERNEL_RUN(key, a.robots, a.obstacles, a.scalars, trajectory, force, heading)
+    if n < iterations:  # stopped early: the rows run
+        trajectory = trajectory[: n + 1]
+        force = force[:n]
+        heading = heading[: n + 1]
+    table = np.empty((n_robots, _N_METRICS), dtype=np.float64)
+    _METRICS_COMPUTE(key, trajectory, a.robots, a.obstacles, a.scalars, table, heading)
     return Result(
         scenario=scenario,
         trajectory=trajectory,

@@ -9,11 +9,13 @@ scenario's tables while it lives (:class:`~apfnav.world.cache.ScenarioCache`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.engine.direct import type_key
 from apfnav.engine.methods import MethodSetting, method_setting
 from apfnav.physics import structs
 from apfnav.physics.kernel import LAW_CODES
@@ -55,6 +57,11 @@ class ScenarioArrays:
     def iterations(self) -> int:
         """Iterations of the scenario."""
         return int(self.scalars["iterations"][0])
+
+    @cached_property
+    def type_key(self) -> int:
+        """What decides the tables' compiled types (see :func:`apfnav.engine.direct.type_key`)."""
+        return type_key((self.robots, self.obstacles, self.scalars))
 
 
 def to_arrays(scenario: Scenario) -> ScenarioArrays:

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.laws import _lit, _perpendicular_xy, _tiny, _unit_xy, side_code
+from apfnav.physics.ufuncs import _gufunc
 
 __all__ = ["conic_quadratic_attraction", "firas", "random_direction", "tangential"]
 
@@ -123,39 +124,31 @@ def _random_unit_xy(seed: int, k: int) -> tuple[float, float]:
 # --------------------------------------------------------------------------------------------
 # Generalized ufuncs and the public functions
 # --------------------------------------------------------------------------------------------
-@numba.guvectorize(
+@_gufunc(
     ["void(float64[:], float64[:], float64, float64, float64, float64, int64, float64[:])"],
     "(n),(n),(),(),(),(),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _tangential_gu(q, q_o, radius, k_t, d_s, infl, side, out):  # type: ignore[no-untyped-def]
     out[0], out[1] = _tangential_xy(q[0] - q_o[0], q[1] - q_o[1], radius, k_t, d_s, infl, side)
 
 
-@numba.guvectorize(
+@_gufunc(
     ["void(float64[:], float64[:], float64, float64, float64, float64, float64, float64[:])"],
     "(n),(n),(),(),(),(),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _firas_gu(q, q_o, radius, eta, d_s, eps, infl, out):  # type: ignore[no-untyped-def]
     out[0], out[1] = _firas_xy(q[0] - q_o[0], q[1] - q_o[1], radius, eta, d_s, eps, infl)
 
 
-@numba.guvectorize(
+@_gufunc(
     ["void(float64[:], float64[:], float64, float64, float64[:])"],
     "(n),(n),(),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _conic_quadratic_gu(q, goal, k_a, d_star, out):  # type: ignore[no-untyped-def]
     out[0], out[1] = _conic_quadratic_xy(goal[0] - q[0], goal[1] - q[1], k_a, d_star)
 
 
-@numba.guvectorize(
-    ["void(int64, int64, float64[:], float64[:])"], "(),(),(n)->(n)", cache=True, nopython=True
-)
+@_gufunc(["void(int64, int64, float64[:], float64[:])"], "(),(),(n)->(n)")
 def _random_gu(seed, k, _dummy, out):  # type: ignore[no-untyped-def]
     out[0], out[1] = _random_unit_xy(seed, k)
 

@@ -44,6 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.laws import _lit, _obstacle_turn_force_xy, _unit_xy
 from apfnav.physics.structs import GATE_OFF
+from apfnav.physics.ufuncs import _gufunc
 
 __all__ = [
     "ESCAPE_CODES",
@@ -112,11 +113,9 @@ def _goal_scale(rho_g: float, d: float) -> float:
     return _lit(1.0, d) if total <= zero else rho_g / total
 
 
-@numba.guvectorize(
+@_gufunc(
     ["void(float64[:], float64[:], float64[:], float64, int64, float64, float64[:])"],
     "(n),(n),(n),(),(),()->()",
-    cache=True,
-    nopython=True,
 )
 def _turn_gu(
     q: NDArray[np.float64],
@@ -132,14 +131,12 @@ def _turn_gu(
     )
 
 
-@numba.guvectorize(
+@_gufunc(
     [
         "void(float64[:], float64[:], float64[:], float64, float64, float64, float64, float64,"
         " int64, float64, float64[:])"
     ],
     "(n),(n),(n),(),(),(),(),(),(),()->(n)",
-    cache=True,
-    nopython=True,
 )
 def _steered_gu(
     q: NDArray[np.float64],
