@@ -223,12 +223,13 @@ def _run_threaded(
     threads: int | None, b0: int, b1: int, args: tuple[Any, ...], key: Hashable
 ) -> None:
     # Numba's thread count and chunk size are per calling thread: set them in this one where
-    # they differ (a get or a set costs about a microsecond), and put them back after
+    # they differ (a get or a set costs about a microsecond), and put them back after; one
+    # thread takes every chunk whatever their size (and no split changes a result)
     previous = numba.get_num_threads()
     n_threads = previous if threads is None else threads
     if n_threads != previous:
         numba.set_num_threads(n_threads)
-    old_chunksize = numba.get_parallel_chunksize()
+    old_chunksize = 1 if n_threads == 1 else numba.get_parallel_chunksize()
     if old_chunksize != 1:
         numba.set_parallel_chunksize(1)
     # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every thread
@@ -270,9 +271,12 @@ def batch_bytes(
     """
     kept = (int(t_off[-1]) + int(f_off[-1])) * itemsize
     table = int(batch.robots.shape[0]) * _N_METRICS * 8
-    largest = int(((batch.iterations + 1) * batch.n_robots).max()) * 2
-    per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
     size = len(batch)
+    if size == 1:  # the same figure without array arithmetic (a third of a small call)
+        largest = (int(batch.scalars[0]["iterations"]) + 1) * int(batch.n_robots[0]) * 2
+    else:
+        largest = int(((batch.iterations + 1) * batch.n_robots).max()) * 2
+    per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
     # one scenario has one thread's scratch, whatever the thread count (not asked for then)
     n_threads: int = 1 if size <= 1 else threads or int(numba.get_num_threads())
     return kept + table + per_thread * min(n_threads, size)
