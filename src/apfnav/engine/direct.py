@@ -25,7 +25,7 @@ __all__ = ["Direct", "type_key"]
 
 
 #: Every argument structure seen, numbered in order (see :func:`type_key`).
-_KEYS: dict[Hashable, int] = {}
+_KEYS: dict[object, int] = {}
 
 
 def type_key(value: Any) -> int:
@@ -58,7 +58,7 @@ def type_key(value: Any) -> int:
     return _KEYS.setdefault(structure, len(_KEYS))
 
 
-def _structure(value: Any) -> Hashable:
+def _structure(value: Any) -> object:
     if isinstance(value, np.ndarray):
         f = value.flags
         return (
