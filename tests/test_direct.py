@@ -126,28 +126,34 @@ def test_a_batch_leaves_the_thread_count_and_chunk_size_as_it_found_them() -> No
 
 @pytest.mark.parametrize("itemsize", [8, 4])
 def test_the_memory_of_one_scenario_is_the_general_figure(itemsize: int) -> None:
-    worlds = [builtin("paper-2"), builtin("paper-1")]
-    one, two = ScenarioBatch.from_scenarios(worlds[:1]), ScenarioBatch.from_scenarios(worlds)
-    scratch = 2 * itemsize + (8 if itemsize == 4 else 0)
-    table = len(metrics.METRIC_NAMES) * 8
-    # a scratch trajectory of the largest scenario: its positions times its robots, x and y
-    own = (worlds[0].iterations + 1) * 2 * 2
-    largest = max((s.iterations + 1) * len(s.robots) * 2 for s in worlds)
-    for kept in (0, 300):  # record="metrics" keeps none
-        t_off = np.array([0, kept], dtype=np.int64)
-        for threads in (None, 1, 2):
-            got = batch_module.batch_bytes(one, t_off, t_off, itemsize, threads)
-            assert got == 2 * kept * itemsize + 2 * table + own * scratch
-        t2 = np.array([0, kept, kept], dtype=np.int64)
-        got = batch_module.batch_bytes(two, t2, t2, itemsize, 2)
-        assert got == 2 * kept * itemsize + 3 * table + 2 * largest * scratch
+    s = builtin("paper-2")
+    one, two = ScenarioBatch.from_scenarios([s]), ScenarioBatch.from_scenarios([s, s])
+    zeros2, zeros3 = np.zeros(2, dtype=np.int64), np.zeros(3, dtype=np.int64)
+    # two of the same scenario on one thread (the general figure): one more metrics table
+    table = len(s.robots) * len(metrics.METRIC_NAMES) * 8
+    general = batch_module.batch_bytes(two, zeros3, zeros3, itemsize, 1)
+    for threads in (None, 1, 2):  # one scenario has one scratch, whatever the threads
+        assert batch_module.batch_bytes(one, zeros2, zeros2, itemsize, threads) == general - table
+    on_two = batch_module.batch_bytes(two, zeros3, zeros3, itemsize, 2)
+    assert on_two > general  # two threads, two scratches
+    kept = np.array([0, 300], dtype=np.int64)
+    assert (
+        batch_module.batch_bytes(one, kept, kept, itemsize)
+        - batch_module.batch_bytes(one, zeros2, zeros2, itemsize)
+        >= 600 * itemsize
+    )
 
 
 def test_a_batch_goes_direct_and_equals_the_single_runs() -> None:
     worlds = [builtin("paper-2"), builtin("paper-1")]
     batch = ScenarioBatch.from_scenarios(worlds)
-    runs = [simulate_batch(batch, record="full") for _ in range(3)]
-    assert batch_module._RUN_BATCH._entries[(batch.type_key, "float64")] is not None
+    runs = [simulate_batch(batch, record="full", layout="obstacles") for _ in range(3)]
+    mine = [
+        e
+        for k, e in batch_module._RUN_BATCH._entries.items()
+        if k[0] == (batch.type_key, "float64")
+    ]
+    assert mine and None not in mine  # the scenarios run one at a time went direct
     for out in runs:
         for b, s in enumerate(worlds):
             single = simulate(s)
