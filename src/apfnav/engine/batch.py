@@ -15,7 +15,7 @@ not kept, so memory does not grow with what nobody asked for.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any, Literal
 
 import numba
@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from apfnav.engine import lanes
 from apfnav.engine.args import as_choice, as_int, as_scenarios
+from apfnav.engine.direct import Direct, type_key
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
 from apfnav.engine.outputs import Outputs, finish, scratch
@@ -50,6 +51,7 @@ _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
 #: one thread.
 _PARALLEL_WORK = 2_000_000
+_N_METRICS = len(metrics.METRIC_NAMES)
 
 
 def _offsets(lengths: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -141,16 +143,31 @@ def _one_thread(batch: ScenarioBatch) -> bool:
     return len(batch) <= 1 or int(np.sum(steps * (batch.n_obstacles + 1))) <= _PARALLEL_WORK
 
 
+#: _run_batch called through the overload its first call chose (apfnav.engine.direct), for a
+#: key naming the batch's table types, the precision (the outputs are made in one way) and
+#: the type of the scenarios' list
+_RUN_BATCH = Direct(_run_batch)
+
+
 def _run_threaded(
-    threads: int | None, b0: int, b1: int, args: tuple[Any, ...], min_width: int
+    threads: int | None,
+    b0: int,
+    b1: int,
+    args: tuple[Any, ...],
+    min_width: int,
+    key: Hashable,
 ) -> None:
-    # Numba's thread count and chunk size are per calling thread: set them in this one
+    # Numba's thread count and chunk size are per calling thread: set them in this one where
+    # they differ (a get or a set costs about a microsecond), and put them back after; one
+    # thread takes every chunk whatever their size (and no split changes a result)
     previous = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(threads)
-    old_chunksize = numba.set_parallel_chunksize(1)
+    n_threads = previous if threads is None else threads
+    if n_threads != previous:
+        numba.set_num_threads(n_threads)
+    old_chunksize = 1 if n_threads == 1 else numba.get_parallel_chunksize()
+    if old_chunksize != 1:
+        numba.set_parallel_chunksize(1)
     try:
-        n_threads = numba.get_num_threads()
         robots, robot_offsets, _, obstacle_offsets, scalars, _ = args
         which, members, widths = lanes.plan(
             robots, robot_offsets, obstacle_offsets, scalars, b0, b1, n_threads, min_width
@@ -163,10 +180,12 @@ def _run_threaded(
             # thread gets a share (each scenario is run alone: the split never changes a
             # result)
             sub = max(1, min(_SUB_CHUNK, which.shape[0] // (4 * n_threads)))
-            _run_batch(which, *args, sub)
+            _RUN_BATCH((key, type_key(which)), which, *args, sub)
     finally:
-        numba.set_parallel_chunksize(old_chunksize)
-        numba.set_num_threads(previous)
+        if old_chunksize != 1:
+            numba.set_parallel_chunksize(old_chunksize)
+        if n_threads != previous:
+            numba.set_num_threads(previous)
 
 
 def batch_bytes(
@@ -197,13 +216,18 @@ def batch_bytes(
     kept = (int(t_off[-1]) + int(f_off[-1])) * itemsize
     if _turning(batch):  # the headings, half the trajectories' numbers
         kept += int(t_off[-1]) // 2 * itemsize
-    table = int(batch.robots.shape[0]) * len(metrics.METRIC_NAMES) * 8
-    largest = int(np.max((batch.iterations + 1) * batch.n_robots)) * 2
+    table = int(batch.robots.shape[0]) * _N_METRICS * 8
+    size = len(batch)
+    if size == 1:  # the same figure without array arithmetic (a third of a small call)
+        largest = (int(batch.scalars[0]["iterations"]) + 1) * int(batch.n_robots[0]) * 2
+    else:
+        largest = int(((batch.iterations + 1) * batch.n_robots).max()) * 2
     per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
     # the blocks of the scenario-lane layout: their trajectories and forces
     per_thread += min(largest * 2 * lanes.MAX_WIDTH, lanes.BLOCK_NUMBERS + largest) * itemsize
-    n_threads: int = threads or int(numba.get_num_threads())
-    return kept + table + per_thread * min(n_threads, len(batch))
+    # one scenario has one thread's scratch, whatever the thread count (not asked for then)
+    n_threads: int = 1 if size <= 1 else threads or int(numba.get_num_threads())
+    return kept + table + per_thread * min(n_threads, size)
 
 
 def simulate_batch(
@@ -348,7 +372,8 @@ stop_at_stall : optional
         # headings are kept only where some change (item 8 of the second performance pass):
         # elsewhere each is the robot's initial one, which BatchResult.heading gives
         heading_out = np.empty(int(t_off[-1]) // 2 if _turning(batch) else 0, dtype=real)
-    table = np.full((batch.robots.shape[0], len(metrics.METRIC_NAMES)), np.nan)
+    table = np.empty((batch.robots.shape[0], _N_METRICS))
+    table.fill(np.nan)
     n_run = batch.iterations.copy()
     out = Outputs(
         mode=mode,
@@ -364,6 +389,7 @@ stop_at_stall : optional
         iterations_run=n_run,
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
+    types = (batch.type_key, dtype)  # the outputs' types follow from the precision
     if threads is None and _one_thread(batch):
         threads = 1
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
@@ -373,7 +399,13 @@ stop_at_stall : optional
         b1 = min(b0 + chunk, size)
         interruptible(
             functools.partial(
-                _run_threaded, threads, b0, b1, (*tables, batch.scalars, out), _LAYOUTS[layout]
+                _run_threaded,
+                threads,
+                b0,
+                b1,
+                (*tables, batch.scalars, out),
+                _LAYOUTS[layout],
+                types,
             ),
             size=quick,
         )
