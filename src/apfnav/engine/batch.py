@@ -169,12 +169,14 @@ def _run_threaded(
         numba.set_parallel_chunksize(1)
     try:
         robots, robot_offsets, _, obstacle_offsets, scalars, _ = args
-        which, members, widths = lanes.plan(
-            robots, robot_offsets, obstacle_offsets, scalars, b0, b1, n_threads, min_width
-        )
-        if widths.shape[0] > 0:  # blocks of small same-shaped scenarios, side by side
-            sub = max(1, widths.shape[0] // (4 * n_threads))
-            lanes.run_lanes(members, widths, *args, sub)
+        if b1 - b0 < max(min_width, 1):  # too few to share a block: no plan needed
+            which = np.arange(b0, b1, dtype=np.int64)
+        else:
+            which, members, widths = lanes.plan(
+                robots, robot_offsets, obstacle_offsets, scalars, b0, b1, n_threads, min_width
+            )
+            if widths.shape[0] > 0:  # blocks of small same-shaped scenarios, side by side
+                lanes.run_lanes(members, widths, *args, 4 * n_threads)
         if which.shape[0] > 0:
             # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every
             # thread gets a share (each scenario is run alone: the split never changes a

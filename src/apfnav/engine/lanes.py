@@ -141,7 +141,7 @@ def run_lanes(
     obstacle_offsets: structs.Obstacles,
     scalars: NDArray[Any],
     out: Outputs,
-    sub: int,
+    shares: int,
 ) -> None:
     """Run the blocks of :func:`plan` in the scenario-lane layout and finish every scenario.
 
@@ -153,8 +153,8 @@ def run_lanes(
         The packed tables (:class:`apfnav.engine.packing.ScenarioBatch`).
     out : Outputs
         Where the results go (as for the kernel's layout).
-    sub : int
-        Blocks handed to a thread at a time (it keeps one set of buffers for them).
+    shares : int
+        How many shares the blocks are dealt to (a few per thread).
 
     Returns
     -------
@@ -165,16 +165,18 @@ def run_lanes(
     # output is taken out of `out` before it
     (mode, stride, with_metrics, traj_out, traj_off, force_out, force_off, head_out, head_off,
      table, n_run) = out  # fmt: skip
-    n_sub = (widths.shape[0] + sub - 1) // sub
-    for c in numba.prange(n_sub):
-        lo = c * sub
-        hi = min(lo + sub, widths.shape[0])
-        # one set of buffers per thread's share of blocks, sized for its largest (allocating
-        # them per block costs the page faults of fresh memory, which the threads take in
-        # turn)
+    # The blocks are dealt to the shares (a few per thread), block c to share c % shares, the
+    # shares to the threads as they come free; a share allocates its buffers once, for its
+    # largest block (allocated per block, fresh memory costs page faults, which the threads
+    # take in turn)
+    n_blocks = widths.shape[0]
+    shares = min(n_blocks, max(shares, 1))
+    keep = mode != _FULL and (with_metrics or mode != _METRICS)
+    own_h = mode == _FULL and head_out.shape[0] > 0  # headings kept in place
+    for share in numba.prange(shares):
         need_t = 0
         need_one = 0
-        for c_at in range(lo, hi):
+        for c_at in range(share, n_blocks, shares):
             first = members[c_at, 0]
             n_r = robot_offsets[first + 1] - robot_offsets[first]
             size = (scalars[first].iterations + 1) * n_r * 2
@@ -182,12 +184,10 @@ def run_lanes(
             need_one = max(need_one, size)
         buf_t = np.empty(need_t, dtype=traj_out.dtype)
         buf_f = np.empty(need_t, dtype=traj_out.dtype)
-        keep = mode != _FULL and (with_metrics or mode != _METRICS)
-        own_h = mode == _FULL and head_out.shape[0] > 0  # headings kept in place
         scratch_t, scratch_f, scratch_h, scratch_64, scratch_h64 = scratch(
             need_one, keep, not own_h and (keep or mode == _FULL), traj_out
         )
-        for c_at in range(lo, hi):
+        for c_at in range(share, n_blocks, shares):
             real = widths[c_at]
             w = (real + VECTOR - 1) // VECTOR * VECTOR
             block = members[c_at, :w]

@@ -37,7 +37,7 @@ from apfnav.physics.laws import (
     _lit,
     _obstacle_turn_force_xy,
 )
-from apfnav.physics.structs import GATE_OFF, Obstacles, obstacles_of
+from apfnav.physics.structs import GATE_OFF, Obstacles
 
 __all__ = ["Lanes", "lane_eligible", "lane_run", "lane_tables"]
 
@@ -176,7 +176,7 @@ def lane_tables(
             largest = max(largest, team[i].radius)
         # the kernel's own layout of this scenario's discs (the same order, the same rounding):
         # in their order unless a finite reach sorts them by grid cell
-        discs = obstacles_of(obstacles, obstacle_offsets, b).discs
+        discs = obstacles.discs[obstacle_offsets.discs[b] : obstacle_offsets.discs[b + 1]]
         reach = float(_lit(s.influence_radius + largest, z))
         if reach < math.inf and n_m > 1:
             work, _, _ = obstacle_layout(discs, reach, z)
