@@ -27,7 +27,7 @@ from apfnav.engine.args import as_choice, as_int, as_scenarios
 from apfnav.engine.direct import Direct, type_key
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
-from apfnav.engine.outputs import Outputs, finish, scratch
+from apfnav.engine.outputs import Outputs, finish, place, scratch
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.results import (
     _FULL,
@@ -106,21 +106,15 @@ def _run_batch(
             world = structs.obstacles_of(obstacles, obstacle_offsets, b)
             n = sc[0].iterations
             n_r = r1 - r0
-            size_t = (n + 1) * n_r * 2
-            size_f = n * n_r * 2
-            t0 = traj_off[b]
-            f0 = force_off[b]
-            h0 = head_off[b]
-            if mode == _FULL:
-                trajectory = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
-                force = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
-            else:
-                trajectory = scratch_t[:size_t].reshape((n + 1, n_r, 2))
-                force = scratch_f[:size_f].reshape((n, n_r, 2))
-            if own_h:
-                heading = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
-            else:
-                heading = scratch_h[: size_t // 2].reshape((n + 1, n_r))
+            trajectory, force, heading, t0, f0, h0 = place(
+                b,
+                n,
+                n_r,
+                mode,
+                own_h,
+                (traj_out, traj_off, force_out, force_off, head_out, head_off),
+                (scratch_t, scratch_f, scratch_h),
+            )
             n = kernel.run(team, world, sc, trajectory, force, heading)
             n_run[b] = n
             finish(

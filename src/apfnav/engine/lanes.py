@@ -16,7 +16,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.engine.outputs import Outputs, finish, scratch
+from apfnav.engine.outputs import Outputs, finish, place, scratch
 from apfnav.engine.results import _FULL, _METRICS
 from apfnav.physics import structs
 from apfnav.physics.grid import LANES
@@ -222,24 +222,18 @@ def run_lanes(
             if mode == _METRICS and not with_metrics:
                 continue  # nothing to keep or measure
             # each lane as the kernel's layout leaves a scenario: its rows, then finish
-            size_t = (n + 1) * n_r * 2
-            size_f = n * n_r * 2
             for ln in range(real):
                 b = block[ln]
                 rb = robot_offsets[b]
-                t0 = traj_off[b]
-                f0 = force_off[b]
-                h0 = head_off[b]
-                if mode == _FULL:
-                    one_t = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
-                    one_f = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
-                else:
-                    one_t = scratch_t[:size_t].reshape((n + 1, n_r, 2))
-                    one_f = scratch_f[:size_f].reshape((n, n_r, 2))
-                if own_h:
-                    one_h = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
-                else:
-                    one_h = scratch_h[: size_t // 2].reshape((n + 1, n_r))
+                one_t, one_f, one_h, t0, f0, h0 = place(
+                    b,
+                    n,
+                    n_r,
+                    mode,
+                    own_h,
+                    (traj_out, traj_off, force_out, force_off, head_out, head_off),
+                    (scratch_t, scratch_f, scratch_h),
+                )
                 for i in range(n_r):
                     theta = robots[rb + i].heading  # a holonomic robot's, all along
                     for k in range(n + 1):

@@ -15,10 +15,10 @@ import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.engine.results import _EVERY
+from apfnav.engine.results import _EVERY, _FULL
 from apfnav.physics import metrics, structs
 
-__all__ = ["Outputs", "finish", "scratch"]
+__all__ = ["Outputs", "finish", "place", "scratch"]
 
 
 class Outputs(NamedTuple):
@@ -181,3 +181,62 @@ def scratch(
         np.empty(need if single else 0, dtype=np.float64),
         np.empty(need // 2 if single else 0, dtype=np.float64),
     )
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def place(
+    b: int,
+    n: int,
+    n_r: int,
+    mode: int,
+    own_h: bool,
+    out: tuple[
+        NDArray[Any],
+        NDArray[np.int64],
+        NDArray[Any],
+        NDArray[np.int64],
+        NDArray[Any],
+        NDArray[np.int64],
+    ],
+    room: tuple[NDArray[Any], NDArray[Any], NDArray[Any]],
+) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any], int, int, int]:
+    """Where scenario ``b``'s run is written: in place in the kept rows, or in scratch.
+
+    Parameters
+    ----------
+    b, n, n_r : int
+        The scenario, its iterations and its robots.
+    mode : int
+        The record mode (:class:`Outputs`); with ``record="full"`` the trajectory and forces
+        are written in place.
+    own_h : bool
+        Whether the headings are written in place (kept, with ``record="full"``).
+    out : tuple of ndarray
+        The kept trajectories, forces and headings, each with its offsets.
+    room : tuple of ndarray
+        The thread's scratch for a trajectory, its forces and its headings (:func:`scratch`).
+
+    Returns
+    -------
+    tuple
+        The trajectory ``(N + 1, R, 2)``, forces ``(N, R, 2)`` and headings ``(N + 1, R)``
+        to write, and the scenario's offsets into the three kept buffers.
+    """
+    traj_out, traj_off, force_out, force_off, head_out, head_off = out
+    scratch_t, scratch_f, scratch_h = room
+    size_t = (n + 1) * n_r * 2
+    size_f = n * n_r * 2
+    t0 = traj_off[b]
+    f0 = force_off[b]
+    h0 = head_off[b]
+    if mode == _FULL:
+        trajectory = traj_out[t0 : t0 + size_t].reshape((n + 1, n_r, 2))
+        force = force_out[f0 : f0 + size_f].reshape((n, n_r, 2))
+    else:
+        trajectory = scratch_t[:size_t].reshape((n + 1, n_r, 2))
+        force = scratch_f[:size_f].reshape((n, n_r, 2))
+    if own_h:
+        heading = head_out[h0 : h0 + size_t // 2].reshape((n + 1, n_r))
+    else:
+        heading = scratch_h[: size_t // 2].reshape((n + 1, n_r))
+    return trajectory, force, heading, t0, f0, h0
