@@ -26,7 +26,8 @@ __all__ = ["BLOCK_NUMBERS", "MAX_WIDTH", "MIN_WIDTH", "VECTOR", "plan", "run_lan
 
 #: Scenarios per block at most (the lanes of one thread's task).
 MAX_WIDTH = 64
-#: Scenarios per block at least: fewer fill the vector registers too little.
+#: Scenarios of one shape a group needs at least to run in lanes (fewer fill the vector
+#: registers too little); split so that every thread has a block, a block keeps 4 or more.
 MIN_WIDTH = 8
 #: A block runs a multiple of this many lanes (a vector register of float64 numbers on
 #: AVX-512): a loop over lanes with a remainder runs that remainder one lane at a time.
@@ -57,8 +58,8 @@ def plan(
     threads : int
         Threads that share the blocks.
     min_width : int, optional
-        Scenarios per block at least (:data:`MIN_WIDTH`; 1 puts every scenario the layout
-        admits in a block, however few share its shape). ``0``: none.
+        Scenarios of one shape a group needs at least (:data:`MIN_WIDTH`; 1 puts every
+        scenario the layout admits in a block, however few share its shape). ``0``: none.
 
     Returns
     -------

@@ -5,8 +5,8 @@ its obstacles. With a few obstacles per robot (the paper's scenarios have three 
 vector lanes are mostly idle and the fixed cost of each robot's step dominates. Here a *block*
 of ``W`` scenarios of one shape (the same robots, with the same targets, the same number of
 discs and iterations) is stepped together, the block's scenarios being the vector lanes
-(structure of arrays, ``(..., W)`` with the lane innermost); an issue of the second performance
-pass (beyond the paper: an evaluation order, not a method).
+(structure of arrays, ``(..., W)`` with the lane innermost). It is an evaluation order, not a
+method: nothing the paper defines changes, only how many scenarios one pass of the loop steps.
 
 The result of every lane is bit-identical to :func:`apfnav.physics.kernel.run` of that scenario
 alone: the laws are the same compiled scalar functions of :mod:`apfnav.physics.scalar`, the
