@@ -22,9 +22,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from apfnav.engine.args import as_scenario
 from apfnav.engine.direct import type_key
 from apfnav.engine.simulate import resolve
-from apfnav.engine.tables import to_arrays
+from apfnav.engine.tables import ScenarioArrays, to_arrays
 from apfnav.physics import structs
 from apfnav.physics.laws import side_code
 from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles
@@ -133,22 +134,28 @@ class ScenarioBatch:
         >>> len(b), b.n_robots.tolist(), b.n_obstacles.tolist()
         (2, [1, 2], [3, 4])
         """
-        scenarios = [
-            resolve(s, method=method, side=side, iterations=iterations, **detection)
-            for s in scenarios
-        ]
+        if (
+            method is None
+            and side is None
+            and iterations is None
+            and not any(v is not None for v in detection.values())
+        ):  # the common call: nothing to override, each scenario as it is (checked)
+            scenarios = [as_scenario(s) for s in scenarios]
+        else:
+            scenarios = [
+                resolve(s, method=method, side=side, iterations=iterations, **detection)
+                for s in scenarios
+            ]
         if not scenarios:
             raise ValueError("a batch needs at least one scenario")
         # every scenario's tables (built once per scenario object), back to back
-        arrays = [to_arrays(s) for s in scenarios]
-        robots, robot_offsets = _stack([a.robots for a in arrays])
-        kinds = [_stack(list(kind)) for kind in zip(*(a.obstacles for a in arrays), strict=True)]
+        (robots, robot_offsets), *kinds, (scalars, _) = _join([to_arrays(s) for s in scenarios])
         return cls(
             robots=robots,
             robot_offsets=robot_offsets,
             obstacles=Obstacles(*(k[0] for k in kinds)),
             obstacle_offsets=Obstacles(*(k[1] for k in kinds)),
-            scalars=_stack([a.scalars for a in arrays])[0],
+            scalars=scalars,
             scenarios=tuple(scenarios),
         )
 
@@ -319,16 +326,21 @@ class ScenarioBatch:
             raise ValueError("tolerance, k_r, epsilon, dt and influence_radius must be positive")
 
 
-def _stack(tables: list[NDArray[Any]]) -> tuple[NDArray[Any], NDArray[np.int64]]:
-    # tables of one dtype back to back, and their B + 1 offsets; structured rows are joined
-    # as bytes (np.concatenate would promote the fields of every one of the B tables)
-    offsets = np.zeros(len(tables) + 1, dtype=np.int64)
-    np.cumsum(np.fromiter(map(len, tables), np.int64, len(tables)), out=offsets[1:])
-    first = tables[0]
-    if first.dtype.names is None:
-        return np.concatenate(tables), offsets
-    out = np.empty(int(offsets[-1]), dtype=first.dtype)
-    if out.size:
-        joined = b"".join([t.tobytes() for t in tables])
-        out.view(np.uint8)[:] = np.frombuffer(joined, dtype=np.uint8)
-    return out, offsets
+def _join(arrays: list[ScenarioArrays]) -> list[tuple[NDArray[Any], NDArray[np.int64]]]:
+    # every scenario's tables back to back, each kind with its B + 1 offsets: the robots,
+    # each obstacle kind, the scalars; joined from the bytes each scenario keeps (its
+    # tables never change), one join per kind
+    first = arrays[0]
+    templates = (first.robots, *first.obstacles, first.scalars)
+    sizes = np.array([a.parts[0] for a in arrays], dtype=np.int64).reshape(len(arrays), -1)
+    offsets = np.zeros((len(arrays) + 1, len(templates)), dtype=np.int64)
+    np.cumsum(sizes, axis=0, out=offsets[1:])
+    out = []
+    for j, template in enumerate(templates):
+        total = int(offsets[-1, j])
+        table = np.empty((total, *template.shape[1:]), dtype=template.dtype)
+        if total:
+            joined = b"".join([a.parts[1][j] for a in arrays])
+            table.reshape(-1).view(np.uint8)[:] = np.frombuffer(joined, dtype=np.uint8)
+        out.append((table, np.ascontiguousarray(offsets[:, j])))
+    return out

@@ -59,6 +59,13 @@ class ScenarioArrays:
         return int(self.scalars["iterations"][0])
 
     @cached_property
+    def parts(self) -> tuple[tuple[int, ...], tuple[bytes, ...]]:
+        """Each table's rows and bytes (the robots, each obstacle kind, the scalars): what
+        packing joins, derived once."""
+        tables = (self.robots, *self.obstacles, self.scalars)
+        return tuple(len(t) for t in tables), tuple(t.tobytes() for t in tables)
+
+    @cached_property
     def type_key(self) -> int:
         """What decides the tables' compiled types (see :func:`apfnav.engine.direct.type_key`)."""
         return type_key((self.robots, self.obstacles, self.scalars))
