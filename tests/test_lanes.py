@@ -195,6 +195,8 @@ def test_headings_are_kept_only_where_they_change(record: str) -> None:
     for scenarios, kept in ((still, False), (turning, True)):
         out = simulate_batch(scenarios, record=record)
         assert (out.headings is not None) == kept
+        # a negative index counts from the end, kept or not
+        np.testing.assert_array_equal(out.heading(-1), out.heading(len(scenarios) - 1))
         for b, scenario in enumerate(scenarios):
             single = simulate(scenario)
             np.testing.assert_array_equal(

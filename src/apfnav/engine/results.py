@@ -192,9 +192,10 @@ class BatchResult:
         ndarray, shape (rows, R_b)
             The headings, in the batch's precision.
         """
+        b = self._index(b)
         rows, n_r = self._rows(b, "trajectory")
         if self.headings is None:  # nothing turned: each robot's initial heading throughout
-            r0 = int(self.batch.robot_offsets[self._index(b)])
+            r0 = int(self.batch.robot_offsets[b])
             initial = self.batch.robots["heading"][r0 : r0 + n_r].astype(self.dtype)
             return np.repeat(initial[None, :], rows, axis=0)
         at = int(self._traj_off[b]) // 2
