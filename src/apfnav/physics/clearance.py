@@ -400,36 +400,19 @@ def scan(
                 events,
                 n_episodes,
             )
-        for p in range(n_polygons):
-            c = _clearance(POLYGON, k, i, p, trajectory, heading, robots, obstacles, d_s)
+        for j in range(n_polygons + n_movers):  # the polygons, then the moving discs
+            kind = POLYGON if j < n_polygons else MOVER
+            at = j if j < n_polygons else j - n_polygons
+            c = _clearance(kind, k, i, at, trajectory, heading, robots, obstacles, d_s)
             min_clear = min(min_clear, c)
             n_episodes = _record(
                 c,
                 0.0,
-                POLYGON,
+                kind,
                 k,
                 i,
-                p,
-                n_discs + p,
-                trajectory,
-                heading,
-                robots,
-                obstacles,
-                d_s,
-                events,
-                n_episodes,
-            )
-        for m in range(n_movers):
-            c = _clearance(MOVER, k, i, m, trajectory, heading, robots, obstacles, d_s)
-            min_clear = min(min_clear, c)
-            n_episodes = _record(
-                c,
-                0.0,
-                MOVER,
-                k,
-                i,
-                m,
-                n_discs + n_polygons + m,
+                at,
+                n_discs + j,
                 trajectory,
                 heading,
                 robots,

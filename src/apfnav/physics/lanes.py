@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, obstacle_layout
+from apfnav.physics.kernel import _reach
 from apfnav.physics.laws import (
     _attraction_xy,
     _follower_attraction_xy,
@@ -167,17 +168,15 @@ def lane_tables(
         per[6, ln] = _lit(s.epsilon, z)
         per[7, ln] = _lit(s.influence_radius, z)
         per[8, ln] = _lit(s.side, z)
-        largest = 0.0
         for i in range(n_r):
             rob[0, i, ln] = _lit(team[i].k_a, z)
             rob[1, i, ln] = _lit(team[i].min_distance, z)
             rob[2, i, ln] = _lit(team[i].max_step, z)
             rob[3, i, ln] = _lit(team[i].radius, z)
-            largest = max(largest, team[i].radius)
         # the kernel's own layout of this scenario's discs (the same order, the same rounding):
         # in their order unless a finite reach sorts them by grid cell
         discs = obstacles.discs[obstacle_offsets.discs[b] : obstacle_offsets.discs[b + 1]]
-        reach = float(_lit(s.influence_radius + largest, z))
+        reach = _reach(team, s, z)  # the kernel's reach of its layout's grid
         if reach < math.inf and n_m > 1:
             work, _, _ = obstacle_layout(discs, reach, z)
             for p in range(n_p):
