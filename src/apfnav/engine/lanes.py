@@ -77,7 +77,9 @@ def plan(
         return every, none, np.zeros(0, dtype=np.int64)
     offsets = structs.Obstacles(*(o[b0 : b1 + 1] for o in obstacle_offsets))
     ok = lane_eligible(robots, robot_offsets[b0 : b1 + 1], offsets, scalars[b0:b1])
+    # this call's counts, indexed from b0 (never the whole batch's: a call is one chunk)
     n_r = np.diff(robot_offsets[b0 : b1 + 1])
+    n_m = np.diff(offsets.discs)
     n = scalars["iterations"][b0:b1]
     ok &= (n + 1) * n_r * min(min_width, MIN_WIDTH) * 4 <= BLOCK_NUMBERS
     blocks: list[NDArray[np.int64]] = []
@@ -87,12 +89,7 @@ def plan(
             continue
         targets = robots["target"][robot_offsets[idx][:, None] + np.arange(r)]
         key = np.column_stack(
-            (
-                np.diff(obstacle_offsets.discs)[idx],
-                scalars["iterations"][idx],
-                scalars["follower_repulsion"][idx],
-                targets,
-            )
+            (n_m[idx - b0], n[idx - b0], scalars["follower_repulsion"][idx], targets)
         )
         group = _groups(key)
         for g in range(int(group.max()) + 1):
@@ -100,7 +97,7 @@ def plan(
             size = members.shape[0]
             if size < min_width:
                 continue
-            steps = int(scalars["iterations"][members[0]]) + 1
+            steps = int(n[members[0] - b0]) + 1
             widest = max(1, min(MAX_WIDTH, BLOCK_NUMBERS // (steps * int(r) * 4)))
             count = -(-size // widest)
             if count < 8 * threads:  # few blocks: as many per thread, so none waits
