@@ -379,3 +379,55 @@ def test_a_stalled_follower_makes_the_run_stalled_even_when_the_leader_reaches()
     np.testing.assert_array_equal(tail.trajectory[:, 0], 0.0)  # it never leaves the line
     assert r.status == "stalled"  # never "reached" while a teammate is stuck
     assert r.to_dict()["status"] == "stalled"
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_screened_arrival_test_decides_as_the_distance_does(seed: int) -> None:
+    # stall.reaches leaves out the root where the squared distance is certainly beyond the
+    # limit; it must decide exactly as target_distance does, at the boundary above all:
+    # points at distances within a few ulps of the tolerance, tolerances of every scale
+    # (zero and subnormal ones among them), leaders and offset followers
+    from apfnav.physics.stall import reaches, target_distance
+
+    rng = np.random.default_rng(seed)
+    n = 400
+    tolerance = [0.0, 5e-324, 1e-160, 1e-3, 0.5, 2.0, 1e150][seed % 7 : seed % 7 + 4]
+    for tol in tolerance:
+        angle = rng.uniform(0.0, 2.0 * math.pi, n)
+        # radii at the tolerance, a few ulps either side of it, and far away
+        ulps = rng.integers(-4, 5, n)
+        radius = np.array([np.nextafter(tol, math.inf if u > 0 else 0.0) for u in ulps])
+        radius[ulps == 0] = tol
+        radius[: n // 8] *= rng.uniform(0.0, 3.0, n // 8)
+        goal = np.array([3.0, -2.0]) if tol < 1e100 else np.array([0.0, 0.0])
+        lead = goal + np.stack([radius * np.cos(angle), radius * np.sin(angle)], axis=1)
+        trajectory = np.stack([lead, lead[::-1] + np.array([0.5, 0.25])], axis=1)  # (n, 2, 2)
+        trajectory[n // 2, 0] = math.nan
+        scalars = table(
+            SCALARS,
+            1,
+            goal=goal,
+            tolerance=tol,
+            k_r=1.0,
+            safety_distance=0.0,
+            epsilon=1e-3,
+            influence_radius=math.inf,
+            side=0,
+            dt=1.0,
+        )
+        robots = table(
+            ROBOT,
+            2,
+            start=trajectory[0],
+            target=[-1, 0],
+            offset=[(0.0, 0.0), (-0.5, 0.25)],
+            min_distance=[0.0, tol],
+        )
+        heading = np.repeat(rng.uniform(-3.0, 3.0, (n, 1)), 2, axis=1)
+        decided = 0
+        for k in range(n):
+            for i in range(2):
+                _, exact = target_distance(trajectory, heading, k, i, robots, scalars[0])
+                assert reaches(trajectory, heading, k, i, robots, scalars[0]) == exact
+                decided += exact
+        assert 0 < decided < 2 * n or tol == 0.0

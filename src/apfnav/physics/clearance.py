@@ -138,6 +138,21 @@ def _clearance(
     if kind == MOVER:
         c = mover_clearance(trajectory, k, i, obstacles.movers, obstacles.tracks, j)
         return float(c - size - d_s - bulge)
+    return float(_robot_clearance(k, i, j, trajectory, heading, robots, bulge))
+
+
+@_inline
+def _robot_clearance(
+    k: int,
+    i: int,
+    j: int,
+    trajectory: NDArray[np.float64],
+    heading: NDArray[np.float64],
+    robots: Table,
+    bulge: float,
+) -> float:
+    # least distance between the discs of robots i and j over step k (i's bulge given),
+    # inlined where the scan visits every robot pair of every segment
     distance = segment_pair_distance(
         trajectory[k, i, 0],
         trajectory[k, i, 1],
@@ -149,7 +164,10 @@ def _clearance(
         trajectory[k + 1, j, 1],
     )
     return float(
-        distance - (size + robots[j].radius) - bulge - _bulge(trajectory, heading, k, j, robots)
+        distance
+        - (robots[i].radius + robots[j].radius)
+        - bulge
+        - _bulge(trajectory, heading, k, j, robots)
     )
 
 
@@ -222,8 +240,9 @@ def _near_discs(
 ) -> int:
     # Writes into near[:n], in increasing index, every disc that may come within
     # max(min_clear, 0) of robot i's path (its clearance less d_s) from position k on,
-    # before the robot has moved `budget` (less the margin and the bulge); returns n.
-    # `largest` is the largest disc radius, `extra` the robot's radius plus d_s, `span` a
+    # before the robot has moved `budget` (less the margin and the bulge), and into
+    # gaps[:n] each one's gap from position k (distance less its radius and `extra`);
+    # returns n. `largest` is the largest disc radius, `extra` the robot's radius plus d_s, `span` a
     # bound of the coordinates.
     order, cells, grid = index
     px = trajectory[k, i, 0]
@@ -260,15 +279,16 @@ def _near_discs(
     for t in range(n):  # leave out what is certainly beyond `within` (NaN is kept)
         if not (gaps[t] > within):
             near[kept] = near[t]
+            gaps[kept] = gaps[t]
             kept += 1
     if nx * ny > 1:  # one cell holds the discs in index order already
-        _heapsort(near, kept)
+        _heapsort(near, gaps, kept)
     return kept
 
 
 @_inline
-def _sift(a: NDArray[np.int64], root: int, end: int) -> None:
-    # move a[root] down the max-heap a[:end]
+def _sift(a: NDArray[np.int64], g: NDArray[np.float64], root: int, end: int) -> None:
+    # move a[root] down the max-heap a[:end], and g[root] along with it
     while 2 * root + 1 < end:
         child = 2 * root + 1
         if child + 1 < end and a[child] < a[child + 1]:
@@ -276,17 +296,20 @@ def _sift(a: NDArray[np.int64], root: int, end: int) -> None:
         if a[root] >= a[child]:
             return
         a[root], a[child] = a[child], a[root]
+        g[root], g[child] = g[child], g[root]
         root = child
 
 
 @_inline
-def _heapsort(a: NDArray[np.int64], n: int) -> None:
-    # sort a[:n] in place, allocating nothing (NumPy's sort needs the reference counting)
+def _heapsort(a: NDArray[np.int64], g: NDArray[np.float64], n: int) -> None:
+    # sort a[:n] in place, g[:n] along with it, allocating nothing (NumPy's sort needs the
+    # reference counting)
     for start in range(n // 2 - 1, -1, -1):
-        _sift(a, start, n)
+        _sift(a, g, start, n)
     for end in range(n - 1, 0, -1):
         a[0], a[end] = a[end], a[0]
-        _sift(a, 0, end)
+        g[0], g[end] = g[end], g[0]
+        _sift(a, g, 0, end)
 
 
 @_scan_jit
@@ -375,11 +398,22 @@ def scan(
                     near,
                     gaps,
                 )
+        floor = max(min_clear, 0.0)
+        moved = path + bulge + 2.0 * margin
         for t in range(n_near):
+            if gaps[t] - moved > floor:
+                # the disc was `gaps[t]` away where the list was built and the robot has moved
+                # `path` since: certainly farther than the least clearance and than zero
+                continue
             m = near[t]
-            d2 = _disc_d2(trajectory, k, i, discs, m)
             boundary = discs[m].radius + size + d_s + bulge
-            bound = max(min_clear, 0.0) + boundary
+            bound = floor + boundary
+            wx = discs[m].centre[0] - trajectory[k, i, 0]
+            wy = discs[m].centre[1] - trajectory[k, i, 1]
+            reach = bound + chord
+            if wx * wx + wy * wy > reach * reach * _SAFE:
+                continue  # the segment's start is farther than `bound` plus its length
+            d2 = _disc_d2(trajectory, k, i, discs, m)
             if d2 > bound * bound * _SAFE:
                 continue  # neither a new least clearance nor a violation: skip the root
             c = _disc_clearance(d2, discs[m].radius, size, d_s, bulge)
@@ -424,7 +458,7 @@ def scan(
         for r in range(trajectory.shape[1]):
             if not _meets(robots, scalars, i, r):
                 continue
-            c = _clearance(ROBOT, k, i, r, trajectory, heading, robots, obstacles, d_s)
+            c = _robot_clearance(k, i, r, trajectory, heading, robots, bulge)
             min_robot = min(min_robot, c)
             n_episodes = _record(
                 c,

@@ -62,6 +62,7 @@ from apfnav.physics.schema import (
     column,
 )
 from apfnav.physics.stall import (
+    reaches,
     stall_kind,
     stall_onset,
     stall_state,
@@ -209,8 +210,7 @@ def _measure(
         reached_at = -1
         path = 0.0
         for k in range(n1):
-            _, ok = target_distance(trajectory, h, k, i, robots, s)
-            if ok:
+            if reaches(trajectory, h, k, i, robots, s):
                 reached_at = k
                 break
         for k in range(last):

@@ -20,7 +20,14 @@ from apfnav.physics import _cache, _notice  # noqa: F401
 from apfnav.physics.formation import headings_or_initial, offset_point
 from apfnav.physics.laws import _lit
 
-__all__ = ["stall_kind", "stall_onset", "stall_state", "target_distance", "team_settled"]
+__all__ = [
+    "reaches",
+    "stall_kind",
+    "stall_onset",
+    "stall_state",
+    "target_distance",
+    "team_settled",
+]
 
 _jit = numba.njit(cache=True, nogil=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always")
@@ -60,12 +67,27 @@ def target_distance(
     tuple
         ``(distance, at_target)``.
     """
+    px, py, limit = _target_point(trajectory, heading, k, i, robots, scalars)
+    dist = math.hypot(px - trajectory[k, i, 0], py - trajectory[k, i, 1])
+    return dist, dist <= limit
+
+
+@_inline
+def _target_point(
+    trajectory: NDArray[np.float64],
+    heading: NDArray[np.float64],
+    k: int,
+    i: int,
+    robots: Table,
+    scalars: Record,
+) -> tuple[float, float, float]:
+    # robot i's target at position k and the distance within which it is there, in the
+    # trajectory's precision: the goal and the tolerance for the leader, the offset point
+    # and the least distance for a follower
     x = trajectory[k, i, 0]
-    y = trajectory[k, i, 1]
     j = robots[i].target
     if j < 0:
-        dist = math.hypot(_lit(scalars.goal[0], x) - x, _lit(scalars.goal[1], x) - y)
-        return dist, dist <= _lit(scalars.tolerance, x)
+        return _lit(scalars.goal[0], x), _lit(scalars.goal[1], x), _lit(scalars.tolerance, x)
     px, py = offset_point(
         trajectory[k, j, 0],
         trajectory[k, j, 1],
@@ -73,8 +95,46 @@ def target_distance(
         _lit(robots[i].offset[0], x),
         _lit(robots[i].offset[1], x),
     )
-    dist = math.hypot(px - x, py - y)
-    return dist, dist <= _lit(robots[i].min_distance, x)
+    return px, py, _lit(robots[i].min_distance, x)
+
+
+#: Squared distances above ``limit**2 * _SCREEN + _FLOOR`` are certainly beyond ``limit``
+#: (float64 arithmetic: the margins cover the rounding of the squares and of ``hypot``,
+#: subnormal squares included).
+_SCREEN = 1.0 + 1e-9
+_FLOOR = 1e-300
+
+
+@_inline
+def reaches(
+    trajectory: NDArray[np.float64],
+    heading: NDArray[np.float64],
+    k: int,
+    i: int,
+    robots: Table,
+    scalars: Record,
+) -> bool:
+    """``target_distance(...)[1]``, without the root where the target is certainly far.
+
+    Float64 trajectories only (the metrics'). Compiled, inlined.
+
+    Parameters
+    ----------
+    trajectory, heading, k, i, robots, scalars
+        As in :func:`target_distance`.
+
+    Returns
+    -------
+    bool
+        Whether robot ``i`` is at its target at position ``k``, exactly as
+        :func:`target_distance` decides it.
+    """
+    px, py, limit = _target_point(trajectory, heading, k, i, robots, scalars)
+    dx = px - trajectory[k, i, 0]
+    dy = py - trajectory[k, i, 1]
+    if dx * dx + dy * dy > limit * limit * _SCREEN + _FLOOR:
+        return False
+    return bool(math.hypot(dx, dy) <= limit)
 
 
 @_inline
