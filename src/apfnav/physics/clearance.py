@@ -51,6 +51,9 @@ _SAFE = 1.0 + 1e-12
 #: The budget of path between two rebuilds of the list of near discs, in lengths of the
 #: segment where it is built (more: fewer rebuilds, longer lists).
 _BUDGET_STEPS = 8.0
+#: A list holds longer than its budget while no disc left out can be reached, up to this
+#: many times the budget (longer: fewer rebuilds, but its gaps grow stale).
+_EXTEND = 4.0
 #: Relative margin of the bounds that leave a disc out (far above any rounding error).
 _MARGIN = 1e-8
 
@@ -237,13 +240,14 @@ def _near_discs(
     bulge: float,
     near: NDArray[np.int64],
     gaps: NDArray[np.float64],
-) -> int:
+) -> tuple[int, float]:
     # Writes into near[:n], in increasing index, every disc that may come within
     # max(min_clear, 0) of robot i's path (its clearance less d_s) from position k on,
     # before the robot has moved `budget` (less the margin and the bulge), and into
     # gaps[:n] each one's gap from position k (distance less its radius and `extra`);
-    # returns n. `largest` is the largest disc radius, `extra` the robot's radius plus d_s, `span` a
-    # bound of the coordinates.
+    # returns n and the budget the list holds for (at least `budget`). `largest` is the
+    # largest disc radius, `extra` the robot's radius plus d_s, `span` a bound of the
+    # coordinates.
     order, cells, grid = index
     px = trajectory[k, i, 0]
     py = trajectory[k, i, 1]
@@ -276,14 +280,21 @@ def _near_discs(
             break
         query = max(need, 2.0 * query)
     kept = 0
+    # the least gap left out: the nearest disc of the cells not searched is beyond `query`
+    nearest = math.inf if everything else query - largest - extra - margin
     for t in range(n):  # leave out what is certainly beyond `within` (NaN is kept)
         if not (gaps[t] > within):
             near[kept] = near[t]
             gaps[kept] = gaps[t]
             kept += 1
+        else:
+            nearest = min(nearest, gaps[t])
     if nx * ny > 1:  # one cell holds the discs in index order already
         _heapsort(near, gaps, kept)
-    return kept
+    # the list holds until the path may reach the nearest disc left out (the invariant of
+    # `within` with this budget), up to _EXTEND times the budget asked for
+    longer = nearest - max(upper + margin, 0.0) - margin
+    return kept, max(budget, min(longer, _EXTEND * budget))
 
 
 @_inline
@@ -383,7 +394,7 @@ def scan(
                 margin = _MARGIN * (scale + _BUDGET_STEPS * chord)
                 budget = _BUDGET_STEPS * chord + 2.0 * bulge + 4.0 * margin
                 path = chord
-                n_near = _near_discs(
+                n_near, budget = _near_discs(
                     trajectory,
                     k,
                     i,
