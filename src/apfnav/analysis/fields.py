@@ -151,13 +151,13 @@ def robot_fields(
     Returns
     -------
     list of dict
-        The keyword arguments of each robot's :class:`RobotResult`, in scenario order.
+        The keyword arguments of each robot's :class:`RobotResult`, in scenario order,
+        each in the order of its attributes (that of its JSON record).
     """
     out = []
     info = _info(s)
     labels, leader, dt = info.labels, info.leader, s.dt
-    formation = formation or {}
-    arrived = _opt_int(table[leader][_REACHED])
+    arrived = _opt_int(table[leader][_REACHED]) if formation else None
     events = None if violations is None else violations.tolist()
     keep_heading = (
         heading is not None and trajectory is not None and heading.shape[0] == trajectory.shape[0]
@@ -175,11 +175,13 @@ def robot_fields(
         first = row[_FIRST_VIOLATION]
         violation = None if first < 0 else int(first)
         violated = None if violation is None else labels[int(row[_VIOLATED])]
-        mine: list[tuple[int, str]] = []
+        mine: list[tuple[int, str]]
         if events is not None:
             mine = [(k, labels[w]) for r, k, w in events if r == i]
         elif violation is not None and violated is not None:
             mine = [(violation, violated)]
+        else:
+            mine = []
         reached = row[_REACHED]
         reached_at = None if reached < 0 else int(reached)
         stalled = row[_STALLED_AT]
@@ -190,7 +192,6 @@ def robot_fields(
             "trajectory": None if trajectory is None else trajectory[:, i, :],
             "status": STATUSES[codes[i]],
             "reached_at": reached_at,
-            "reached_at_time": None if reached_at is None else reached_at * dt,
             "min_clearance": row[_MIN_CLEARANCE],
             "first_violation": violation,
             "violated": violated,
@@ -202,6 +203,7 @@ def robot_fields(
             "stall_kind": STALL_KINDS[int(row[_STALL_KIND])],
             "path_ratio": path_ratio,
             "settled_at": settled_at,
+            "reached_at_time": None if reached_at is None else reached_at * dt,
             "heading": (
                 heading[:, i]  # type: ignore[index]
                 if keep_heading and robot.kinematics == "unicycle"

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+from math import isfinite
 from typing import Any
 
 import numpy as np
@@ -118,40 +118,31 @@ class RobotResult:
         return _robot_json(self.__dict__, times)
 
 
-def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
-    # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes)
-    trajectory = f["trajectory"]
-    out = {
-        "name": f["name"],
-        "role": f["role"],
-        "target": f["target"],
-        "trajectory": None if trajectory is None else trajectory.tolist(),
-        "status": f["status"],
-        "reached_at": f["reached_at"],
-        "min_clearance": _finite_or_none(f["min_clearance"]),
-        "first_violation": f["first_violation"],
-        "violated": f["violated"],
-        "path_length": f["path_length"],
-        "final_distance": f["final_distance"],
-        "stalled_at": f["stalled_at"],
-        "min_robot_distance": _finite_or_none(f["min_robot_distance"]),
-        "violations": [list(v) for v in f["violations"]],
-        "stall_kind": f["stall_kind"],
-        "path_ratio": f["path_ratio"],
-        "settled_at": f["settled_at"],
-    }
+def _robot_json(f: dict[str, Any], times: bool, *, own: bool = False) -> dict[str, Any]:
+    # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes),
+    # given in the order of RobotResult's attributes, which is the JSON's: each key keeps
+    # its place, converted, or goes. ``own``: f is the caller's to change (no copy).
+    out = f if own else dict(f)
+    trajectory = out["trajectory"]
     if trajectory is None:  # none kept (only a batch's summaries have none)
         del out["trajectory"]
-    if times:
-        out["reached_at_time"] = f["reached_at_time"]
-    if f["heading"] is not None:
-        out["heading"] = f["heading"].tolist()
-    if f.get("formation_error") is not None:
-        out["formation_error"] = f["formation_error"].tolist()
-        out["formation_error_mean"] = f.get("formation_error_mean")
-        out["formation_error_max"] = f.get("formation_error_max")
+    else:
+        out["trajectory"] = trajectory.tolist()
+    if not isfinite(out["min_clearance"]):
+        out["min_clearance"] = None
+    if not isfinite(out["min_robot_distance"]):
+        out["min_robot_distance"] = None
+    out["violations"] = [list(v) for v in out["violations"]]
+    if not times:
+        del out["reached_at_time"]
+    if (heading := out["heading"]) is None:
+        del out["heading"]
+    else:
+        out["heading"] = heading.tolist()
+    if (error := out.get("formation_error")) is not None:
+        out["formation_error"] = error.tolist()
+        out.setdefault("formation_error_mean", None)
+        out.setdefault("formation_error_max", None)
+    elif "formation_error" in out:  # a RobotResult's, without one
+        del out["formation_error"], out["formation_error_mean"], out["formation_error_max"]
     return out
-
-
-def _finite_or_none(v: float) -> float | None:
-    return v if math.isfinite(v) else None

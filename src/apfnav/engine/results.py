@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,8 +33,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
 Dtype = Literal["float64", "float32"]
 _FULL, _EVERY, _METRICS = 0, 1, 2
-# status codes and robot offsets of a batch, as Python lists
-_Lists = tuple[list[int], list[int]]
+# status codes, robot offsets and iterations run of a batch, as Python lists
+_Lists = tuple[list[int], list[int], list[int]]
 #: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
 MAX_STRIDE = 10_000_000
 
@@ -326,41 +326,50 @@ class BatchResult:
         # summary() of a checked index; summaries() converts the tables once for every b
         assert self.batch.scenarios is not None
         scenario = self.batch.scenarios[b]
-        parameters = _PARAMETERS.get(scenario, Scenario.parameters)
+        constant = _CONSTANT.get(scenario, _constant)
         mode, stride = self._mode
         if mode == _FULL:
+            parameters = constant.head["parameters"]
             return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
         kept = self.trajectory(b) if mode == _EVERY else None
+        r0, r1, mine, iterations = self._lists_of(b, lists)
         if kept is not None and kept.shape[0] == 1:
             # one kept position: Result.to_dict sees a whole trajectory (moving obstacles)
-            out = self._from_metrics(b, kept).to_dict(parameters=parameters)
+            out = self._from_metrics(b, kept).to_dict(parameters=constant.head["parameters"])
             out.pop("leader_follower_distance", None)
         else:
-            codes, offsets = lists or self._lists()
-            r0, r1 = offsets[b], offsets[b + 1]
-            mine = codes[r0:r1]
             # this scenario's rows only: rows of the whole batch, kept alive while the records
             # are built, would make Python's collector walk them again and again
             fields = robot_fields(scenario, self.metrics[r0:r1].tolist(), mine, kept)
-            times = scenario.duration is not None
-            out = record_head(
-                scenario,
-                parameters,
-                0,
-                run_status(mine, leader_of(scenario)),
-                [_robot_json(f, times) for f in fields],
-            )
-        out["iterations"] = int(self.iterations_run[b])
+            out = dict(constant.head)  # record_head's, with this run's values put in place
+            out["status"] = run_status(mine, constant.leader)
+            out["robots"] = [_robot_json(f, constant.times, own=True) for f in fields]
+        out["iterations"] = iterations
         out["record"] = self.record
         out["dtype"] = self.dtype
         if mode == _EVERY:
             out["trajectory_stride"] = stride
         return out
 
+    def _lists_of(self, b: int, lists: _Lists | None) -> tuple[int, int, list[int], int]:
+        # scenario b's first and end rows, its robots' status codes and its iterations run,
+        # from the batch's lists (summaries) or from the arrays (one summary)
+        if lists is not None:
+            codes, offsets, iterations = lists
+            r0, r1 = offsets[b], offsets[b + 1]
+            return r0, r1, codes[r0:r1], iterations[b]
+        off = self.batch.robot_offsets
+        r0, r1 = int(off[b]), int(off[b + 1])
+        return r0, r1, self._codes[r0:r1].tolist(), int(self.iterations_run[b])
+
     def _lists(self) -> _Lists:
-        # every status code and robot offset as Python ints (lists of ints: nothing for
-        # the collector to walk)
-        return self._codes.tolist(), self.batch.robot_offsets.tolist()
+        # every status code, robot offset and iteration count as Python ints (lists of
+        # ints: nothing for the collector to walk)
+        return (
+            self._codes.tolist(),
+            self.batch.robot_offsets.tolist(),
+            self.iterations_run.tolist(),
+        )
 
     def summaries(self) -> Iterator[dict[str, Any]]:
         """:meth:`summary` of every scenario, in order.
@@ -396,5 +405,17 @@ class BatchResult:
         return Path(path)
 
 
-#: Each scenario's :meth:`~apfnav.Scenario.parameters`, computed once per scenario object.
-_PARAMETERS: ScenarioCache[dict[str, Any]] = ScenarioCache()
+class _Constant(NamedTuple):
+    # what every record of a scenario object shares
+    head: dict[str, Any]  # record_head with its parameters (iterations, status: placeholders)
+    leader: int
+    times: bool  # the robots' records give reached_at_time
+
+
+def _constant(s: Scenario) -> _Constant:
+    head = record_head(s, s.parameters(), 0, "reached", [])
+    return _Constant(head, leader_of(s), s.duration is not None)
+
+
+#: Each scenario's :class:`_Constant`, computed once per scenario object.
+_CONSTANT: ScenarioCache[_Constant] = ScenarioCache()
