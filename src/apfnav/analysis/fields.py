@@ -18,7 +18,7 @@ from apfnav.analysis.follow import settling_iteration
 from apfnav.analysis.status import STATUSES, Status
 from apfnav.physics.schema import STALL_KINDS, column
 from apfnav.world.cache import ScenarioCache
-from apfnav.world.scenario import Scenario
+from apfnav.world.scenario import Robot, Scenario
 
 __all__ = ["leader_of", "record_head", "robot_fields", "run_status", "side"]
 
@@ -40,8 +40,8 @@ class _Info(NamedTuple):
     #: what is violated, by the metrics' index v: ``labels[v]`` (``obstacles[j]`` for an
     #: obstacle v >= 0, the robot's name for a robot, v = -2 - i)
     labels: _Labels
-    #: each robot's name, role, target and straight start-goal distance (None: a follower)
-    robots: list[tuple[str, str, str, float | None]]
+    #: each robot, its name, role, target and straight start-goal distance (None: a follower)
+    robots: list[tuple[Robot, str, str, str, float | None]]
 
 
 class _Labels:
@@ -81,8 +81,9 @@ def leader_of(s: Scenario) -> int:
 def _derive(s: Scenario) -> _Info:
     moving = any(o.kind == "moving" for o in s.obstacles)
     goal = s.goal.position
-    robots: list[tuple[str, str, str, float | None]] = [
+    robots: list[tuple[Robot, str, str, str, float | None]] = [
         (
+            r,
             r.name,
             r.role,
             "goal" if r.follows is None else r.follows,
@@ -154,16 +155,31 @@ def robot_fields(
         The keyword arguments of each robot's :class:`RobotResult`, in scenario order,
         each in the order of its attributes (that of its JSON record).
     """
+    return _robot_fields(
+        _info(s), s, table, codes, trajectory, violations, heading, follow, formation
+    )
+
+
+def _robot_fields(
+    info: _Info,
+    s: Scenario,
+    table: list[list[float]],
+    codes: list[int],
+    trajectory: NDArray[np.float64] | None,
+    violations: NDArray[np.int64] | None = None,
+    heading: NDArray[np.float64] | None = None,
+    follow: dict[str, NDArray[np.float64]] | None = None,
+    formation: dict[str, NDArray[np.float64]] | None = None,
+) -> list[dict[str, Any]]:
+    # robot_fields with the scenario's _info given (a batch's summaries keep it per scenario)
     out = []
-    info = _info(s)
     labels, leader, dt = info.labels, info.leader, s.dt
     arrived = _opt_int(table[leader][_REACHED]) if formation else None
     events = None if violations is None else violations.tolist()
     keep_heading = (
         heading is not None and trajectory is not None and heading.shape[0] == trajectory.shape[0]
     )
-    statics = zip(s.robots, info.robots, strict=True)
-    for i, (robot, (name, role, target, line)) in enumerate(statics):
+    for i, (robot, name, role, target, line) in enumerate(info.robots):
         row = table[i]
         path_length = row[_PATH_LENGTH]
         path_ratio = settled_at = None

@@ -132,7 +132,8 @@ def _robot_json(f: dict[str, Any], times: bool, *, own: bool = False) -> dict[st
         out["min_clearance"] = None
     if not isfinite(out["min_robot_distance"]):
         out["min_robot_distance"] = None
-    out["violations"] = [list(v) for v in out["violations"]]
+    if (violations := out["violations"]) or not own:  # an own empty list is kept
+        out["violations"] = [list(v) for v in violations]
     if not times:
         del out["reached_at_time"]
     if (heading := out["heading"]) is None:

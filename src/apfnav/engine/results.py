@@ -18,7 +18,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.analysis.fields import leader_of, record_head, robot_fields, run_status
+from apfnav.analysis.fields import _Info, _info, _robot_fields, record_head, run_status
 from apfnav.analysis.result import Result
 from apfnav.analysis.robot import _robot_json
 from apfnav.analysis.status import Status, status_codes
@@ -33,8 +33,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
 Dtype = Literal["float64", "float32"]
 _FULL, _EVERY, _METRICS = 0, 1, 2
-# status codes, robot offsets and iterations run of a batch, as Python lists
-_Lists = tuple[list[int], list[int], list[int]]
+# scenarios whose metrics rows summaries() converts at once
+_CHUNK = 64
 #: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
 MAX_STRIDE = 10_000_000
 
@@ -322,27 +322,40 @@ class BatchResult:
             raise ValueError("summary() needs a batch built from scenarios")
         return self._summary(self._index(b))
 
-    def _summary(self, b: int, lists: _Lists | None = None) -> dict[str, Any]:
-        # summary() of a checked index; summaries() converts the tables once for every b
+    def _summary(self, b: int) -> dict[str, Any]:
+        # summary() of a checked index
+        if self._mode[0] == _FULL:
+            return self._full_summary(b)
+        off = self.batch.robot_offsets
+        r0, r1 = int(off[b]), int(off[b + 1])
+        table = self.metrics[r0:r1].tolist()
+        return self._record(b, table, self._codes[r0:r1].tolist(), int(self.iterations_run[b]))
+
+    def _full_summary(self, b: int) -> dict[str, Any]:
+        # summary() of a checked index, with record="full"
+        assert self.batch.scenarios is not None
+        parameters = _CONSTANT.get(self.batch.scenarios[b], _constant).head["parameters"]
+        return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
+
+    def _record(
+        self, b: int, table: list[list[float]], codes: list[int], iterations: int
+    ) -> dict[str, Any]:
+        # summary() of a checked index with record="every:K" or "metrics", from scenario b's
+        # metrics rows, its robots' status codes and its iterations run
         assert self.batch.scenarios is not None
         scenario = self.batch.scenarios[b]
         constant = _CONSTANT.get(scenario, _constant)
         mode, stride = self._mode
-        if mode == _FULL:
-            parameters = constant.head["parameters"]
-            return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
         kept = self.trajectory(b) if mode == _EVERY else None
-        r0, r1, mine, iterations = self._lists_of(b, lists)
         if kept is not None and kept.shape[0] == 1:
             # one kept position: Result.to_dict sees a whole trajectory (moving obstacles)
             out = self._from_metrics(b, kept).to_dict(parameters=constant.head["parameters"])
             out.pop("leader_follower_distance", None)
         else:
-            # this scenario's rows only: rows of the whole batch, kept alive while the records
-            # are built, would make Python's collector walk them again and again
-            fields = robot_fields(scenario, self.metrics[r0:r1].tolist(), mine, kept)
+            info = constant.info
+            fields = _robot_fields(info, scenario, table, codes, kept)
             out = dict(constant.head)  # record_head's, with this run's values put in place
-            out["status"] = run_status(mine, constant.leader)
+            out["status"] = run_status(codes, info.leader)
             out["robots"] = [_robot_json(f, constant.times, own=True) for f in fields]
         out["iterations"] = iterations
         out["record"] = self.record
@@ -350,26 +363,6 @@ class BatchResult:
         if mode == _EVERY:
             out["trajectory_stride"] = stride
         return out
-
-    def _lists_of(self, b: int, lists: _Lists | None) -> tuple[int, int, list[int], int]:
-        # scenario b's first and end rows, its robots' status codes and its iterations run,
-        # from the batch's lists (summaries) or from the arrays (one summary)
-        if lists is not None:
-            codes, offsets, iterations = lists
-            r0, r1 = offsets[b], offsets[b + 1]
-            return r0, r1, codes[r0:r1], iterations[b]
-        off = self.batch.robot_offsets
-        r0, r1 = int(off[b]), int(off[b + 1])
-        return r0, r1, self._codes[r0:r1].tolist(), int(self.iterations_run[b])
-
-    def _lists(self) -> _Lists:
-        # every status code, robot offset and iteration count as Python ints (lists of
-        # ints: nothing for the collector to walk)
-        return (
-            self._codes.tolist(),
-            self.batch.robot_offsets.tolist(),
-            self.iterations_run.tolist(),
-        )
 
     def summaries(self) -> Iterator[dict[str, Any]]:
         """:meth:`summary` of every scenario, in order.
@@ -381,9 +374,23 @@ class BatchResult:
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
-        lists = None if self._mode[0] == _FULL else self._lists()
-        for b in range(len(self)):
-            yield self._summary(b, lists)
+        if self._mode[0] == _FULL:
+            for b in range(len(self)):
+                yield self._full_summary(b)
+            return
+        # every status code, robot offset and iteration count as Python ints, and the
+        # metrics rows a chunk of scenarios at a time: rows of the whole batch, kept alive
+        # while the records are built, would make Python's collector walk them again and again
+        codes, offsets = self._codes.tolist(), self.batch.robot_offsets.tolist()
+        iterations = self.iterations_run.tolist()
+        record = self._record
+        for start in range(0, len(self), _CHUNK):
+            stop = min(start + _CHUNK, len(self))
+            base = offsets[start]
+            rows = self.metrics[base : offsets[stop]].tolist()
+            for b in range(start, stop):
+                r0, r1 = offsets[b], offsets[b + 1]
+                yield record(b, rows[r0 - base : r1 - base], codes[r0:r1], iterations[b])
 
     def save_jsonl(self, path: str | Path) -> Path:
         """Write one JSON line per scenario (:meth:`summary`) atomically.
@@ -408,13 +415,13 @@ class BatchResult:
 class _Constant(NamedTuple):
     # what every record of a scenario object shares
     head: dict[str, Any]  # record_head with its parameters (iterations, status: placeholders)
-    leader: int
+    info: _Info  # what its robots' fields read of it
     times: bool  # the robots' records give reached_at_time
 
 
 def _constant(s: Scenario) -> _Constant:
     head = record_head(s, s.parameters(), 0, "reached", [])
-    return _Constant(head, leader_of(s), s.duration is not None)
+    return _Constant(head, _info(s), s.duration is not None)
 
 
 #: Each scenario's :class:`_Constant`, computed once per scenario object.
