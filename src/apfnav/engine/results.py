@@ -356,7 +356,9 @@ class BatchResult:
             fields = _robot_fields(info, scenario, table, codes, kept)
             out = dict(constant.head)  # record_head's, with this run's values put in place
             out["status"] = run_status(codes, info.leader)
-            out["robots"] = [_robot_json(f, constant.times, own=True) for f in fields]
+            for f in fields:  # each robot's fields become its JSON record, in place
+                _robot_json(f, constant.times, own=True)
+            out["robots"] = fields
         out["iterations"] = iterations
         out["record"] = self.record
         out["dtype"] = self.dtype
@@ -414,13 +416,16 @@ class BatchResult:
 
 class _Constant(NamedTuple):
     # what every record of a scenario object shares
-    head: dict[str, Any]  # record_head with its parameters (iterations, status: placeholders)
+    #: record_head with its parameters, then record and dtype (iterations, status, robots,
+    #: record and dtype are placeholders)
+    head: dict[str, Any]
     info: _Info  # what its robots' fields read of it
     times: bool  # the robots' records give reached_at_time
 
 
 def _constant(s: Scenario) -> _Constant:
     head = record_head(s, s.parameters(), 0, "reached", [])
+    head["record"] = head["dtype"] = None  # places for the batch's (the record grows no more)
     return _Constant(head, _info(s), s.duration is not None)
 
 
