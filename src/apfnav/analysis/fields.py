@@ -42,6 +42,7 @@ class _Info(NamedTuple):
     labels: _Labels
     #: each robot, its name, role, target and straight start-goal distance (None: a follower)
     robots: list[tuple[Robot, str, str, str, float | None]]
+    dt: float
 
 
 class _Labels:
@@ -92,7 +93,7 @@ def _derive(s: Scenario) -> _Info:
         for r in s.robots
     ]
     labels = _Labels([f"obstacles[{j}]" for j in s.obstacle_order], s.robot_names)
-    return _Info(s.leader_index, moving, labels, robots)
+    return _Info(s.leader_index, moving, labels, robots, s.dt)
 
 
 def _opt_int(v: float) -> int | None:
@@ -155,14 +156,11 @@ def robot_fields(
         The keyword arguments of each robot's :class:`RobotResult`, in scenario order,
         each in the order of its attributes (that of its JSON record).
     """
-    return _robot_fields(
-        _info(s), s, table, codes, trajectory, violations, heading, follow, formation
-    )
+    return _robot_fields(_info(s), table, codes, trajectory, violations, heading, follow, formation)
 
 
 def _robot_fields(
     info: _Info,
-    s: Scenario,
     table: list[list[float]],
     codes: list[int],
     trajectory: NDArray[np.float64] | None,
@@ -171,9 +169,9 @@ def _robot_fields(
     follow: dict[str, NDArray[np.float64]] | None = None,
     formation: dict[str, NDArray[np.float64]] | None = None,
 ) -> list[dict[str, Any]]:
-    # robot_fields with the scenario's _info given (a batch's summaries keep it per scenario)
+    # robot_fields from the scenario's _info (a batch's summaries keep it per scenario)
     out = []
-    labels, leader, dt = info.labels, info.leader, s.dt
+    labels, leader, dt = info.labels, info.leader, info.dt
     arrived = _opt_int(table[leader][_REACHED]) if formation else None
     events = None if violations is None else violations.tolist()
     keep_heading = (

@@ -353,7 +353,7 @@ class BatchResult:
             out.pop("leader_follower_distance", None)
         else:
             info = constant.info
-            fields = _robot_fields(info, scenario, table, codes, kept)
+            fields = _robot_fields(info, table, codes, kept)
             out = dict(constant.head)  # record_head's, with this run's values put in place
             out["status"] = run_status(codes, info.leader)
             for f in fields:  # each robot's fields become its JSON record, in place
