@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gc
 import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 
 from apfnav import Scenario, ScenarioBatch, builtin, simulate, simulate_batch
 from apfnav.engine import tables
+from apfnav.engine.results import _CHUNK
 from apfnav.world.cache import ScenarioCache
 
 NAMES = ("paper-1", "paper-2", "unicycle-pair", "polygon-corridor", "moving-crossing")
@@ -197,3 +199,36 @@ def test_batch_records_equal_the_single_runs_json(option: str) -> None:
     violated = {r["violated"] for rec in records for r in rec["robots"]}
     assert {"leader", "obstacles[0]", "obstacles[5]"} <= violated
     assert any("reached_at_time" in r for rec in records for r in rec["robots"])
+
+
+@pytest.mark.parametrize("option", ["metrics", "every:7", "every:100000", "full"])
+def test_summaries_across_chunks_equal_each_summary_and_the_single_runs(
+    option: str, tmp_path: Path
+) -> None:
+    # more scenarios than summaries() converts at once, robot counts varying between chunks:
+    # summaries() (lists read once per batch and chunk) and summary(b) (the arrays) build the
+    # same records, equal to simulate()'s as the option keeps them, JSON for JSON
+    worlds = _mixed()
+    order = [(7 * b) % len(worlds) for b in range(2 * _CHUNK + 37)]
+    out = simulate_batch([worlds[i] for i in order], record=option)
+    want = []
+    for s in worlds:
+        full = json.loads(simulate(s).to_json()) | {"dtype": "float64"}
+        if option == "metrics":
+            full = _metrics_view(full, option)
+        elif option != "full":
+            full = _kept_view(full, option, int(option.split(":")[1]))
+        want.append(json.dumps(full, allow_nan=False))
+    records = list(out.summaries())
+    lines = [json.dumps(r, allow_nan=False) for r in records]
+    assert len(lines) == len(order) > 2 * _CHUNK
+    for b, (record, line) in enumerate(zip(records, lines, strict=True)):
+        one = out.summary(b)
+        assert record == one and line == json.dumps(one, allow_nan=False)
+        assert list(record) == list(one)
+        assert [list(r) for r in record["robots"]] == [list(r) for r in one["robots"]]
+        assert line == want[order[b]], worlds[order[b]].name
+        assert record["parameters"] == worlds[order[b]].parameters()
+    assert out.save_jsonl(tmp_path / "out.jsonl").read_text().splitlines() == lines
+    assert {r["status"] for r in records} == {"reached", "collided", "stalled", "max_iterations"}
+    assert {len(r["robots"]) for r in records} >= {1, 2, 5}
