@@ -124,6 +124,7 @@ def robot_fields(
     heading: NDArray[np.float64] | None = None,
     follow: dict[str, NDArray[np.float64]] | None = None,
     formation: dict[str, NDArray[np.float64]] | None = None,
+    info: _Info | None = None,
 ) -> list[dict[str, Any]]:
     """Each robot's :class:`RobotResult` fields, from its metrics row and status code.
 
@@ -149,6 +150,9 @@ def robot_fields(
         ``settled_at``).
     formation : dict, optional
         :attr:`Result.formation_error` of a complete trajectory.
+    info : _Info, optional
+        What the records read of ``s``, derived once per scenario object, when the caller
+        keeps it (a batch's summaries do); looked up otherwise.
 
     Returns
     -------
@@ -156,21 +160,9 @@ def robot_fields(
         The keyword arguments of each robot's :class:`RobotResult`, in scenario order,
         each in the order of its attributes (that of its JSON record).
     """
-    return _robot_fields(_info(s), table, codes, trajectory, violations, heading, follow, formation)
-
-
-def _robot_fields(
-    info: _Info,
-    table: list[list[float]],
-    codes: list[int],
-    trajectory: NDArray[np.float64] | None,
-    violations: NDArray[np.int64] | None = None,
-    heading: NDArray[np.float64] | None = None,
-    follow: dict[str, NDArray[np.float64]] | None = None,
-    formation: dict[str, NDArray[np.float64]] | None = None,
-) -> list[dict[str, Any]]:
-    # robot_fields from the scenario's _info (a batch's summaries keep it per scenario)
     out = []
+    if info is None:
+        info = _info(s)
     labels, leader, dt = info.labels, info.leader, info.dt
     arrived = _opt_int(table[leader][_REACHED]) if formation else None
     events = None if violations is None else violations.tolist()

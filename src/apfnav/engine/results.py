@@ -18,7 +18,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.analysis.fields import _Info, _info, _robot_fields, record_head, run_status
+from apfnav.analysis.fields import _Info, _info, record_head, robot_fields, run_status
 from apfnav.analysis.result import Result
 from apfnav.analysis.robot import _robot_json
 from apfnav.analysis.status import Status, status_codes
@@ -353,7 +353,7 @@ class BatchResult:
             out.pop("leader_follower_distance", None)
         else:
             info = constant.info
-            fields = _robot_fields(info, table, codes, kept)
+            fields = robot_fields(scenario, table, codes, kept, info=info)
             out = dict(constant.head)  # record_head's, with this run's values put in place
             out["status"] = run_status(codes, info.leader)
             for f in fields:  # each robot's fields become its JSON record, in place
