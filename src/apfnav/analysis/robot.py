@@ -118,32 +118,40 @@ class RobotResult:
         return _robot_json(self.__dict__, times)
 
 
-def _robot_json(f: dict[str, Any], times: bool, *, own: bool = False) -> dict[str, Any]:
-    # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes),
-    # given in the order of RobotResult's attributes, which is the JSON's: each key keeps
-    # its place, converted, or goes. ``own``: f is the caller's to change (no copy).
-    out = f if own else dict(f)
-    trajectory = out["trajectory"]
-    if trajectory is None:  # none kept (only a batch's summaries have none)
-        del out["trajectory"]
-    else:
-        out["trajectory"] = trajectory.tolist()
-    if not isfinite(out["min_clearance"]):
-        out["min_clearance"] = None
-    if not isfinite(out["min_robot_distance"]):
-        out["min_robot_distance"] = None
-    if (violations := out["violations"]) or not own:  # an own empty list is kept
-        out["violations"] = [list(v) for v in violations]
-    if not times:
-        del out["reached_at_time"]
-    if (heading := out["heading"]) is None:
-        del out["heading"]
-    else:
-        out["heading"] = heading.tolist()
-    if (error := out.get("formation_error")) is not None:
-        out["formation_error"] = error.tolist()
-        out.setdefault("formation_error_mean", None)
-        out.setdefault("formation_error_max", None)
-    elif "formation_error" in out:  # a RobotResult's, without one
-        del out["formation_error"], out["formation_error_mean"], out["formation_error_max"]
-    return out
+def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
+    # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes)
+    return _robots_json([dict(f)], times, own=False)[0]
+
+
+def _robots_json(
+    robots: list[dict[str, Any]], times: bool, own: bool = True
+) -> list[dict[str, Any]]:
+    # each robot's fields made its JSON record in place (a batch's summaries: fields of their
+    # own). The fields come in the order of RobotResult's attributes, which is the JSON's:
+    # each key keeps its place, converted, or goes. ``own``: the violations list is the
+    # caller's too (not a RobotResult's), kept when empty.
+    for out in robots:
+        trajectory = out["trajectory"]
+        if trajectory is None:  # none kept (only a batch's summaries have none)
+            del out["trajectory"]
+        else:
+            out["trajectory"] = trajectory.tolist()
+        if not isfinite(out["min_clearance"]):
+            out["min_clearance"] = None
+        if not isfinite(out["min_robot_distance"]):
+            out["min_robot_distance"] = None
+        if (violations := out["violations"]) or not own:
+            out["violations"] = [list(v) for v in violations]
+        if not times:
+            del out["reached_at_time"]
+        if (heading := out["heading"]) is None:
+            del out["heading"]
+        else:
+            out["heading"] = heading.tolist()
+        if (error := out.get("formation_error")) is not None:
+            out["formation_error"] = error.tolist()
+            out.setdefault("formation_error_mean", None)
+            out.setdefault("formation_error_max", None)
+        elif "formation_error" in out:  # a RobotResult's, without one
+            del out["formation_error"], out["formation_error_mean"], out["formation_error_max"]
+    return robots

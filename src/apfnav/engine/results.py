@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.fields import _Info, _info, record_head, robot_fields, run_status
 from apfnav.analysis.result import Result
-from apfnav.analysis.robot import _robot_json
+from apfnav.analysis.robot import _robots_json
 from apfnav.analysis.status import Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import violation_events
@@ -354,11 +354,9 @@ class BatchResult:
         else:
             info = constant.info
             fields = robot_fields(scenario, table, codes, kept, info=info)
-            out = dict(constant.head)  # record_head's, with this run's values put in place
+            out = constant.head.copy()  # record_head's, with this run's values put in place
             out["status"] = run_status(codes, info.leader)
-            for f in fields:  # each robot's fields become its JSON record, in place
-                _robot_json(f, constant.times, own=True)
-            out["robots"] = fields
+            out["robots"] = _robots_json(fields, constant.times)  # in place
         out["iterations"] = iterations
         out["record"] = self.record
         out["dtype"] = self.dtype
