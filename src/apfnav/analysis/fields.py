@@ -18,7 +18,7 @@ from apfnav.analysis.follow import settling_iteration
 from apfnav.analysis.status import STATUSES, Status
 from apfnav.physics.schema import STALL_KINDS, column
 from apfnav.world.cache import ScenarioCache
-from apfnav.world.scenario import Scenario
+from apfnav.world.scenario import Robot, Scenario
 
 __all__ = ["leader_of", "record_head", "robot_fields", "run_status", "side"]
 
@@ -40,8 +40,9 @@ class _Info(NamedTuple):
     #: what is violated, by the metrics' index v: ``labels[v]`` (``obstacles[j]`` for an
     #: obstacle v >= 0, the robot's name for a robot, v = -2 - i)
     labels: _Labels
-    #: each robot's name, role, target and straight start-goal distance (None: a follower)
-    robots: list[tuple[str, str, str, float | None]]
+    #: each robot, its name, role, target and straight start-goal distance (None: a follower)
+    robots: list[tuple[Robot, str, str, str, float | None]]
+    dt: float
 
 
 class _Labels:
@@ -81,8 +82,9 @@ def leader_of(s: Scenario) -> int:
 def _derive(s: Scenario) -> _Info:
     moving = any(o.kind == "moving" for o in s.obstacles)
     goal = s.goal.position
-    robots: list[tuple[str, str, str, float | None]] = [
+    robots: list[tuple[Robot, str, str, str, float | None]] = [
         (
+            r,
             r.name,
             r.role,
             "goal" if r.follows is None else r.follows,
@@ -91,7 +93,7 @@ def _derive(s: Scenario) -> _Info:
         for r in s.robots
     ]
     labels = _Labels([f"obstacles[{j}]" for j in s.obstacle_order], s.robot_names)
-    return _Info(s.leader_index, moving, labels, robots)
+    return _Info(s.leader_index, moving, labels, robots, s.dt)
 
 
 def _opt_int(v: float) -> int | None:
@@ -122,6 +124,7 @@ def robot_fields(
     heading: NDArray[np.float64] | None = None,
     follow: dict[str, NDArray[np.float64]] | None = None,
     formation: dict[str, NDArray[np.float64]] | None = None,
+    info: _Info | None = None,
 ) -> list[dict[str, Any]]:
     """Each robot's :class:`RobotResult` fields, from its metrics row and status code.
 
@@ -147,23 +150,26 @@ def robot_fields(
         ``settled_at``).
     formation : dict, optional
         :attr:`Result.formation_error` of a complete trajectory.
+    info : _Info, optional
+        What the records read of ``s``, derived once per scenario object, when the caller
+        keeps it (a batch's summaries do); looked up otherwise.
 
     Returns
     -------
     list of dict
-        The keyword arguments of each robot's :class:`RobotResult`, in scenario order.
+        The keyword arguments of each robot's :class:`RobotResult`, in scenario order,
+        each in the order of its attributes (that of its JSON record).
     """
     out = []
-    info = _info(s)
-    labels, leader, dt = info.labels, info.leader, s.dt
-    formation = formation or {}
-    arrived = _opt_int(table[leader][_REACHED])
+    if info is None:
+        info = _info(s)
+    labels, leader, dt = info.labels, info.leader, info.dt
+    arrived = _opt_int(table[leader][_REACHED]) if formation else None
     events = None if violations is None else violations.tolist()
     keep_heading = (
         heading is not None and trajectory is not None and heading.shape[0] == trajectory.shape[0]
     )
-    statics = zip(s.robots, info.robots, strict=True)
-    for i, (robot, (name, role, target, line)) in enumerate(statics):
+    for i, (robot, name, role, target, line) in enumerate(info.robots):
         row = table[i]
         path_length = row[_PATH_LENGTH]
         path_ratio = settled_at = None
@@ -175,11 +181,13 @@ def robot_fields(
         first = row[_FIRST_VIOLATION]
         violation = None if first < 0 else int(first)
         violated = None if violation is None else labels[int(row[_VIOLATED])]
-        mine: list[tuple[int, str]] = []
+        mine: list[tuple[int, str]]
         if events is not None:
             mine = [(k, labels[w]) for r, k, w in events if r == i]
         elif violation is not None and violated is not None:
             mine = [(violation, violated)]
+        else:
+            mine = []
         reached = row[_REACHED]
         reached_at = None if reached < 0 else int(reached)
         stalled = row[_STALLED_AT]
@@ -190,7 +198,6 @@ def robot_fields(
             "trajectory": None if trajectory is None else trajectory[:, i, :],
             "status": STATUSES[codes[i]],
             "reached_at": reached_at,
-            "reached_at_time": None if reached_at is None else reached_at * dt,
             "min_clearance": row[_MIN_CLEARANCE],
             "first_violation": violation,
             "violated": violated,
@@ -202,6 +209,7 @@ def robot_fields(
             "stall_kind": STALL_KINDS[int(row[_STALL_KIND])],
             "path_ratio": path_ratio,
             "settled_at": settled_at,
+            "reached_at_time": None if reached_at is None else reached_at * dt,
             "heading": (
                 heading[:, i]  # type: ignore[index]
                 if keep_heading and robot.kinematics == "unicycle"

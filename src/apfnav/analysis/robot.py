@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+from math import isfinite
 from typing import Any
 
 import numpy as np
@@ -120,38 +120,38 @@ class RobotResult:
 
 def _robot_json(f: dict[str, Any], times: bool) -> dict[str, Any]:
     # RobotResult.to_dict of a robot's fields (a RobotResult's, or those Result computes)
-    trajectory = f["trajectory"]
-    out = {
-        "name": f["name"],
-        "role": f["role"],
-        "target": f["target"],
-        "trajectory": None if trajectory is None else trajectory.tolist(),
-        "status": f["status"],
-        "reached_at": f["reached_at"],
-        "min_clearance": _finite_or_none(f["min_clearance"]),
-        "first_violation": f["first_violation"],
-        "violated": f["violated"],
-        "path_length": f["path_length"],
-        "final_distance": f["final_distance"],
-        "stalled_at": f["stalled_at"],
-        "min_robot_distance": _finite_or_none(f["min_robot_distance"]),
-        "violations": [list(v) for v in f["violations"]],
-        "stall_kind": f["stall_kind"],
-        "path_ratio": f["path_ratio"],
-        "settled_at": f["settled_at"],
-    }
-    if trajectory is None:  # none kept (only a batch's summaries have none)
-        del out["trajectory"]
-    if times:
-        out["reached_at_time"] = f["reached_at_time"]
-    if f["heading"] is not None:
-        out["heading"] = f["heading"].tolist()
-    if f.get("formation_error") is not None:
-        out["formation_error"] = f["formation_error"].tolist()
-        out["formation_error_mean"] = f.get("formation_error_mean")
-        out["formation_error_max"] = f.get("formation_error_max")
-    return out
+    return _robots_json([dict(f)], times, own=False)[0]
 
 
-def _finite_or_none(v: float) -> float | None:
-    return v if math.isfinite(v) else None
+def _robots_json(
+    robots: list[dict[str, Any]], times: bool, own: bool = True
+) -> list[dict[str, Any]]:
+    # each robot's fields made its JSON record in place (a batch's summaries: fields of their
+    # own). The fields come in the order of RobotResult's attributes, which is the JSON's:
+    # each key keeps its place, converted, or goes. ``own``: the violations list is the
+    # caller's too (not a RobotResult's), kept when empty.
+    for out in robots:
+        trajectory = out["trajectory"]
+        if trajectory is None:  # none kept (only a batch's summaries have none)
+            del out["trajectory"]
+        else:
+            out["trajectory"] = trajectory.tolist()
+        if not isfinite(out["min_clearance"]):
+            out["min_clearance"] = None
+        if not isfinite(out["min_robot_distance"]):
+            out["min_robot_distance"] = None
+        if (violations := out["violations"]) or not own:
+            out["violations"] = [list(v) for v in violations]
+        if not times:
+            del out["reached_at_time"]
+        if (heading := out["heading"]) is None:
+            del out["heading"]
+        else:
+            out["heading"] = heading.tolist()
+        if (error := out.get("formation_error")) is not None:
+            out["formation_error"] = error.tolist()
+            out.setdefault("formation_error_mean", None)
+            out.setdefault("formation_error_max", None)
+        elif "formation_error" in out:  # a RobotResult's, without one
+            del out["formation_error"], out["formation_error_mean"], out["formation_error_max"]
+    return robots

@@ -13,14 +13,14 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.analysis.fields import leader_of, record_head, robot_fields, run_status
+from apfnav.analysis.fields import _Info, _info, record_head, robot_fields, run_status
 from apfnav.analysis.result import Result
-from apfnav.analysis.robot import _robot_json
+from apfnav.analysis.robot import _robots_json
 from apfnav.analysis.status import Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import violation_events
@@ -33,8 +33,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "Dtype", "parse_record"]
 
 Dtype = Literal["float64", "float32"]
 _FULL, _EVERY, _METRICS = 0, 1, 2
-# status codes and robot offsets of a batch, as Python lists
-_Lists = tuple[list[int], list[int]]
+# scenarios whose metrics rows summaries() converts at once
+_CHUNK = 64
 #: Largest K of ``record="every:K"`` (the most iterations a scenario may have).
 MAX_STRIDE = 10_000_000
 
@@ -322,45 +322,47 @@ class BatchResult:
             raise ValueError("summary() needs a batch built from scenarios")
         return self._summary(self._index(b))
 
-    def _summary(self, b: int, lists: _Lists | None = None) -> dict[str, Any]:
-        # summary() of a checked index; summaries() converts the tables once for every b
+    def _summary(self, b: int) -> dict[str, Any]:
+        # summary() of a checked index
+        if self._mode[0] == _FULL:
+            return self._full_summary(b)
+        off = self.batch.robot_offsets
+        r0, r1 = int(off[b]), int(off[b + 1])
+        table = self.metrics[r0:r1].tolist()
+        return self._record(b, table, self._codes[r0:r1].tolist(), int(self.iterations_run[b]))
+
+    def _full_summary(self, b: int) -> dict[str, Any]:
+        # summary() of a checked index, with record="full"
+        assert self.batch.scenarios is not None
+        parameters = _CONSTANT.get(self.batch.scenarios[b], _constant).head["parameters"]
+        return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
+
+    def _record(
+        self, b: int, table: list[list[float]], codes: list[int], iterations: int
+    ) -> dict[str, Any]:
+        # summary() of a checked index with record="every:K" or "metrics", from scenario b's
+        # metrics rows, its robots' status codes and its iterations run
         assert self.batch.scenarios is not None
         scenario = self.batch.scenarios[b]
-        parameters = _PARAMETERS.get(scenario, Scenario.parameters)
+        constant = _CONSTANT.get(scenario, _constant)
         mode, stride = self._mode
-        if mode == _FULL:
-            return self._result(b).to_dict(parameters=parameters) | {"dtype": self.dtype}
         kept = self.trajectory(b) if mode == _EVERY else None
         if kept is not None and kept.shape[0] == 1:
             # one kept position: Result.to_dict sees a whole trajectory (moving obstacles)
-            out = self._from_metrics(b, kept).to_dict(parameters=parameters)
+            out = self._from_metrics(b, kept).to_dict(parameters=constant.head["parameters"])
             out.pop("leader_follower_distance", None)
         else:
-            codes, offsets = lists or self._lists()
-            r0, r1 = offsets[b], offsets[b + 1]
-            mine = codes[r0:r1]
-            # this scenario's rows only: rows of the whole batch, kept alive while the records
-            # are built, would make Python's collector walk them again and again
-            fields = robot_fields(scenario, self.metrics[r0:r1].tolist(), mine, kept)
-            times = scenario.duration is not None
-            out = record_head(
-                scenario,
-                parameters,
-                0,
-                run_status(mine, leader_of(scenario)),
-                [_robot_json(f, times) for f in fields],
-            )
-        out["iterations"] = int(self.iterations_run[b])
+            info = constant.info
+            fields = robot_fields(scenario, table, codes, kept, info=info)
+            out = constant.head.copy()  # record_head's, with this run's values put in place
+            out["status"] = run_status(codes, info.leader)
+            out["robots"] = _robots_json(fields, constant.times)  # in place
+        out["iterations"] = iterations
         out["record"] = self.record
         out["dtype"] = self.dtype
         if mode == _EVERY:
             out["trajectory_stride"] = stride
         return out
-
-    def _lists(self) -> _Lists:
-        # every status code and robot offset as Python ints (lists of ints: nothing for
-        # the collector to walk)
-        return self._codes.tolist(), self.batch.robot_offsets.tolist()
 
     def summaries(self) -> Iterator[dict[str, Any]]:
         """:meth:`summary` of every scenario, in order.
@@ -372,9 +374,23 @@ class BatchResult:
         """
         if self.batch.scenarios is None:
             raise ValueError("summary() needs a batch built from scenarios")
-        lists = None if self._mode[0] == _FULL else self._lists()
-        for b in range(len(self)):
-            yield self._summary(b, lists)
+        if self._mode[0] == _FULL:
+            for b in range(len(self)):
+                yield self._full_summary(b)
+            return
+        # every status code, robot offset and iteration count as Python ints, and the
+        # metrics rows a chunk of scenarios at a time: rows of the whole batch, kept alive
+        # while the records are built, would make Python's collector walk them again and again
+        codes, offsets = self._codes.tolist(), self.batch.robot_offsets.tolist()
+        iterations = self.iterations_run.tolist()
+        record = self._record
+        for start in range(0, len(self), _CHUNK):
+            stop = min(start + _CHUNK, len(self))
+            base = offsets[start]
+            rows = self.metrics[base : offsets[stop]].tolist()
+            for b in range(start, stop):
+                r0, r1 = offsets[b], offsets[b + 1]
+                yield record(b, rows[r0 - base : r1 - base], codes[r0:r1], iterations[b])
 
     def save_jsonl(self, path: str | Path) -> Path:
         """Write one JSON line per scenario (:meth:`summary`) atomically.
@@ -396,5 +412,20 @@ class BatchResult:
         return Path(path)
 
 
-#: Each scenario's :meth:`~apfnav.Scenario.parameters`, computed once per scenario object.
-_PARAMETERS: ScenarioCache[dict[str, Any]] = ScenarioCache()
+class _Constant(NamedTuple):
+    # what every record of a scenario object shares
+    #: record_head with its parameters, then record and dtype (iterations, status, robots,
+    #: record and dtype are placeholders)
+    head: dict[str, Any]
+    info: _Info  # what its robots' fields read of it
+    times: bool  # the robots' records give reached_at_time
+
+
+def _constant(s: Scenario) -> _Constant:
+    head = record_head(s, s.parameters(), 0, "reached", [])
+    head["record"] = head["dtype"] = None  # places for the batch's (the record grows no more)
+    return _Constant(head, _info(s), s.duration is not None)
+
+
+#: Each scenario's :class:`_Constant`, computed once per scenario object.
+_CONSTANT: ScenarioCache[_Constant] = ScenarioCache()
