@@ -238,10 +238,11 @@ def run_lanes(
                         one_t[k, i, 0] = trajectory[k, i, 0, ln]
                         one_t[k, i, 1] = trajectory[k, i, 1, ln]
                         one_h[k, i] = theta
-                for k in range(n):
-                    for i in range(n_r):
-                        one_f[k, i, 0] = force[k, i, 0, ln]
-                        one_f[k, i, 1] = force[k, i, 1, ln]
+                if mode != _METRICS:  # the metrics read no forces
+                    for k in range(n):
+                        for i in range(n_r):
+                            one_f[k, i, 0] = force[k, i, 0, ln]
+                            one_f[k, i, 1] = force[k, i, 1, ln]
                 sc = scalars[b : b + 1]
                 team = robots[rb : robot_offsets[b + 1]]
                 world = structs.obstacles_of(obstacles, obstacle_offsets, b)
