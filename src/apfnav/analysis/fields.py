@@ -16,21 +16,32 @@ from numpy.typing import NDArray
 from apfnav._version import __version__
 from apfnav.analysis.follow import settling_iteration
 from apfnav.analysis.status import STATUSES, Status
-from apfnav.physics.schema import STALL_KINDS, column
+from apfnav.physics.schema import METRIC_NAMES, STALL_KINDS, column
 from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Robot, Scenario
 
 __all__ = ["leader_of", "record_head", "robot_fields", "run_status", "side"]
 
 
-# the metrics columns a robot's result reads
-_REACHED, _PATH_LENGTH, _FIRST_VIOLATION, _VIOLATED, _STALLED_AT = (
-    column(name)
-    for name in ("reached_at", "path_length", "first_violation", "violated_obstacle", "stalled_at")
+# the metrics row of a robot, unpacked in this order by robot_fields (one unpacking, not a
+# lookup per column: the records of a batch's summaries are built a robot at a time)
+_ROW = (
+    "reached_at",
+    "at_target",
+    "min_clearance",
+    "first_violation",
+    "violated_obstacle",
+    "path_length",
+    "final_distance",
+    "stalled_at",
+    "min_robot_distance",
+    "n_violations",
+    "stall_kind",
+    "oscillation_period",
 )
-_MIN_CLEARANCE, _FINAL_DISTANCE, _MIN_ROBOT_DISTANCE, _STALL_KIND = (
-    column(name) for name in ("min_clearance", "final_distance", "min_robot_distance", "stall_kind")
-)
+if tuple(METRIC_NAMES) != _ROW:  # the metrics table changed: unpack the new one
+    raise ImportError(f"robot_fields unpacks the metrics columns {_ROW}, not {METRIC_NAMES}")
+_REACHED = column("reached_at")
 
 
 class _Info(NamedTuple):
@@ -170,17 +181,28 @@ def robot_fields(
         heading is not None and trajectory is not None and heading.shape[0] == trajectory.shape[0]
     )
     for i, (robot, name, role, target, line) in enumerate(info.robots):
-        row = table[i]
-        path_length = row[_PATH_LENGTH]
+        (
+            reached,
+            _,
+            min_clearance,
+            first,
+            violated_at,
+            path_length,
+            final_distance,
+            stalled,
+            min_robot_distance,
+            _,
+            kind,
+            _,
+        ) = table[i]
         path_ratio = settled_at = None
         if line is not None:
             path_ratio = path_length / line if line > 0.0 else None
         elif follow is not None:
             step = dt * robot.k_a
             settled_at = settling_iteration(follow[name], robot.min_distance, step)
-        first = row[_FIRST_VIOLATION]
         violation = None if first < 0 else int(first)
-        violated = None if violation is None else labels[int(row[_VIOLATED])]
+        violated = None if violation is None else labels[int(violated_at)]
         mine: list[tuple[int, str]]
         if events is not None:
             mine = [(k, labels[w]) for r, k, w in events if r == i]
@@ -188,9 +210,7 @@ def robot_fields(
             mine = [(violation, violated)]
         else:
             mine = []
-        reached = row[_REACHED]
         reached_at = None if reached < 0 else int(reached)
-        stalled = row[_STALLED_AT]
         fields = {
             "name": name,
             "role": role,
@@ -198,15 +218,15 @@ def robot_fields(
             "trajectory": None if trajectory is None else trajectory[:, i, :],
             "status": STATUSES[codes[i]],
             "reached_at": reached_at,
-            "min_clearance": row[_MIN_CLEARANCE],
+            "min_clearance": min_clearance,
             "first_violation": violation,
             "violated": violated,
             "path_length": path_length,
-            "final_distance": row[_FINAL_DISTANCE],
+            "final_distance": final_distance,
             "stalled_at": None if stalled < 0 else int(stalled),
-            "min_robot_distance": row[_MIN_ROBOT_DISTANCE],
+            "min_robot_distance": min_robot_distance,
             "violations": mine,
-            "stall_kind": STALL_KINDS[int(row[_STALL_KIND])],
+            "stall_kind": STALL_KINDS[int(kind)],
             "path_ratio": path_ratio,
             "settled_at": settled_at,
             "reached_at_time": None if reached_at is None else reached_at * dt,
