@@ -48,12 +48,22 @@ def _engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
     return best_of(lambda: simulate_batch(batch, record="metrics", **kw), repeats)
 
 
-def _reference(batch: ScenarioBatch, repeats: int, dtype: Any = np.float64) -> dict[str, float]:
-    arrays = padded(batch)
-    return {
-        layout: best_of(Prepared(arrays, layout, dtype).run, repeats)
-        for layout in ("scenarios", "obstacles")
-    }
+def interleaved(calls: dict[str, Callable[[], Any]], rounds: int) -> dict[str, float]:
+    """Least wall time of each call over ``rounds`` rounds that run every call in turn.
+
+    On a shared machine the slow spells last seconds: timed in turn, every figure of a ratio
+    meets the same spells, where timed one after the other a figure's repeats could all fall
+    into one. Each call runs once first (the warm-up).
+    """
+    for fn in calls.values():
+        fn()
+    best = dict.fromkeys(calls, float("inf"))
+    for _ in range(rounds):
+        for name, fn in calls.items():
+            t = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t)
+    return best
 
 
 def throughput(repeats: int) -> list[Row]:
@@ -62,16 +72,27 @@ def throughput(repeats: int) -> list[Row]:
     for i, (b, r, m) in enumerate(SIZES):
         batch = random_case(b, r, m, seed=400 + i)
         n = batch.interactions
-        sim = _engine(batch, repeats, with_metrics=False)
-        # the kernel's own layout alone (what "auto" picks from: the scenario lanes or this)
-        kernel_layout = _engine(batch, repeats, with_metrics=False, layout="obstacles")
-        full = _engine(batch, repeats)
-        one = _engine(batch, repeats, with_metrics=False, threads=1)
-        f32 = _engine(batch, repeats, with_metrics=False, dtype="float32")
-        ref = _reference(batch, repeats)
-        ref32 = _reference(batch, repeats, np.float32)
+        arrays = padded(batch)
+
+        def engine(batch: ScenarioBatch = batch, **kw: Any) -> Callable[[], Any]:
+            return lambda: simulate_batch(batch, record="metrics", **kw)
+
+        calls: dict[str, Callable[[], Any]] = {
+            "sim": engine(with_metrics=False),
+            # the kernel's own layout alone (what "auto" picks from: the scenario lanes or this)
+            "kernel_layout": engine(with_metrics=False, layout="obstacles"),
+            "full": engine(),
+            "one": engine(with_metrics=False, threads=1),
+            "f32": engine(with_metrics=False, dtype="float32"),
+        }
+        for layout in ("scenarios", "obstacles"):
+            calls[f"ref_{layout}"] = Prepared(arrays, layout, np.float64).run
+            calls[f"ref32_{layout}"] = Prepared(arrays, layout, np.float32).run
+        t = interleaved(calls, max(4, repeats))
+        ref = {layout: t[f"ref_{layout}"] for layout in ("scenarios", "obstacles")}
         best = min(ref.values())
-        best32 = min(ref32.values())
+        best32 = min(t["ref32_scenarios"], t["ref32_obstacles"])
+        sim = t["sim"]
         rows.append(
             {
                 "B": b,
@@ -79,16 +100,16 @@ def throughput(repeats: int) -> list[Row]:
                 "M": m,
                 "seed": 400 + i,
                 "apfnav_Gps": n / sim / 1e9,
-                "apfnav_obstacle_layout_Gps": n / kernel_layout / 1e9,
+                "apfnav_obstacle_layout_Gps": n / t["kernel_layout"] / 1e9,
                 "reference_Gps": n / best / 1e9,
                 "reference_layout": min(ref, key=ref.__getitem__),
                 "reference_scenarios_Gps": n / ref["scenarios"] / 1e9,
                 "reference_obstacles_Gps": n / ref["obstacles"] / 1e9,
                 "ratio_reference": best / sim,
-                "with_metrics_Gps": n / full / 1e9,
-                "ratio_metrics": sim / full,
-                "two_threads_speedup": one / sim,
-                "float32_speedup": sim / f32,
+                "with_metrics_Gps": n / t["full"] / 1e9,
+                "ratio_metrics": sim / t["full"],
+                "two_threads_speedup": t["one"] / sim,
+                "float32_speedup": sim / t["f32"],
                 "reference_float32_speedup": best / best32,
             }
         )
