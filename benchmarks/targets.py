@@ -88,7 +88,7 @@ def throughput(repeats: int) -> list[Row]:
         for layout in ("scenarios", "obstacles"):
             calls[f"ref_{layout}"] = Prepared(arrays, layout, np.float64).run
             calls[f"ref32_{layout}"] = Prepared(arrays, layout, np.float32).run
-        t = interleaved(calls, max(4, repeats))
+        t = interleaved(calls, max(8, repeats))
         ref = {layout: t[f"ref_{layout}"] for layout in ("scenarios", "obstacles")}
         best = min(ref.values())
         best32 = min(t["ref32_scenarios"], t["ref32_obstacles"])
