@@ -35,13 +35,7 @@ SIZES = ((10_000, 2, 16), (100, 10, 1_000), (10, 2, 10_000))
 
 def best_of(fn: Callable[[], Any], repeats: int) -> float:
     """Least wall time of ``repeats`` calls (after one warm-up call)."""
-    fn()
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+    return interleaved({"call": fn}, repeats)["call"]
 
 
 def _engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
