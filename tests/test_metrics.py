@@ -43,19 +43,8 @@ def measure(
     rad = np.zeros(len(obs)) if radius is None else np.asarray(radius, dtype=np.float64)
     md = np.zeros(n_robots) if min_distance is None else np.asarray(min_distance, float)
     tgt = np.asarray(target, dtype=np.int64)
-    scalars = table(
-        SCALARS,
-        1,
-        goal=goal,
-        tolerance=tolerance,
-        k_r=1.0,
-        safety_distance=d_s,
-        epsilon=1e-3,
-        influence_radius=math.inf,
-        side=0,
-        dt=1.0,
-        stall_window=window,
-        stall_threshold=threshold,
+    scalars = _scalars(
+        goal, tolerance, safety_distance=d_s, stall_window=window, stall_threshold=threshold
     )
     robots = table(ROBOT, n_robots, start=t[0], target=tgt, min_distance=md)
     world = Obstacles(table(DISC, len(obs), centre=obs, radius=rad))
@@ -63,6 +52,12 @@ def measure(
     metrics.compute(t, robots, world, scalars, out)
     rows = [dict(zip(METRIC_NAMES, map(float, row), strict=True)) for row in out]
     return rows, metrics.violations(t, robots, world, scalars)
+
+
+def _scalars(goal: Any, tolerance: float, **fields: Any) -> np.ndarray:
+    # the one-row scalars table of these tests: the paper's law, no influence limit
+    base = {"k_r": 1.0, "safety_distance": 0.0, "epsilon": 1e-3, "influence_radius": math.inf}
+    return table(SCALARS, 1, goal=goal, tolerance=tolerance, side=0, dt=1.0, **(base | fields))
 
 
 def line(xs: Sequence[float], y: float = 0.0) -> list[tuple[float, float]]:
@@ -396,25 +391,16 @@ def test_the_screened_arrival_test_decides_as_the_distance_does(seed: int) -> No
         angle = rng.uniform(0.0, 2.0 * math.pi, n)
         # radii at the tolerance, a few ulps either side of it, and far away
         ulps = rng.integers(-4, 5, n)
-        radius = np.array([np.nextafter(tol, math.inf if u > 0 else 0.0) for u in ulps])
-        radius[ulps == 0] = tol
+        radius = np.full(n, tol)
+        for u in range(n):
+            for _ in range(abs(int(ulps[u]))):
+                radius[u] = np.nextafter(radius[u], math.inf if ulps[u] > 0 else 0.0)
         radius[: n // 8] *= rng.uniform(0.0, 3.0, n // 8)
         goal = np.array([3.0, -2.0]) if tol < 1e100 else np.array([0.0, 0.0])
         lead = goal + np.stack([radius * np.cos(angle), radius * np.sin(angle)], axis=1)
         trajectory = np.stack([lead, lead[::-1] + np.array([0.5, 0.25])], axis=1)  # (n, 2, 2)
         trajectory[n // 2, 0] = math.nan
-        scalars = table(
-            SCALARS,
-            1,
-            goal=goal,
-            tolerance=tol,
-            k_r=1.0,
-            safety_distance=0.0,
-            epsilon=1e-3,
-            influence_radius=math.inf,
-            side=0,
-            dt=1.0,
-        )
+        scalars = _scalars(goal, tol)
         robots = table(
             ROBOT,
             2,
