@@ -429,6 +429,7 @@ def scan(
                 continue  # neither a new least clearance nor a violation: skip the root
             c = _disc_clearance(d2, discs[m].radius, size, d_s, bulge)
             min_clear = min(min_clear, c)
+            floor = max(min_clear, 0.0)  # the next discs of this segment against the new least
             n_episodes = _record(
                 c,
                 0.0,
