@@ -23,8 +23,17 @@ class Count(event.Listener):
         pass
 event.register("numba:run_pass", Count())
 from apfnav.cli import main
+import sys
 codes = [main(argv) for argv in ARGVS]
-print(json.dumps([codes, sorted(set(seen))]))
+registries = "numba.np.arraymath" in sys.modules  # imported by Numba to compile, not to load
+from apfnav.physics import laws  # a ufunc: its wrapper is compiled around the loaded kernel
+magnitudes = laws.repulsion_magnitude([0.0, 1.0, 3.0], k_r=1.0, epsilon=1.0, influence_radius=2.0)
+import numba, numpy as np
+@numba.njit
+def theirs(a):  # someone else's function, compiled after apfnav's loads
+    return np.sum(np.sort(a)) + np.linalg.norm(a)
+value = theirs(np.array([3.0, 4.0, 0.0]))
+print(json.dumps([codes, sorted(set(seen)), registries, magnitudes.tolist(), value]))
 """
 
 
@@ -50,9 +59,13 @@ def test_after_warmup_run_batch_and_float32_compile_nothing(tmp_path: Path) -> N
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=False
     )
     assert proc.returncode == 0, proc.stderr
-    codes, compiled = json.loads(proc.stdout.splitlines()[-1])
+    codes, compiled, registries, magnitudes, value = json.loads(proc.stdout.splitlines()[-1])
     assert codes == [0] * len(argvs)
     assert compiled == []
+    # loading from the cache skipped the compiler's registries; a compile still has them
+    assert registries is False
+    assert magnitudes == [1.0, 0.25, 0.0]
+    assert value == 12.0
     assert "compiling kernels" not in proc.stderr
 
 

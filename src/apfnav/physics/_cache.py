@@ -6,6 +6,15 @@ would keep running the old laws, silently. For apfnav's functions the stamp here
 every module of the package that compiles code, so any such edit recompiles everything that could
 depend on it. It changes nothing else (where the cache lives, other packages' functions), and
 if Numba's caching internals ever differ from what this expects, it steps aside.
+
+Loading an apfnav function from the cache also skips the step Numba takes first, for every
+function it loads: the import of every lowering registry it has (its whole NumPy, linear
+algebra, random, typed-container and SciPy-BLAS support, about 0.35 s of a warm start). Those
+registries are for compiling; loading links compiled object code and needs only Numba's runtime,
+which is started as before. A compile, of apfnav's functions or anyone's, still imports them
+first (Numba's compiler does so itself). The one exception is a NumPy ufunc's wrapper, which
+Numba compiles after loading its kernel without that step: :func:`ready_to_compile` takes it
+before apfnav builds one.
 """
 
 from __future__ import annotations
@@ -17,7 +26,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ensure_cache_dir", "install", "package_digest"]
+__all__ = ["ensure_cache_dir", "install", "package_digest", "ready_to_compile"]
 
 _PACKAGE = Path(__file__).resolve().parent.parent  # the apfnav package folder
 
@@ -64,8 +73,36 @@ class _PackageStamp:
         return (super().get_source_stamp(), _digest())  # type: ignore[misc]
 
 
+def _lean_load(original: Any) -> Any:
+    """Numba's ``Cache.load_overload``, without the registries' import for apfnav functions."""
+
+    def load_overload(self: Any, sig: Any, target_context: Any) -> Any:
+        locator = getattr(getattr(self, "_impl", None), "locator", None)
+        if not isinstance(locator, _PackageStamp):
+            return original(self, sig, target_context)
+        from numba.core.runtime import rtsys
+
+        rtsys.initialize(target_context)  # the runtime the loaded code calls into
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    load_overload.apfnav_lean = True  # type: ignore[attr-defined]
+    return load_overload
+
+
+def ready_to_compile() -> None:
+    """Import the compiler's registries now, as Numba's own cache load would have done.
+
+    Call before building a NumPy ufunc from a cached kernel (its wrapper is compiled after the
+    kernel's lean load, and Numba takes this step for the kernel's compile, not the wrapper's).
+    """
+    from numba.core.registry import cpu_target
+
+    cpu_target.target_context.refresh()
+
+
 def install() -> bool:
-    """Put the package-stamped locators first in Numba's list (once).
+    """Put the package-stamped locators first in Numba's list, and the lean load (once).
 
     Returns
     -------
@@ -84,7 +121,17 @@ def install() -> bool:
             caching.UserWideCacheLocator,
         ]
         ours = [type(f"Apfnav{b.__name__}", (_PackageStamp, b), {}) for b in bases]
+        cache: Any = caching.Cache
+        original = cache.load_overload
         impl._locator_classes = ours + list(impl._locator_classes)
+        from numba.core.runtime import rtsys
+
+        methods = ("_guard_against_spurious_io_errors", "_load_overload")
+        lean = callable(getattr(rtsys, "initialize", None)) and all(
+            callable(getattr(cache, m, None)) for m in methods
+        )
+        if lean and not getattr(original, "apfnav_lean", False):
+            cache.load_overload = _lean_load(original)
     except (ImportError, AttributeError, TypeError):  # pragma: no cover - another Numba
         return False
     return True

@@ -44,12 +44,14 @@ class _Deferred:
     def __call__(self, *args: Any) -> Any:
         ufunc = self._ufunc
         if ufunc is None:
-            ufunc = self._ufunc = self._build()
+            self.build()
+            ufunc = self._ufunc
         return ufunc(*args)
 
     def build(self) -> None:
         """Build the ufunc now, if it is not built yet."""
         if self._ufunc is None:
+            _cache.ready_to_compile()  # its wrapper is compiled even when its kernel is loaded
             self._ufunc = self._build()
 
 
