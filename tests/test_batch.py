@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import json
 import math
 from pathlib import Path
@@ -134,6 +135,34 @@ def test_threads_do_not_change_results(mixed: list[Scenario]) -> None:
     two = simulate_batch(mixed[:60], record="full", threads=2)
     np.testing.assert_array_equal(one.trajectories, two.trajectories)
     np.testing.assert_array_equal(one.metrics, two.metrics)
+
+
+def test_default_calls_are_of_equal_work_and_change_no_result(
+    mixed: list[Scenario], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from apfnav.engine import batch as engine
+
+    batch = ScenarioBatch.from_scenarios(mixed[:60])
+    work = batch.iterations * batch.n_robots * (batch.n_obstacles + 1)
+    whole: list[int] = []
+    one = simulate_batch(batch, record="full", progress=whole.append)
+    assert whole == [60]  # far below a call's work: one call
+    monkeypatch.setattr(engine, "_CALL_WORK", int(work.sum()) // 5)
+    calls = engine._calls(batch, None)
+    assert len(calls) in (5, 6)
+    assert calls[0][0] == 0 and calls[-1][1] == 60
+    assert all(b1 > b0 for b0, b1 in calls)
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(calls))
+    # equal work: each call within one scenario's work of the share
+    share = work.sum() / len(calls)
+    for b0, b1 in calls:
+        assert abs(work[b0:b1].sum() - share) <= work.max()
+    seen: list[int] = []
+    split = simulate_batch(batch, record="full", progress=seen.append)
+    assert seen == [b1 - b0 for b0, b1 in calls]
+    np.testing.assert_array_equal(split.trajectories, one.trajectories)
+    np.testing.assert_array_equal(split.metrics, one.metrics)
+    assert engine._calls(batch, 25) == [(0, 25), (25, 50), (50, 60)]
 
 
 def test_overrides_apply_to_every_scenario() -> None:

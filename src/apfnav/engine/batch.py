@@ -51,6 +51,11 @@ _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
 #: one thread.
 _PARALLEL_WORK = 2_000_000
+#: Work of one compiled call when ``chunk`` is not given, counted as _one_thread counts it
+#: (robot steps times their obstacles and one): about a tenth of a second at this machine's
+#: rate, so progress is reported and an interrupt heard that often, and a call's fixed costs
+#: (waking the threads, planning the blocks, the buffers' first touch) stay a small share.
+_CALL_WORK = 1 << 27
 _N_METRICS = len(metrics.METRIC_NAMES)
 
 
@@ -141,6 +146,21 @@ def _one_thread(batch: ScenarioBatch) -> bool:
 #: key naming the batch's table types, the precision (the outputs are made in one way) and
 #: the type of the scenarios' list
 _RUN_BATCH = Direct(_run_batch)
+
+
+def _calls(batch: ScenarioBatch, chunk: int | None) -> list[tuple[int, int]]:
+    # the scenarios of each compiled call, (b0, b1): ``chunk`` at a time when it is given,
+    # else in calls of equal work, as few as keep each within _CALL_WORK
+    size = len(batch)
+    if chunk is not None:
+        return [(b0, min(b0 + chunk, size)) for b0 in range(0, size, chunk)]
+    work = np.cumsum(batch.iterations * batch.n_robots * (batch.n_obstacles + 1))
+    total = int(work[-1])
+    n_calls = max(1, -(-total // _CALL_WORK))
+    # call c ends after the first scenario whose running work reaches c / n_calls of the total
+    ends = np.searchsorted(work, total * np.arange(1, n_calls) / n_calls, side="left") + 1
+    edges = np.unique(np.concatenate(([0], ends, [size])))
+    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
 def _run_threaded(
@@ -241,7 +261,7 @@ def simulate_batch(
     stop_at_stall: bool | None = None,
     threads: int | None = None,
     progress: Callable[[int], object] | None = None,
-    chunk: int = 8192,
+    chunk: int | None = None,
     with_metrics: bool = True,
     layout: Literal["auto", "scenarios", "obstacles"] = "auto",
 ) -> BatchResult:
@@ -274,10 +294,13 @@ stop_at_stall : optional
     threads : int, optional
         Number of threads (default: Numba's, normally every core).
     progress : callable, optional
-        Called after each chunk with the number of scenarios that chunk finished (an
+        Called after each compiled call with the number of scenarios it finished (an
         increment, as ``tqdm.update`` takes).
     chunk : int, optional
-        Scenarios per compiled call (between two progress reports). Default 8192.
+        Scenarios per compiled call (between two progress reports). Default: calls of equal
+        work, each of at most ``2**27`` robot steps times their obstacles (about a tenth of a
+        second here), as few as that allows: a batch of 10,000 paper-sized scenarios is one
+        call.
     with_metrics : bool, optional
         Compute the metrics (default). ``False`` leaves the metrics table NaN and costs
         only the simulation (the benchmark uses it to time the two apart).
@@ -325,7 +348,7 @@ stop_at_stall : optional
     as_choice(dtype, "dtype", _DTYPE_NAMES)
     layout = as_choice(layout, "layout", tuple(_LAYOUTS)) or "auto"
     threads = as_int(threads, "threads", minimum=1)
-    chunk = int(as_int(chunk, "chunk", minimum=1) or 0)
+    chunk = as_int(chunk, "chunk", minimum=1)
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, not {type(progress).__name__}")
     if isinstance(scenarios, ScenarioBatch):
@@ -391,8 +414,7 @@ stop_at_stall : optional
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
     quick = batch.interactions if size <= _SUB_CHUNK else None
     # the thread count and the chunk size are set by _run_threaded, in the thread that runs
-    for b0 in range(0, size, chunk):
-        b1 = min(b0 + chunk, size)
+    for b0, b1 in _calls(batch, chunk):
         interruptible(
             functools.partial(
                 _run_threaded,
