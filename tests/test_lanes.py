@@ -204,3 +204,39 @@ def test_headings_are_kept_only_where_they_change(record: str) -> None:
             )
             np.testing.assert_array_equal(out.trajectory(b), single.trajectory[::stride])
     assert np.ptp(simulate(builtin("unicycle-pair")).heading[:, 0]) > 0.1  # it does turn
+
+
+@pytest.mark.parametrize(
+    ("n", "discs", "threads", "laned"),
+    [
+        (10, 300, 1, 0),  # 10 of 16 lanes its own: the kernel's layout
+        (10, 300, 2, 0),  # 5 of 8, twice, in blocks of one vector
+        (10, 16, 2, 10),  # few discs: in lanes, copies and all
+        (16, 300, 1, 16),  # one full block
+        (16, 300, 2, 16),  # two full blocks of one vector: 0.8 of their lanes
+        (32, 300, 2, 32),  # two full blocks of 16
+    ],
+)
+def test_groups_of_many_discs_mostly_copies_keep_the_kernel_layout(
+    n: int, discs: int, threads: int, laned: int
+) -> None:
+    rng = np.random.default_rng(n + discs)
+    b = ScenarioBatch.from_arrays(
+        start=rng.uniform(0.0, 10.0, (n, 2, 2)),
+        goal=[400.0, 400.0],
+        obstacles=rng.uniform(15.0, 95.0, (n, discs, 2)),
+        target=np.arange(-1, 1),
+        influence_radius=math.inf,
+        iterations=5,
+    )
+    tables = (b.robots, b.robot_offsets, b.obstacle_offsets, b.scalars, 0, n, threads)
+    which, _, widths = lanes.plan(*tables)
+    assert (int(widths.sum()), which.shape[0]) == (laned, n - laned)
+    # layout="scenarios" (no least fill): every group in blocks
+    which, _, widths = lanes.plan(*tables, lanes.MIN_WIDTH, 0.0)
+    assert (int(widths.sum()), which.shape[0]) == (n, 0)
+    # and the layouts agree, bit for bit
+    auto = simulate_batch(b, record="full", threads=threads)
+    laned_out = simulate_batch(b, record="full", threads=threads, layout="scenarios")
+    np.testing.assert_array_equal(auto.trajectories, laned_out.trajectories, strict=True)
+    np.testing.assert_array_equal(auto.forces, laned_out.forces, strict=True)

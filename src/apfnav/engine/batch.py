@@ -45,7 +45,8 @@ __all__ = ["MAX_STRIDE", "BatchResult", "ScenarioBatch", "parse_record", "simula
 _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
 _DTYPE_NAMES = tuple(_DTYPES)
 #: The layouts of simulate_batch, and the least block of the scenario-lane layout of each.
-_LAYOUTS = {"auto": lanes.MIN_WIDTH, "scenarios": 1, "obstacles": 0}
+#: each layout option's (min_width, min_fill) for lanes.plan
+_LAYOUTS = {"auto": (lanes.MIN_WIDTH, lanes.MIN_FILL), "scenarios": (1, 0.0), "obstacles": (0, 0.0)}
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
@@ -168,7 +169,7 @@ def _run_threaded(
     b0: int,
     b1: int,
     args: tuple[Any, ...],
-    min_width: int,
+    choice: tuple[int, float],
     key: Hashable,
 ) -> None:
     # Numba's thread count and chunk size are per calling thread: set them in this one where
@@ -183,11 +184,20 @@ def _run_threaded(
         numba.set_parallel_chunksize(1)
     try:
         robots, robot_offsets, _, obstacle_offsets, scalars, _ = args
+        min_width, min_fill = choice
         if b1 - b0 < max(min_width, 1):  # too few to share a block: no plan needed
             which = np.arange(b0, b1, dtype=np.int64)
         else:
             which, members, widths = lanes.plan(
-                robots, robot_offsets, obstacle_offsets, scalars, b0, b1, n_threads, min_width
+                robots,
+                robot_offsets,
+                obstacle_offsets,
+                scalars,
+                b0,
+                b1,
+                n_threads,
+                min_width,
+                min_fill,
             )
             if widths.shape[0] > 0:  # blocks of small same-shaped scenarios, side by side
                 lanes.run_lanes(members, widths, *args, 4 * n_threads)

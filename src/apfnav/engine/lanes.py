@@ -22,7 +22,16 @@ from apfnav.physics import structs
 from apfnav.physics.grid import LANES
 from apfnav.physics.lanes import lane_eligible, lane_run, lane_tables
 
-__all__ = ["BLOCK_NUMBERS", "MAX_WIDTH", "MIN_WIDTH", "VECTOR", "plan", "run_lanes"]
+__all__ = [
+    "BLOCK_NUMBERS",
+    "KERNEL_DISCS",
+    "MAX_WIDTH",
+    "MIN_FILL",
+    "MIN_WIDTH",
+    "VECTOR",
+    "plan",
+    "run_lanes",
+]
 
 #: Scenarios per block at most (the lanes of one thread's task).
 MAX_WIDTH = 64
@@ -32,6 +41,15 @@ MIN_WIDTH = 8
 #: A block runs a multiple of this many lanes (a vector register of float64 numbers on
 #: AVX-512): a loop over lanes with a remainder runs that remainder one lane at a time.
 VECTOR = 8
+#: A group whose blocks would give less than this share of their lanes to its own scenarios
+#: (the others run copies, whose results are dropped; a block of one vector counts 0.8 of its
+#: lanes, its loops being slower), with at least :data:`KERNEL_DISCS` discs a scenario, runs
+#: in the kernel's layout instead: ten scenarios of 10,000 discs fill 62.5 % of their lanes,
+#: and the kernel's loop over each robot's discs runs them 1.3x (one thread) to 1.6x (two)
+#: faster. With fewer discs the kernel's fixed cost per robot step weighs more than the copies.
+MIN_FILL = 0.75
+#: See :data:`MIN_FILL`.
+KERNEL_DISCS = 256
 #: Numbers a block keeps while it runs (its trajectories and forces) at most; scenarios
 #: with longer runs keep the kernel's layout, which needs one scenario's at a time.
 BLOCK_NUMBERS = 1 << 22
@@ -46,6 +64,7 @@ def plan(
     b1: int,
     threads: int,
     min_width: int = MIN_WIDTH,
+    min_fill: float = MIN_FILL,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """Split scenarios ``b0 .. b1 - 1`` between the two layouts.
 
@@ -60,6 +79,9 @@ def plan(
     min_width : int, optional
         Scenarios of one shape a group needs at least (:data:`MIN_WIDTH`; 1 puts every
         scenario the layout admits in a block, however few share its shape). ``0``: none.
+    min_fill : float, optional
+        Least share of a group's lanes its own scenarios must fill, for groups of many discs
+        (:data:`MIN_FILL`; ``0`` puts every group in blocks).
 
     Returns
     -------
@@ -102,7 +124,10 @@ def plan(
             count = -(-size // widest)
             if count < 8 * threads:  # few blocks: as many per thread, so none waits
                 count = max(count, min(-(-count // threads) * threads, size // 4))
-            blocks.extend(np.array_split(members, count))
+            split = np.array_split(members, count)
+            if n_m[members[0] - b0] >= KERNEL_DISCS and _fill(split) < min_fill:
+                continue  # mostly copies: the kernel's layout runs them faster
+            blocks.extend(split)
     if not blocks:
         return every, none, np.zeros(0, dtype=np.int64)
     members_out = np.empty((len(blocks), MAX_WIDTH), dtype=np.int64)
@@ -114,6 +139,15 @@ def plan(
         widths[c] = block.shape[0]
         laned[block - b0] = True
     return every[~laned], members_out, widths
+
+
+def _fill(blocks: list[NDArray[np.int64]]) -> float:
+    # the share of the blocks' lanes that run their own scenarios (see MIN_FILL)
+    lanes = 0.0
+    for block in blocks:
+        width = -(-block.shape[0] // VECTOR) * VECTOR
+        lanes += width / 0.8 if width == VECTOR else width
+    return float(sum(block.shape[0] for block in blocks)) / lanes
 
 
 def _groups(key: NDArray[np.int64]) -> NDArray[np.int64]:

@@ -33,7 +33,7 @@ from apfnav.physics.laws import (
     _obstacle_turn_force_xy,
 )
 from apfnav.physics.shapes import shapes_force
-from apfnav.physics.steer import _follow_xy, _goal_scale, _turn
+from apfnav.physics.steer import SIDE_AUTO, _follow_xy, _goal_scale, _turn
 from apfnav.physics.structs import GATE_OFF, Obstacles
 
 __all__ = ["LAW_CODES"]
@@ -124,6 +124,11 @@ def _obstacle_sum(
     ny = int(grid[5])
     choice = scalars.spatial_index  # -1 automatic, 0 never, 1 always
     use_grid = nx * ny > 1 and (choice > 0 or (choice < 0 and cells[-1] >= GRID_MIN_OBSTACLES))
+    # the paper's law with a fixed side and no gate or scaling: every obstacle's turn is the
+    # side, and the loop below needs none of the other laws' branches (chosen here, once per
+    # robot, the compiler vectorises the law alone: the same values, a third of the work)
+    plain = law == 0 and side != SIDE_AUTO and (gate_cos <= GATE_OFF or side == 0) and not scaled
+    turn = _lit(side, qx)
     if use_grid:
         ix0, ix1 = cell_range(float(qx), grid[0], grid[2], grid[3], nx)
         iy0, iy1 = cell_range(float(qy), grid[1], grid[2], grid[3], ny)
@@ -141,7 +146,17 @@ def _obstacle_sum(
         # compiler see that every index is non-negative, which it needs to vectorise
         start = max(a - a % LANES, 0)
         span = (b - start + LANES - 1) // LANES * LANES
-        for t in range(span):  # the law over obstacles: vectorised
+        if plain:
+            for t in range(span):  # the paper's law over obstacles: vectorised
+                p = start + t
+                rx = qx - work[0, p]
+                ry = qy - work[1, p]
+                rad = work[2, p] + size
+                fx, fy = _obstacle_turn_force_xy(rx, ry, rad, k_r, d_s, eps, infl, turn)
+                keep = (p >= a) & (p < b)
+                work[3, p] = fx if keep else zero
+                work[4, p] = fy if keep else zero
+        for t in range(0 if plain else span):  # the law over obstacles: vectorised
             p = start + t
             rx = qx - work[0, p]
             ry = qy - work[1, p]
