@@ -148,7 +148,7 @@ def test_default_calls_are_of_equal_work_and_change_no_result(
     one = simulate_batch(batch, record="full", progress=whole.append)
     assert whole == [60]  # far below a call's work: one call
     monkeypatch.setattr(engine, "_CALL_WORK", int(work.sum()) // 5)
-    calls = engine._calls(batch, None)
+    calls = engine._calls(engine._running_work(batch), None)
     assert len(calls) in (5, 6)
     assert calls[0][0] == 0 and calls[-1][1] == 60
     assert all(b1 > b0 for b0, b1 in calls)
@@ -162,7 +162,7 @@ def test_default_calls_are_of_equal_work_and_change_no_result(
     assert seen == [b1 - b0 for b0, b1 in calls]
     np.testing.assert_array_equal(split.trajectories, one.trajectories)
     np.testing.assert_array_equal(split.metrics, one.metrics)
-    assert engine._calls(batch, 25) == [(0, 25), (25, 50), (50, 60)]
+    assert engine._calls(engine._running_work(batch), 25) == [(0, 25), (25, 50), (50, 60)]
 
 
 def test_overrides_apply_to_every_scenario() -> None:

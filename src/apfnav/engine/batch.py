@@ -52,8 +52,8 @@ _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
 #: one thread.
 _PARALLEL_WORK = 2_000_000
-#: Work of one compiled call when ``chunk`` is not given, counted as _one_thread counts it
-#: (robot steps times their obstacles and one): about a tenth of a second at this machine's
+#: Work of one compiled call when ``chunk`` is not given, counted as _running_work counts
+#: it (robot steps times their obstacles and one): about a tenth of a second at this machine's
 #: rate, so progress is reported and an interrupt heard that often, and a call's fixed costs
 #: (waking the threads, planning the blocks, the buffers' first touch) stay a small share.
 _CALL_WORK = 1 << 27
@@ -136,11 +136,15 @@ def _turning(batch: ScenarioBatch) -> bool:
     return bool(batch.robots["unicycle"].any() or batch.scalars["frames"].any())
 
 
-def _one_thread(batch: ScenarioBatch) -> bool:
+def _running_work(batch: ScenarioBatch) -> NDArray[np.int64]:
+    # each scenario's work, its robot steps times their obstacles and one, summed up to it
+    return np.cumsum(batch.iterations * batch.n_robots * (batch.n_obstacles + 1))
+
+
+def _one_thread(work: NDArray[np.int64]) -> bool:
     # a batch too small to share: waking the other threads costs milliseconds on a busy
     # machine, more than the work (the results are the same for any thread count)
-    steps = batch.iterations * batch.n_robots  # robot steps, each with its obstacles
-    return len(batch) <= 1 or int(np.sum(steps * (batch.n_obstacles + 1))) <= _PARALLEL_WORK
+    return work.shape[0] <= 1 or int(work[-1]) <= _PARALLEL_WORK
 
 
 #: _run_batch called through the overload its first call chose (apfnav.engine.direct), for a
@@ -149,15 +153,17 @@ def _one_thread(batch: ScenarioBatch) -> bool:
 _RUN_BATCH = Direct(_run_batch)
 
 
-def _calls(batch: ScenarioBatch, chunk: int | None) -> list[tuple[int, int]]:
-    # the scenarios of each compiled call, (b0, b1): ``chunk`` at a time when it is given,
-    # else in calls of equal work, as few as keep each within _CALL_WORK
-    size = len(batch)
+def _calls(work: NDArray[np.int64], chunk: int | None) -> list[tuple[int, int]]:
+    # the scenarios of each compiled call, (b0, b1), from the running work (_running_work):
+    # ``chunk`` at a time when it is given, else in calls of equal work, as few as keep each
+    # within _CALL_WORK
+    size = work.shape[0]
     if chunk is not None:
         return [(b0, min(b0 + chunk, size)) for b0 in range(0, size, chunk)]
-    work = np.cumsum(batch.iterations * batch.n_robots * (batch.n_obstacles + 1))
     total = int(work[-1])
-    n_calls = max(1, -(-total // _CALL_WORK))
+    if total <= _CALL_WORK:
+        return [(0, size)]
+    n_calls = -(-total // _CALL_WORK)
     # call c ends after the first scenario whose running work reaches c / n_calls of the total
     ends = np.searchsorted(work, total * np.arange(1, n_calls) / n_calls, side="left") + 1
     edges = np.unique(np.concatenate(([0], ends, [size])))
@@ -419,12 +425,13 @@ stop_at_stall : optional
     )
     tables = (batch.robots, batch.robot_offsets, batch.obstacles, batch.obstacle_offsets)
     types = (batch.type_key, dtype)  # the outputs' types follow from the precision
-    if threads is None and _one_thread(batch):
+    work = _running_work(batch)
+    if threads is None and _one_thread(work):
         threads = 1
     # a small batch is quick: run in this thread (see apfnav.engine.interrupt.QUICK)
     quick = batch.interactions if size <= _SUB_CHUNK else None
     # the thread count and the chunk size are set by _run_threaded, in the thread that runs
-    for b0, b1 in _calls(batch, chunk):
+    for b0, b1 in _calls(work, chunk):
         interruptible(
             functools.partial(
                 _run_threaded,
