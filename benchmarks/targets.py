@@ -130,18 +130,21 @@ def overhead(repeats: int) -> Row:
 
     A scenario's tables and parameters are derived once per scenario object, so the first
     packing and the first summaries of fresh objects (``*_first``, measured once) cost more
-    than the repeated ones (best of ``repeats``).
+    than the repeated ones (best of ``repeats``, at least five: one slow spell of this
+    machine would otherwise decide a figure). Each is timed alone, in a steady state: timed in
+    turn with the others, each would also pay for the garbage and the cold memory the
+    others leave (packing 10 -> 21 ms, the summaries 9.4 -> 11.7 us).
     """
     paper = builtin("paper-2")
     fresh = [paper.model_copy() for _ in range(10_000)]  # distinct objects, as from files
     pack_first = _once(lambda: ScenarioBatch.from_scenarios(fresh))
     scenarios = [paper.model_copy() for _ in range(10_000)]
-    pack = best_of(lambda: ScenarioBatch.from_scenarios(scenarios), max(1, repeats // 2))
-    call = best_of(lambda: simulate_batch(scenarios, record="metrics"), max(1, repeats // 2))
+    pack = best_of(lambda: ScenarioBatch.from_scenarios(scenarios), max(5, repeats))
+    call = best_of(lambda: simulate_batch(scenarios, record="metrics"), max(5, repeats))
     first = simulate_batch(fresh, record="metrics")
     summaries_first = _once(lambda: list(first.summaries()))
     out = simulate_batch(scenarios, record="metrics")
-    summaries = best_of(lambda: list(out.summaries()), max(1, repeats // 2))
+    summaries = best_of(lambda: list(out.summaries()), max(5, repeats))
     one = builtin("paper-1")
     t_sim = best_of(lambda: simulate(one), repeats * 20)
     tiny = ScenarioBatch.from_scenarios([one.with_overrides(iterations=1)])
