@@ -332,7 +332,9 @@ def _join(arrays: list[ScenarioArrays]) -> list[tuple[NDArray[Any], NDArray[np.i
     # tables never change), one join per kind
     first = arrays[0]
     templates = (first.robots, *first.obstacles, first.scalars)
-    sizes = np.array([a.parts[0] for a in arrays], dtype=np.int64).reshape(len(arrays), -1)
+    # one pass over the scenarios: column 0 the row counts, column 1 + j table j's bytes
+    columns = list(zip(*[a.parts for a in arrays], strict=True))
+    sizes = np.frombuffer(b"".join(columns[0]), dtype=np.int64).reshape(len(arrays), -1)
     offsets = np.zeros((len(arrays) + 1, len(templates)), dtype=np.int64)
     np.cumsum(sizes, axis=0, out=offsets[1:])
     out = []
@@ -340,7 +342,7 @@ def _join(arrays: list[ScenarioArrays]) -> list[tuple[NDArray[Any], NDArray[np.i
         total = int(offsets[-1, j])
         table = np.empty((total, *template.shape[1:]), dtype=template.dtype)
         if total:
-            joined = b"".join([a.parts[1][j] for a in arrays])
+            joined = b"".join(columns[1 + j])
             table.reshape(-1).view(np.uint8)[:] = np.frombuffer(joined, dtype=np.uint8)
         out.append((table, np.ascontiguousarray(offsets[:, j])))
     return out

@@ -59,11 +59,12 @@ class ScenarioArrays:
         return int(self.scalars["iterations"][0])
 
     @cached_property
-    def parts(self) -> tuple[tuple[int, ...], tuple[bytes, ...]]:
-        """Each table's rows and bytes (the robots, each obstacle kind, the scalars): what
-        packing joins, derived once."""
+    def parts(self) -> tuple[bytes, ...]:
+        """Each table's rows, as the bytes of int64 numbers, then each table's bytes (the
+        robots, each obstacle kind, the scalars): what packing joins, derived once."""
         tables = (self.robots, *self.obstacles, self.scalars)
-        return tuple(len(t) for t in tables), tuple(t.tobytes() for t in tables)
+        rows = np.array([len(t) for t in tables], dtype=np.int64).tobytes()
+        return (rows, *(t.tobytes() for t in tables))
 
     @cached_property
     def type_key(self) -> int:
