@@ -104,7 +104,9 @@ def plan(
     n_m = np.diff(offsets.discs)
     n = scalars["iterations"][b0:b1]
     ok &= (n + 1) * n_r * min(min_width, MIN_WIDTH) * 4 <= BLOCK_NUMBERS
-    blocks: list[NDArray[np.int64]] = []
+    rows: list[NDArray[np.int64]] = []  # each group's blocks, as rows of members_out
+    sizes: list[NDArray[np.int64]] = []
+    laned = np.zeros(b1 - b0, dtype=np.bool_)
     for r in np.unique(n_r[ok]):
         idx = every[ok & (n_r == r)]
         if idx.shape[0] < min_width:
@@ -124,30 +126,30 @@ def plan(
             count = -(-size // widest)
             if count < 8 * threads:  # few blocks: as many per thread, so none waits
                 count = max(count, min(-(-count // threads) * threads, size // 4))
-            split = np.array_split(members, count)
-            if n_m[members[0] - b0] >= KERNEL_DISCS and _fill(split) < min_fill:
+            # count blocks of consecutive members, as np.array_split cuts them: the first
+            # size % count one longer
+            width = np.full(count, size // count, dtype=np.int64)
+            width[: size % count] += 1
+            if n_m[members[0] - b0] >= KERNEL_DISCS and _fill(width) < min_fill:
                 continue  # mostly copies: the kernel's layout runs them faster
-            blocks.extend(split)
-    if not blocks:
+            first = np.cumsum(width) - width
+            lane = np.arange(MAX_WIDTH)
+            # the lanes past a block's own: copies of its first
+            at = first[:, None] + np.where(lane < width[:, None], lane, 0)
+            rows.append(members[at])
+            sizes.append(width)
+            laned[members - b0] = True
+    if not rows:
         return every, none, np.zeros(0, dtype=np.int64)
-    members_out = np.empty((len(blocks), MAX_WIDTH), dtype=np.int64)
-    widths = np.empty(len(blocks), dtype=np.int64)
-    laned = np.zeros(b1 - b0, dtype=np.bool_)
-    for c, block in enumerate(blocks):
-        members_out[c] = block[0]  # the lanes past the block's own: copies of its first
-        members_out[c, : block.shape[0]] = block
-        widths[c] = block.shape[0]
-        laned[block - b0] = True
-    return every[~laned], members_out, widths
+    return every[~laned], np.concatenate(rows), np.concatenate(sizes)
 
 
-def _fill(blocks: list[NDArray[np.int64]]) -> float:
-    # the share of the blocks' lanes that run their own scenarios (see MIN_FILL)
-    lanes = 0.0
-    for block in blocks:
-        width = -(-block.shape[0] // VECTOR) * VECTOR
-        lanes += width / 0.8 if width == VECTOR else width
-    return float(sum(block.shape[0] for block in blocks)) / lanes
+def _fill(widths: NDArray[np.int64]) -> float:
+    # the share of the blocks' lanes that run their own scenarios (see MIN_FILL), from their
+    # scenario counts
+    lanes = -(-widths // VECTOR) * VECTOR
+    weighed = np.where(lanes == VECTOR, lanes / 0.8, lanes)
+    return float(widths.sum() / weighed.sum())
 
 
 def _groups(key: NDArray[np.int64]) -> NDArray[np.int64]:
