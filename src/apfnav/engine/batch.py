@@ -326,7 +326,8 @@ stop_at_stall : optional
         vector lanes over its obstacles; ``"scenarios"`` steps same-shaped scenarios side by
         side, the lanes over scenarios (:mod:`apfnav.physics.lanes`), wherever that layout
         can run them; ``"auto"`` (default) does so for groups of at least
-        :data:`apfnav.engine.lanes.MIN_WIDTH` such scenarios.
+        :data:`apfnav.engine.lanes.MIN_WIDTH` such scenarios, except groups of many discs
+        whose blocks would run mostly copies (:data:`apfnav.engine.lanes.MIN_FILL`).
 
     Returns
     -------
