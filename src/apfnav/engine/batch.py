@@ -53,7 +53,8 @@ _SUB_CHUNK = 32
 #: one thread.
 _PARALLEL_WORK = 2_000_000
 #: Work of one compiled call when ``chunk`` is not given, counted as _running_work counts
-#: it (robot steps times their obstacles and one): about a tenth of a second at this machine's
+#: it (robot steps times their obstacles and one; a call may exceed it by one scenario's
+#: work, and a scenario above it is a call of its own): about a tenth of a second at this machine's
 #: rate, so progress is reported and an interrupt heard that often, and a call's fixed costs
 #: (waking the threads, planning the blocks, the buffers' first touch) stay a small share.
 _CALL_WORK = 1 << 27
@@ -155,8 +156,9 @@ _RUN_BATCH = Direct(_run_batch)
 
 def _calls(work: NDArray[np.int64], chunk: int | None) -> list[tuple[int, int]]:
     # the scenarios of each compiled call, (b0, b1), from the running work (_running_work):
-    # ``chunk`` at a time when it is given, else in calls of equal work, as few as keep each
-    # within _CALL_WORK
+    # ``chunk`` at a time when it is given, else ceil(total / _CALL_WORK) calls of equal
+    # work, each ending at the first scenario that reaches its share (so within one
+    # scenario's work of it)
     size = work.shape[0]
     if chunk is not None:
         return [(b0, min(b0 + chunk, size)) for b0 in range(0, size, chunk)]
@@ -314,9 +316,9 @@ stop_at_stall : optional
         increment, as ``tqdm.update`` takes).
     chunk : int, optional
         Scenarios per compiled call (between two progress reports). Default: calls of equal
-        work, each of at most ``2**27`` robot steps times their obstacles (about a tenth of a
-        second here), as few as that allows: a batch of 10,000 paper-sized scenarios is one
-        call.
+        work, about ``2**27`` robot steps times (obstacles + 1) each at most (a tenth of a
+        second here; a call may exceed it by one scenario's work), as few as that allows: a
+        batch of 10,000 paper-sized scenarios is one call.
     with_metrics : bool, optional
         Compute the metrics (default). ``False`` leaves the metrics table NaN and costs
         only the simulation (the benchmark uses it to time the two apart).

@@ -42,10 +42,11 @@ MIN_WIDTH = 8
 #: AVX-512): a loop over lanes with a remainder runs that remainder one lane at a time.
 VECTOR = 8
 #: A group whose blocks would give less than this share of their lanes to its own scenarios
-#: (the others run copies, whose results are dropped; a block of one vector counts 0.8 of its
-#: lanes, its loops being slower), with at least :data:`KERNEL_DISCS` discs a scenario, runs
-#: in the kernel's layout instead: ten scenarios of 10,000 discs fill 62.5 % of their lanes,
-#: and the kernel's loop over each robot's discs runs them 1.3x (one thread) to 1.6x (two)
+#: (the others run copies, whose results are dropped; in a block of one vector each scenario
+#: counts 0.8, its loops being slower), with at least :data:`KERNEL_DISCS` discs a scenario,
+#: runs in the kernel's layout instead: ten scenarios of 10,000 discs fill 62.5 % of their
+#: lanes on one thread (one block of 16) and 50 % on two (two blocks of 5 of 8, weighed), and
+#: the kernel's loop over each robot's discs runs them 1.3x (one thread) to 1.6x (two)
 #: faster. With fewer discs the kernel's fixed cost per robot step weighs more than the copies.
 MIN_FILL = 0.75
 #: See :data:`MIN_FILL`.
@@ -132,6 +133,7 @@ def plan(
             width[: size % count] += 1
             if n_m[members[0] - b0] >= KERNEL_DISCS and _fill(width) < min_fill:
                 continue  # mostly copies: the kernel's layout runs them faster
+            assert int(width.max()) <= MAX_WIDTH  # widest is at most MAX_WIDTH
             first = np.cumsum(width) - width
             lane = np.arange(MAX_WIDTH)
             # the lanes past a block's own: copies of its first

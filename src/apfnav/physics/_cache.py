@@ -65,7 +65,8 @@ class _PackageStamp:
 
     @classmethod
     def from_function(cls, py_func: Any, py_file: str) -> Any:
-        if not str(getattr(py_func, "__module__", "") or "").startswith("apfnav"):
+        module = str(getattr(py_func, "__module__", "") or "")
+        if module != "apfnav" and not module.startswith("apfnav."):
             return None
         return super().from_function(py_func, py_file)  # type: ignore[misc]
 
@@ -96,9 +97,11 @@ def ready_to_compile() -> None:
     Call before building a NumPy ufunc from a cached kernel (its wrapper is compiled after the
     kernel's lean load, and Numba takes this step for the kernel's compile, not the wrapper's).
     """
+    from numba.core.compiler_lock import global_compiler_lock
     from numba.core.registry import cpu_target
 
-    cpu_target.target_context.refresh()
+    with global_compiler_lock:  # as Numba refreshes it: never beside another compile
+        cpu_target.target_context.refresh()
 
 
 def install() -> bool:
