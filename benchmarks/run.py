@@ -33,19 +33,9 @@ from benchmarks.cases import grid_case, random_case
 from benchmarks.report import plots, report
 from benchmarks.sweep import measure as sweep_measure
 from benchmarks.sweep import measure_suite as suite_sweep_measure
+from benchmarks.targets import best_of, engine
 
 Row = dict[str, Any]
-
-
-def best_of(fn: Callable[[], Any], repeats: int) -> float:
-    """Least wall time of ``repeats`` calls (after one warm-up call)."""
-    fn()
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def machine() -> dict[str, Any]:
@@ -73,11 +63,6 @@ def machine() -> dict[str, Any]:
 def rate(interactions: int, seconds: float) -> float:
     """Interactions per second, in G/s."""
     return interactions / seconds / 1e9
-
-
-def engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
-    """Best wall time of ``simulate_batch`` on a packed batch (metrics only kept)."""
-    return best_of(lambda: simulate_batch(batch, record="metrics", **kw), repeats)
 
 
 def baseline(run: Callable[..., Any], batch: ScenarioBatch, repeats: int) -> float:

@@ -38,7 +38,8 @@ def best_of(fn: Callable[[], Any], repeats: int) -> float:
     return interleaved({"call": fn}, repeats)["call"]
 
 
-def _engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
+def engine(batch: ScenarioBatch, repeats: int, **kw: Any) -> float:
+    """Best wall time of ``simulate_batch`` on a packed batch (metrics only kept)."""
     return best_of(lambda: simulate_batch(batch, record="metrics", **kw), repeats)
 
 
@@ -68,16 +69,16 @@ def throughput(repeats: int) -> list[Row]:
         n = batch.interactions
         arrays = padded(batch)
 
-        def engine(batch: ScenarioBatch = batch, **kw: Any) -> Callable[[], Any]:
+        def call(batch: ScenarioBatch = batch, **kw: Any) -> Callable[[], Any]:
             return lambda: simulate_batch(batch, record="metrics", **kw)
 
         calls: dict[str, Callable[[], Any]] = {
-            "sim": engine(with_metrics=False),
+            "sim": call(with_metrics=False),
             # the kernel's own layout alone (what "auto" picks from: the scenario lanes or this)
-            "kernel_layout": engine(with_metrics=False, layout="obstacles"),
-            "full": engine(),
-            "one": engine(with_metrics=False, threads=1),
-            "f32": engine(with_metrics=False, dtype="float32"),
+            "kernel_layout": call(with_metrics=False, layout="obstacles"),
+            "full": call(),
+            "one": call(with_metrics=False, threads=1),
+            "f32": call(with_metrics=False, dtype="float32"),
         }
         for layout in ("scenarios", "obstacles"):
             calls[f"ref_{layout}"] = Prepared(arrays, layout, np.float64).run
@@ -113,8 +114,8 @@ def throughput(repeats: int) -> list[Row]:
 def grid_metrics(repeats: int) -> Row:
     """Item 1, spatial index: the metrics' cost at 10,000 obstacles (influence radius 2)."""
     batch = grid_case(10, 10_000, seed=450, influence_radius=2.0, spatial_index=1)
-    sim = _engine(batch, repeats, with_metrics=False)
-    full = _engine(batch, repeats)
+    sim = engine(batch, repeats, with_metrics=False)
+    full = engine(batch, repeats)
     cost = (full - sim) / sim
     return {"B": 10, "R": 2, "M": 10_000, "seed": 450, "metrics_over_simulation": cost}
 
