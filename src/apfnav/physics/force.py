@@ -156,20 +156,21 @@ def _obstacle_sum(
                 keep = (p >= a) & (p < b)
                 work[3, p] = fx if keep else zero
                 work[4, p] = fy if keep else zero
-        for t in range(0 if plain else span):  # the law over obstacles: vectorised
-            p = start + t
-            rx = qx - work[0, p]
-            ry = qy - work[1, p]
-            rad = work[2, p] + size
-            t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-            fx, fy = _law_xy(rx, ry, rad, k_r, d_s, eps, infl, side, t, law, k_t)
-            if scaled:
-                f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - rad)
-                fx = fx * f
-                fy = fy * f
-            keep = (p >= a) & (p < b)
-            work[3, p] = fx if keep else zero
-            work[4, p] = fy if keep else zero
+        else:
+            for t in range(span):  # the law over obstacles: vectorised
+                p = start + t
+                rx = qx - work[0, p]
+                ry = qy - work[1, p]
+                rad = work[2, p] + size
+                t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
+                fx, fy = _law_xy(rx, ry, rad, k_r, d_s, eps, infl, side, t, law, k_t)
+                if scaled:
+                    f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - rad)
+                    fx = fx * f
+                    fy = fy * f
+                keep = (p >= a) & (p < b)
+                work[3, p] = fx if keep else zero
+                work[4, p] = fy if keep else zero
         for t in range(0, span, LANES):  # partial sum p % LANES, in increasing p
             p = start + t
             x0 += work[3, p]
