@@ -1,4 +1,9 @@
-"""The scenarios of a suite sweep: each case, configured by its method, with the axis values.
+"""The sweeps whose scenarios are built by the schema: a suite's, and a base's beyond the paper.
+
+A base beyond the paper's model (:func:`apfnav.sweep.design.paper_model` is false) runs each
+scenario as :func:`apfnav.sweep.design.scenario` builds it (:func:`base_design`), so every key
+of the base acts in every row. The scenarios of a suite sweep: each case, configured by its
+method, with the axis values.
 
 A point of a suite sweep is a case of the suite (``p // per_case``) at a point of the design
 (its axis values, drawn by :func:`apfnav.sweep.design.draws` exactly as for a base). Its
@@ -17,13 +22,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.sweep import design as base
 from apfnav.sweep.axes import set_field
-from apfnav.sweep.design import Design, _gather, draws, value_columns
+from apfnav.sweep.design import Design, _gather, draws, plain, value_columns
 from apfnav.sweep.spec import Spec
 from apfnav.sweep.suite import SuiteBase, configured
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
-__all__ = ["suite_design", "suite_scenario"]
+__all__ = ["base_design", "suite_design", "suite_scenario"]
 
 
 @functools.lru_cache(maxsize=4096)
@@ -47,10 +53,6 @@ def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArr
     return columns, raw
 
 
-def _plain(v: Any) -> Any:
-    return v.tolist() if isinstance(v, np.ndarray | np.generic) else v
-
-
 def _data(spec: Spec, c: int, m: int, values: list[Any]) -> tuple[Scenario, dict[str, Any]]:
     """The configured case ``c`` for method ``m``, and its parameters with the axis values."""
     assert spec.suite is not None
@@ -59,13 +61,50 @@ def _data(spec: Spec, c: int, m: int, values: list[Any]) -> tuple[Scenario, dict
     if not spec.axes:
         return s, data
     for axis, v in zip(spec.axes, values, strict=True):
-        set_field(data, axis.path, _plain(v))
+        set_field(data, axis.path, plain(v))
     return s, data
 
 
 def _build(spec: Spec, c: int, m: int, values: list[Any]) -> Scenario:
     s, data = _data(spec, c, m, values)
     return s if not spec.axes else parse_scenario(data, source=s.name)
+
+
+def base_design(spec: Spec, lo: int, hi: int) -> Design:
+    """Scenarios ``lo .. hi - 1`` of a base sweep, each built and validated by the schema.
+
+    Each is :func:`apfnav.sweep.design.scenario` of its index (``None`` where the schema
+    refuses its values, or its random discs could not be placed clear): what
+    ``simulate_batch`` of those scenarios gets, so the rows equal running each alone.
+
+    Parameters
+    ----------
+    spec : Spec
+        A sweep of a base scenario.
+    lo, hi : int
+        Global scenario indices.
+
+    Returns
+    -------
+    Design
+        Their scenarios and axis columns.
+    """
+    index, method, (a, columns, raw) = _gather(spec, lo, hi, base._block)
+    scenarios: list[Scenario | None] = []
+    side = np.full(index.shape[0], None, dtype=object)
+    for b, (i, m) in enumerate(zip(index.tolist(), method.tolist(), strict=True)):
+        data = base.parameters(spec, i, m, a, raw, b)
+        if data["method"] != "classic":
+            side[b] = data["side"]
+        try:
+            scenarios.append(None if raw["#crowded"][b] else parse_scenario(data, source=str(i)))
+        except ScenarioError:
+            scenarios.append(None)  # a clash of the values: "invalid"
+    valid = np.array([s is not None for s in scenarios], dtype=bool)
+    n_r = len(spec.base.robots)
+    slots = np.broadcast_to(np.arange(n_r, dtype=np.int64), (index.shape[0], n_r))
+    leader = np.full(index.shape[0], spec.base.leader_index, dtype=np.int64)
+    return Design(index, method, {}, columns, valid, side, slots, leader, tuple(scenarios))
 
 
 def suite_design(spec: Spec, lo: int, hi: int) -> Design:

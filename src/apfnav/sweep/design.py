@@ -19,10 +19,22 @@ from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.physics.steer import SIDE_AUTO
+from apfnav.sweep.axes import set_field
 from apfnav.sweep.spec import Axis, Spec
-from apfnav.world.scenario import Detection, Scenario, parse_scenario
+from apfnav.world.cache import ScenarioCache
+from apfnav.world.scenario import Detection, Scenario, ScenarioError, parse_scenario
 
-__all__ = ["BLOCK", "Design", "design", "draws", "scenario", "value_columns"]
+__all__ = [
+    "BLOCK",
+    "Design",
+    "design",
+    "draws",
+    "paper_model",
+    "parameters",
+    "plain",
+    "scenario",
+    "value_columns",
+]
 
 #: The detection settings, in the order of a design's ``detection`` column.
 DETECTION = tuple(Detection.model_fields)
@@ -111,7 +123,11 @@ def _base_arrays(spec: Spec) -> dict[str, NDArray[Any]]:
     return {
         "start": np.array([r.start for r in robots], dtype=np.float64),
         "goal": np.array(s.goal.position, dtype=np.float64),
-        "obstacles": np.array([o.position for o in obstacles], dtype=np.float64).reshape(-1, 2),
+        # a polygon or a disc on waypoints has no position: never read (the fast path has
+        # static discs only, and a discs axis replaces every obstacle)
+        "obstacles": np.array(
+            [o.position or (np.nan, np.nan) for o in obstacles], dtype=np.float64
+        ).reshape(-1, 2),
         "radius": np.array([o.radius for o in obstacles], dtype=np.float64),
         "n_obstacles": np.array(len(obstacles), dtype=np.int64),
         "target": np.array([-1 if r.follows is None else index[r.follows] for r in robots]),
@@ -232,21 +248,28 @@ def value_columns(axis: Axis, values: Any) -> dict[str, NDArray[Any]]:
     return {axis.path: values}
 
 
-def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
-    """Every point of block ``k`` of a base: its arrays (one row per point) and axis columns."""
+def _block(
+    spec: Spec, k: int
+) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
+    """Every point of block ``k`` of a base: its arrays (one row per point), axis columns and
+    raw axis values (``#j`` for axis ``j``; ``#crowded``: the random discs that still lie
+    within the clearance of a start or the goal after every redraw)."""
     p, values = draws(spec, k)
     n = p.shape[0]
     a = {key: np.array(np.broadcast_to(v, (n, *v.shape))) for key, v in _base_arrays(spec).items()}
     a["side"] = np.full(n, spec.base.side, dtype=object)
     columns: dict[str, NDArray[Any]] = {}
+    raw: dict[str, NDArray[Any]] = {"#crowded": np.zeros(n, dtype=bool)}
     discs = None
-    for axis, v in zip(spec.axes, values, strict=True):
+    for j, (axis, v) in enumerate(zip(spec.axes, values, strict=True)):
         columns.update(value_columns(axis, v))
         pattern = _pattern(axis)
         if axis.kind == "discs":
             discs = axis
             a["n_obstacles"], a["obstacles"], a["radius"] = v
-        elif axis.kind == "side":
+            continue
+        raw[f"#{j}"] = v
+        if axis.kind == "side":
             a["side"] = v
         elif pattern.startswith("detection."):
             a["detection"][:, DETECTION.index(pattern.split(".")[1])] = v
@@ -264,7 +287,9 @@ def _block(spec: Spec, k: int) -> tuple[dict[str, NDArray[Any]], dict[str, NDArr
             a["obstacles"][where] = _scale(
                 redraw.random((where[0].shape[0], 2)), discs.low, discs.high
             )
-    return a, columns
+        # a point whose discs could not all be placed clear is "invalid", never run crowded
+        raw["#crowded"] = np.asarray(_too_close(a, discs.clearance).any(axis=1))
+    return a, columns, raw
 
 
 def _scale(u: NDArray[np.float64], low: tuple[float, ...], high: tuple[float, ...]) -> Any:
@@ -303,14 +328,19 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
         from apfnav.sweep.cases import suite_design  # the suite's path (schema-built scenarios)
 
         return suite_design(spec, lo, hi)
-    index, method, (a, columns) = _gather(spec, lo, hi, _block)
+    if not paper_model(spec.base):
+        from apfnav.sweep.cases import base_design  # beyond the paper: schema-built scenarios
+
+        return base_design(spec, lo, hi)
+    index, method, (a, columns, raw) = _gather(spec, lo, hi, _block)
     classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
     side = np.where(classic, np.full(classic.shape, None, dtype=object), a["side"])
     a["side"] = np.array([SIDE_CODES[s] for s in side.tolist()], dtype=np.float64)
     n, n_r = index.shape[0], len(spec.base.robots)
     slots = np.broadcast_to(np.arange(n_r, dtype=np.int64), (n, n_r))
     leader = np.full(n, spec.base.leader_index, dtype=np.int64)
-    return Design(index, method, a, columns, _valid(a), side, slots, leader)
+    valid = _valid(a) & ~raw["#crowded"]
+    return Design(index, method, a, columns, valid, side, slots, leader)
 
 
 def _gather(
@@ -395,35 +425,116 @@ def scenario(spec: Spec, i: int) -> Scenario:
         from apfnav.sweep.cases import suite_scenario
 
         return suite_scenario(spec, i)
-    d = design(spec, i, i + 1)
-    a = {key: v[0] for key, v in d.arrays.items()}
+    _, method, (a, _, raw) = _gather(spec, i, i + 1, _block)
+    source = f"sweep {spec.name!r} scenario {i}"
+    if raw["#crowded"][0]:
+        raise ScenarioError(
+            f"the random discs could not all be drawn {_REDRAWS} times clear of the starts and"
+            " the goal (safety distance plus clearance): the row is invalid",
+            field="obstacles",
+            source=source,
+        )
+    return parse_scenario(parameters(spec, i, int(method[0]), a, raw, 0), source=source)
+
+
+def parameters(
+    spec: Spec, i: int, m: int, a: dict[str, NDArray[Any]], raw: dict[str, NDArray[Any]], b: int
+) -> dict[str, Any]:
+    """The parameters of scenario ``i``: the base's, with the method and every axis value set.
+
+    The one definition of a base sweep's scenario: :func:`scenario` validates it, and a base
+    beyond the paper's model runs it as validated (:func:`apfnav.sweep.cases.base_design`).
+
+    Parameters
+    ----------
+    spec : Spec
+        A sweep of a base scenario.
+    i : int
+        Global scenario index (for its name).
+    m : int
+        Its method, an index into ``spec.methods``.
+    a, raw : dict
+        The arrays and raw axis values of :func:`_block` for some points.
+    b : int
+        Scenario ``i``'s row in them.
+
+    Returns
+    -------
+    dict
+        Data for :func:`~apfnav.world.scenario.parse_scenario`.
+    """
     data = spec.base.parameters()
     data["name"] = f"{spec.name}[{i}]"
-    data["method"] = spec.methods[int(d.method[0])]
-    if d.side[0] is not None:
-        data["side"] = d.side[0]
-    data["dt"], data["iterations"] = float(a["dt"]), int(a["iterations"])
-    data["goal"] = {"position": a["goal"].tolist(), "tolerance": float(a["tolerance"])}
-    for name in ("k_r", "safety_distance", "epsilon", "influence_radius"):
-        value = float(a[name])
-        data["forces"][name] = value if np.isfinite(value) else None
-    for r, robot in enumerate(data["robots"]):
-        robot["start"] = a["start"][r].tolist()
-        for name in ("k_a", "min_distance", "max_step"):
-            value = float(a[name][r])
-            robot[name] = value if np.isfinite(value) else None
-    n = int(a["n_obstacles"])
-    data["obstacles"] = [
-        {"position": a["obstacles"][m].tolist(), "radius": float(a["radius"][m])} for m in range(n)
-    ]
-    data["detection"] = {
-        name: (
-            bool(v)
-            if name == "stop_at_stall"
-            else int(v)
-            if name.endswith(("window", "period"))
-            else float(v)
-        )
-        for name, v in zip(DETECTION, a["detection"].tolist(), strict=True)
-    }
-    return parse_scenario(data, source=f"sweep {spec.name!r} scenario {i}")
+    data["method"] = spec.methods[m]
+    for j, axis in enumerate(spec.axes):
+        if axis.kind == "discs":  # every obstacle of the base replaced by the drawn discs
+            centres, radii = a["obstacles"][b].tolist(), a["radius"][b].tolist()
+            data["obstacles"] = [
+                {"position": centres[k], "radius": radii[k]}
+                for k in range(int(a["n_obstacles"][b]))
+            ]
+        elif axis.kind != "side" or data["method"] != "classic":
+            set_field(data, axis.path, plain(raw[f"#{j}"][b]))
+            if axis.path == "iterations":  # the iterations given replace a duration
+                data.pop("duration", None)
+    return data
+
+
+def plain(v: Any) -> Any:
+    """A NumPy value as the Python value the scenario schema reads (an array as a list).
+
+    Parameters
+    ----------
+    v : Any
+        A value.
+
+    Returns
+    -------
+    Any
+        ``v.tolist()`` for a NumPy array or scalar, else ``v``.
+    """
+    return v.tolist() if isinstance(v, np.ndarray | np.generic) else v
+
+
+#: Fields of a robot that the paper's model has (the arrays of the fast path carry them).
+_PAPER_ROBOT = ("name", "role", "start", "k_a", "follows", "min_distance", "max_step")
+_PAPER_FORCES = ("k_r", "safety_distance", "epsilon", "influence_radius")
+_PAPER: ScenarioCache[bool] = ScenarioCache()
+
+
+def paper_model(base: Scenario) -> bool:
+    """Whether every parameter of ``base`` is one that the paper's model (the arrays of
+    :meth:`ScenarioBatch.from_arrays`) carries, all else at its default.
+
+    An allow-list: the base rebuilt from those fields alone must equal it, so any other key
+    set (a robot's radius or kinematics, a gate, a guide, a baseline law, polygons, moving
+    discs, a duration, options, ... and any key added later) sends the sweep through the
+    scenarios themselves (:func:`apfnav.sweep.cases.base_design`), never through arrays
+    that would drop it.
+
+    Parameters
+    ----------
+    base : Scenario
+        A base scenario.
+
+    Returns
+    -------
+    bool
+        ``True``: its sweeps may run as packed arrays (microseconds a scenario).
+    """
+    return _PAPER.get(base, _is_paper)
+
+
+def _is_paper(base: Scenario) -> bool:
+    data = base.parameters()
+    kept = {k: data[k] for k in ("name", "description", "version", "method", "side", "dt")}
+    kept["iterations"] = data.get("iterations", 1)  # a duration: never the paper's model
+    kept["forces"] = {k: data["forces"][k] for k in _PAPER_FORCES}
+    kept["goal"] = {k: data["goal"][k] for k in ("position", "tolerance")}
+    kept["detection"] = {k: data["detection"][k] for k in DETECTION}
+    kept["robots"] = [{k: r[k] for k in _PAPER_ROBOT} for r in data["robots"]]
+    kept["obstacles"] = [{k: o[k] for k in ("position", "radius")} for o in data["obstacles"]]
+    try:
+        return bool(parse_scenario(kept).parameters() == data)
+    except ScenarioError:  # a polygon or a disc on waypoints has no position
+        return False
