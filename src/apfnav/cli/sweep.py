@@ -42,7 +42,10 @@ def sweep_cmd() -> None:
     help="Run on a local Dask cluster of N worker processes.",
 )
 @click.option(
-    "--scheduler", default=None, help="Run on the Dask cluster of this scheduler (tcp://host:port)."
+    "--scheduler",
+    default=None,
+    help="Run on the Dask cluster of this scheduler (tcp://host:port); an address that is not"
+    " a Dask scheduler answering within 30 s is refused (exit 2).",
 )
 @click.option(
     "--chunk",

@@ -153,6 +153,9 @@ def parse_axis(
         have = len(base.robots if pattern.startswith("robots") else base.obstacles)
         if index >= have:
             raise fail(f"out of range: {where or 'the base scenario'} has {have} of them", field)
+        if pattern == "obstacles[#].position" and base.obstacles[index].position is None:
+            kind = "a polygon" if base.obstacles[index].vertices is not None else "on waypoints"
+            raise fail(f"obstacle {index} is {kind}: it has no position to set", field)
     if kind == "discs":
         return _discs(raw, field, fail)
     if isinstance(raw, Mapping) and set(raw) == {"values"}:

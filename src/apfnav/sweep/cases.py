@@ -24,12 +24,21 @@ from numpy.typing import NDArray
 
 from apfnav.sweep import design as base
 from apfnav.sweep.axes import set_field
-from apfnav.sweep.design import Design, _gather, draws, plain, value_columns
+from apfnav.sweep.design import _REDRAWS, DETECTION, Design, _gather, draws, value_columns
 from apfnav.sweep.spec import Spec
 from apfnav.sweep.suite import SuiteBase, configured
+from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
-__all__ = ["base_design", "suite_design", "suite_scenario"]
+__all__ = [
+    "base_design",
+    "base_scenario",
+    "paper_model",
+    "parameters",
+    "plain",
+    "suite_design",
+    "suite_scenario",
+]
 
 
 @functools.lru_cache(maxsize=4096)
@@ -93,7 +102,7 @@ def base_design(spec: Spec, lo: int, hi: int) -> Design:
     scenarios: list[Scenario | None] = []
     side = np.full(index.shape[0], None, dtype=object)
     for b, (i, m) in enumerate(zip(index.tolist(), method.tolist(), strict=True)):
-        data = base.parameters(spec, i, m, a, raw, b)
+        data = parameters(spec, i, m, a, raw, b)
         if data["method"] != "classic":
             side[b] = data["side"]
         try:
@@ -172,3 +181,139 @@ def suite_scenario(spec: Spec, i: int) -> Scenario:
     _, method, (_, raw) = _gather(spec, i, i + 1, _block)
     values = [raw[f"#{j}"][0] for j in range(len(spec.axes))]
     return _build(spec, int(raw["#case"][0]), int(method[0]), values)
+
+
+def base_scenario(spec: Spec, i: int) -> Scenario:
+    """Scenario ``i`` of a base sweep (see :func:`apfnav.sweep.design.scenario`).
+
+    Parameters
+    ----------
+    spec : Spec
+        A sweep of a base scenario.
+    i : int
+        Global scenario index.
+
+    Returns
+    -------
+    Scenario
+        The base with the method and the axis values of scenario ``i``.
+
+    Raises
+    ------
+    ScenarioError
+        If the values clash, or its random discs could not be placed clear (a row of
+        status ``invalid``).
+    """
+    _, method, (a, _, raw) = _gather(spec, i, i + 1, base._block)
+    source = f"sweep {spec.name!r} scenario {i}"
+    if raw["#crowded"][0]:
+        raise ScenarioError(
+            f"the random discs could not all be drawn {_REDRAWS} times clear of the starts and"
+            " the goal (safety distance plus clearance): the row is invalid",
+            field="obstacles",
+            source=source,
+        )
+    return parse_scenario(parameters(spec, i, int(method[0]), a, raw, 0), source=source)
+
+
+def parameters(
+    spec: Spec, i: int, m: int, a: dict[str, NDArray[Any]], raw: dict[str, NDArray[Any]], b: int
+) -> dict[str, Any]:
+    """The parameters of scenario ``i``: the base's, with the method and every axis value set.
+
+    The one definition of a base sweep's scenario: :func:`scenario` validates it, and a base
+    beyond the paper's model runs it as validated (:func:`apfnav.sweep.cases.base_design`).
+
+    Parameters
+    ----------
+    spec : Spec
+        A sweep of a base scenario.
+    i : int
+        Global scenario index (for its name).
+    m : int
+        Its method, an index into ``spec.methods``.
+    a, raw : dict
+        The arrays and raw axis values of :func:`_block` for some points.
+    b : int
+        Scenario ``i``'s row in them.
+
+    Returns
+    -------
+    dict
+        Data for :func:`~apfnav.world.scenario.parse_scenario`.
+    """
+    data = spec.base.parameters()
+    data["name"] = f"{spec.name}[{i}]"
+    data["method"] = spec.methods[m]
+    for j, axis in enumerate(spec.axes):
+        if axis.kind == "discs":  # every obstacle of the base replaced by the drawn discs
+            centres, radii = a["obstacles"][b].tolist(), a["radius"][b].tolist()
+            data["obstacles"] = [
+                {"position": centres[k], "radius": radii[k]}
+                for k in range(int(a["n_obstacles"][b]))
+            ]
+        elif axis.kind != "side" or data["method"] != "classic":
+            set_field(data, axis.path, plain(raw[f"#{j}"][b]))
+            if axis.path == "iterations":  # the iterations given replace a duration
+                data.pop("duration", None)
+    return data
+
+
+def plain(v: Any) -> Any:
+    """A NumPy value as the Python value the scenario schema reads (an array as a list).
+
+    Parameters
+    ----------
+    v : Any
+        A value.
+
+    Returns
+    -------
+    Any
+        ``v.tolist()`` for a NumPy array or scalar, else ``v``.
+    """
+    return v.tolist() if isinstance(v, np.ndarray | np.generic) else v
+
+
+#: Fields of a robot that the paper's model has (the arrays of the fast path carry them).
+_PAPER_ROBOT = ("name", "role", "start", "k_a", "follows", "min_distance", "max_step")
+_PAPER_FORCES = ("k_r", "safety_distance", "epsilon", "influence_radius")
+_PAPER: ScenarioCache[bool] = ScenarioCache()
+
+
+def paper_model(base: Scenario) -> bool:
+    """Whether every parameter of ``base`` is one that the paper's model (the arrays of
+    :meth:`ScenarioBatch.from_arrays`) carries, all else at its default.
+
+    An allow-list: the base rebuilt from those fields alone must equal it, so any other key
+    set (a robot's radius or kinematics, a gate, a guide, a baseline law, polygons, moving
+    discs, a duration, options, ... and any key added later) sends the sweep through the
+    scenarios themselves (:func:`apfnav.sweep.cases.base_design`), never through arrays
+    that would drop it.
+
+    Parameters
+    ----------
+    base : Scenario
+        A base scenario.
+
+    Returns
+    -------
+    bool
+        ``True``: its sweeps may run as packed arrays (microseconds a scenario).
+    """
+    return bool(_PAPER.get(base, _is_paper))
+
+
+def _is_paper(base: Scenario) -> bool:
+    data = base.parameters()
+    kept = {k: data[k] for k in ("name", "description", "version", "method", "side", "dt")}
+    kept["iterations"] = data.get("iterations", 1)  # a duration: never the paper's model
+    kept["forces"] = {k: data["forces"][k] for k in _PAPER_FORCES}
+    kept["goal"] = {k: data["goal"][k] for k in ("position", "tolerance")}
+    kept["detection"] = {k: data["detection"][k] for k in DETECTION}
+    kept["robots"] = [{k: r[k] for k in _PAPER_ROBOT} for r in data["robots"]]
+    kept["obstacles"] = [{k: o[k] for k in ("position", "radius")} for o in data["obstacles"]]
+    try:
+        return bool(parse_scenario(kept).parameters() == data)
+    except ScenarioError:  # a polygon or a disc on waypoints has no position
+        return False

@@ -19,19 +19,14 @@ from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.physics.steer import SIDE_AUTO
-from apfnav.sweep.axes import set_field
 from apfnav.sweep.spec import Axis, Spec
-from apfnav.world.cache import ScenarioCache
-from apfnav.world.scenario import Detection, Scenario, ScenarioError, parse_scenario
+from apfnav.world.scenario import Detection, Scenario
 
 __all__ = [
     "BLOCK",
     "Design",
     "design",
     "draws",
-    "paper_model",
-    "parameters",
-    "plain",
     "scenario",
     "value_columns",
 ]
@@ -328,9 +323,9 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
         from apfnav.sweep.cases import suite_design  # the suite's path (schema-built scenarios)
 
         return suite_design(spec, lo, hi)
-    if not paper_model(spec.base):
-        from apfnav.sweep.cases import base_design  # beyond the paper: schema-built scenarios
+    from apfnav.sweep.cases import base_design, paper_model
 
+    if not paper_model(spec.base):  # beyond the paper: schema-built scenarios
         return base_design(spec, lo, hi)
     index, method, (a, columns, raw) = _gather(spec, lo, hi, _block)
     classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
@@ -425,116 +420,6 @@ def scenario(spec: Spec, i: int) -> Scenario:
         from apfnav.sweep.cases import suite_scenario
 
         return suite_scenario(spec, i)
-    _, method, (a, _, raw) = _gather(spec, i, i + 1, _block)
-    source = f"sweep {spec.name!r} scenario {i}"
-    if raw["#crowded"][0]:
-        raise ScenarioError(
-            f"the random discs could not all be drawn {_REDRAWS} times clear of the starts and"
-            " the goal (safety distance plus clearance): the row is invalid",
-            field="obstacles",
-            source=source,
-        )
-    return parse_scenario(parameters(spec, i, int(method[0]), a, raw, 0), source=source)
+    from apfnav.sweep.cases import base_scenario
 
-
-def parameters(
-    spec: Spec, i: int, m: int, a: dict[str, NDArray[Any]], raw: dict[str, NDArray[Any]], b: int
-) -> dict[str, Any]:
-    """The parameters of scenario ``i``: the base's, with the method and every axis value set.
-
-    The one definition of a base sweep's scenario: :func:`scenario` validates it, and a base
-    beyond the paper's model runs it as validated (:func:`apfnav.sweep.cases.base_design`).
-
-    Parameters
-    ----------
-    spec : Spec
-        A sweep of a base scenario.
-    i : int
-        Global scenario index (for its name).
-    m : int
-        Its method, an index into ``spec.methods``.
-    a, raw : dict
-        The arrays and raw axis values of :func:`_block` for some points.
-    b : int
-        Scenario ``i``'s row in them.
-
-    Returns
-    -------
-    dict
-        Data for :func:`~apfnav.world.scenario.parse_scenario`.
-    """
-    data = spec.base.parameters()
-    data["name"] = f"{spec.name}[{i}]"
-    data["method"] = spec.methods[m]
-    for j, axis in enumerate(spec.axes):
-        if axis.kind == "discs":  # every obstacle of the base replaced by the drawn discs
-            centres, radii = a["obstacles"][b].tolist(), a["radius"][b].tolist()
-            data["obstacles"] = [
-                {"position": centres[k], "radius": radii[k]}
-                for k in range(int(a["n_obstacles"][b]))
-            ]
-        elif axis.kind != "side" or data["method"] != "classic":
-            set_field(data, axis.path, plain(raw[f"#{j}"][b]))
-            if axis.path == "iterations":  # the iterations given replace a duration
-                data.pop("duration", None)
-    return data
-
-
-def plain(v: Any) -> Any:
-    """A NumPy value as the Python value the scenario schema reads (an array as a list).
-
-    Parameters
-    ----------
-    v : Any
-        A value.
-
-    Returns
-    -------
-    Any
-        ``v.tolist()`` for a NumPy array or scalar, else ``v``.
-    """
-    return v.tolist() if isinstance(v, np.ndarray | np.generic) else v
-
-
-#: Fields of a robot that the paper's model has (the arrays of the fast path carry them).
-_PAPER_ROBOT = ("name", "role", "start", "k_a", "follows", "min_distance", "max_step")
-_PAPER_FORCES = ("k_r", "safety_distance", "epsilon", "influence_radius")
-_PAPER: ScenarioCache[bool] = ScenarioCache()
-
-
-def paper_model(base: Scenario) -> bool:
-    """Whether every parameter of ``base`` is one that the paper's model (the arrays of
-    :meth:`ScenarioBatch.from_arrays`) carries, all else at its default.
-
-    An allow-list: the base rebuilt from those fields alone must equal it, so any other key
-    set (a robot's radius or kinematics, a gate, a guide, a baseline law, polygons, moving
-    discs, a duration, options, ... and any key added later) sends the sweep through the
-    scenarios themselves (:func:`apfnav.sweep.cases.base_design`), never through arrays
-    that would drop it.
-
-    Parameters
-    ----------
-    base : Scenario
-        A base scenario.
-
-    Returns
-    -------
-    bool
-        ``True``: its sweeps may run as packed arrays (microseconds a scenario).
-    """
-    return _PAPER.get(base, _is_paper)
-
-
-def _is_paper(base: Scenario) -> bool:
-    data = base.parameters()
-    kept = {k: data[k] for k in ("name", "description", "version", "method", "side", "dt")}
-    kept["iterations"] = data.get("iterations", 1)  # a duration: never the paper's model
-    kept["forces"] = {k: data["forces"][k] for k in _PAPER_FORCES}
-    kept["goal"] = {k: data["goal"][k] for k in ("position", "tolerance")}
-    kept["detection"] = {k: data["detection"][k] for k in DETECTION}
-    kept["robots"] = [{k: r[k] for k in _PAPER_ROBOT} for r in data["robots"]]
-    kept["obstacles"] = [{k: o[k] for k in ("position", "radius")} for o in data["obstacles"]]
-    try:
-        return bool(parse_scenario(kept).parameters() == data)
-    except ScenarioError:  # a polygon or a disc on waypoints has no position
-        return False
+    return base_scenario(spec, i)

@@ -8,6 +8,7 @@ same wherever and in whatever chunks they are computed.
 from __future__ import annotations
 
 import functools
+import hashlib
 from typing import Any
 
 import numpy as np
@@ -62,9 +63,11 @@ def compute(canonical: str, lo: int, hi: int, threads: int | None = None) -> byt
     Returns
     -------
     bytes
-        The Parquet file of one row per scenario, in index order (:func:`table`).
+        The Parquet file of one row per scenario, in index order (:func:`table`), its
+        metadata naming the sweep's SHA-256 and the range.
     """
-    return encode(table(_spec(canonical), lo, hi, threads=threads))
+    digest = hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+    return encode(table(_spec(canonical), lo, hi, threads=threads), digest, lo, hi)
 
 
 def table(spec: Spec, lo: int, hi: int, *, threads: int | None = None) -> Any:

@@ -9,21 +9,31 @@ a lost worker; a chunk finished twice is written twice to the same file with the
 
 from __future__ import annotations
 
+import itertools
 import os
-from collections import deque
-from collections.abc import Callable, Sequence
+import socket
+import struct
+import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from apfnav.sweep.rows import compute
 from apfnav.sweep.spec import Spec, SweepError, load_spec
-from apfnav.sweep.store import Store, create_or_open, writable
+from apfnav.sweep.store import Store, create_or_open, locked, writable
 
-__all__ = ["RunSummary", "run"]
+__all__ = ["CONNECT_TIMEOUT", "RunSummary", "run"]
 
 #: Least number of chunks handed to a Dask cluster at a time (4 per worker if more).
 _IN_FLIGHT = 16
+#: Seconds within which a Dask scheduler must answer, or ``run`` gives up (one line).
+CONNECT_TIMEOUT = 30.0
+#: Largest first message read from an address before it counts as a Dask scheduler (a
+#: scheduler's handshake is a few hundred bytes; another service's stream is never buffered).
+_HANDSHAKE_BYTES = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -99,31 +109,58 @@ def run(
     SweepError
         A bad spec, or a store that is not one or holds another sweep.
     """
+    workers = _count(workers, "workers")
+    chunk = _count(chunk, "chunk")
+    threads = _count(threads, "threads")
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler):
+        raise SweepError(f"must be an address such as tcp://host:8786, not {scheduler!r}",
+                         field="scheduler")  # fmt: skip
+    if progress is not None and not callable(progress):
+        raise SweepError(f"must be callable, not {type(progress).__name__}", field="progress")
+    if not isinstance(store, str | os.PathLike):
+        raise SweepError(f"must be a folder path, not {type(store).__name__}", field="store")
     if not isinstance(spec, Spec):
+        if not isinstance(spec, str | os.PathLike):
+            raise SweepError(f"must be a Spec or a spec file, not {type(spec).__name__}",
+                             field="spec")  # fmt: skip
         spec = load_spec(spec)
     ways = sum(x is not None for x in (workers, scheduler, client))
     if ways > 1:
         raise SweepError("give at most one of workers, scheduler and client")
-    if workers is not None and workers < 1:
-        raise SweepError("must be at least 1", field="workers")
-    opened = create_or_open(store, spec, chunk, write=ways == 0)  # refused before connecting
+    opened = create_or_open(store, spec, chunk, write=False)  # refused before connecting
     done = opened.done()
-    missing = [c for c in range(opened.chunks) if c not in done]
-    if missing:  # a store that cannot take its missing chunks is refused before any runs
-        writable(opened.file(missing[0]), str(store))
+    first = next(opened.missing(), None)
+    if first is not None:  # a store that cannot take its missing chunks is refused before any runs
+        writable(opened.file(first), str(store))
     ran: list[int] = []
-    if missing and ways == 0:
-        for c in missing:
-            _store(opened, c, compute(spec.canonical_json(), *opened.bounds(c), threads), progress)
-            ran.append(c)
-    elif ways:
+    if first is None:  # nothing to run: no cluster is started
+        pass
+    elif ways == 0:
+        with locked(store):
+            opened = create_or_open(store, spec, chunk)
+            for c in opened.missing():
+                _store(
+                    opened, c, compute(spec.canonical_json(), *opened.bounds(c), threads), progress
+                )
+                ran.append(c)
+    else:
         if workers is not None and threads is None:
             threads = max(1, (os.cpu_count() or 1) // workers)
-        with _DaskClient(workers, scheduler, client) as dask:
+        with _DaskClient(workers, scheduler, client) as dask, locked(store):
             opened = create_or_open(store, spec, chunk)  # connected: now the store is made
-            if missing:
-                _on_dask(dask, opened, missing, threads, progress, ran)
+            _on_dask(dask, opened, opened.missing(), threads, progress, ran)
     return RunSummary(opened, tuple(ran), tuple(sorted(done)))
+
+
+def _count(v: Any, field: str) -> int | None:
+    # a positive integer (a NumPy integer too), or None
+    if v is None:
+        return None
+    if isinstance(v, bool | np.bool_) or not isinstance(v, int | np.integer):
+        raise SweepError(f"must be a positive integer, not {v!r}", field=field)
+    if v < 1:
+        raise SweepError(f"must be at least 1, not {int(v)}", field=field)
+    return int(v)
 
 
 def _store(store: Store, c: int, data: bytes, progress: Callable[[int], object] | None) -> None:
@@ -136,7 +173,7 @@ def _store(store: Store, c: int, data: bytes, progress: Callable[[int], object] 
 def _on_dask(
     dask: Any,
     store: Store,
-    missing: Sequence[int],
+    missing: Iterator[int],
     threads: int | None,
     progress: Callable[[int], object] | None,
     ran: list[int],
@@ -145,7 +182,7 @@ def _on_dask(
 
     canonical = store.spec.canonical_json()
     tag = store.spec.digest[:16]
-    queue = deque(missing)
+    queue = missing  # generated as they are submitted: millions of chunks are never listed
     # a bounded number of chunks in flight: millions of chunks never become millions of tasks
     limit = max(_IN_FLIGHT, 4 * len(dask.scheduler_info().get("workers", {})))
 
@@ -154,8 +191,7 @@ def _on_dask(
         return dask.submit(compute, canonical, *store.bounds(c), threads, key=key, retries=3)
 
     futures: dict[Any, int] = {}
-    while queue and len(futures) < limit:
-        c = queue.popleft()
+    for c in itertools.islice(queue, limit):
         futures[submit(c)] = c
     pending = as_completed(list(futures))
     try:
@@ -164,8 +200,8 @@ def _on_dask(
             _store(store, c, future.result(), progress)
             ran.append(c)
             future.release()
-            if queue:
-                c = queue.popleft()
+            c = next(queue, -1)
+            if c >= 0:
                 new = submit(c)
                 futures[new] = c
                 pending.add(new)
@@ -188,13 +224,7 @@ class _DaskClient:
         from distributed import Client, LocalCluster
 
         if self.scheduler is not None:
-            try:
-                self.client = Client(self.scheduler, timeout="10s")
-            except (OSError, TimeoutError, ValueError) as err:
-                reason = " ".join(str(err).split())
-                raise SweepError(
-                    f"cannot reach the Dask scheduler ({reason})", source=self.scheduler
-                ) from None
+            self.client = _connect(self.scheduler, CONNECT_TIMEOUT)
             return self.client
         self.cluster = LocalCluster(
             n_workers=self.workers,
@@ -211,3 +241,70 @@ class _DaskClient:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def _connect(address: str, timeout: float) -> Any:
+    """A client of the Dask scheduler at ``address``, or one line within ``timeout`` seconds.
+
+    A ``tcp://`` address is probed first with a plain socket: a Dask scheduler greets a new
+    connection with a short handshake, so an address that stays silent, closes, or sends
+    anything else (another service) is refused within the time, having read at most
+    :data:`_HANDSHAKE_BYTES` (Dask's own reader would wait, or allocate what a stranger's
+    first eight bytes ask for).
+    """
+    from distributed import Client
+    from distributed.comm.addressing import parse_address
+
+    def fail(reason: str) -> SweepError:
+        return SweepError(f"cannot reach a Dask scheduler: {reason}", source=address)
+
+    try:
+        protocol, location = parse_address(address, strict=True)
+    except (ValueError, TypeError) as err:
+        raise fail(f"{' '.join(str(err).split())} (give tcp://host:port)") from None
+    if protocol not in ("tcp", "tls"):
+        raise fail(f"unsupported protocol {protocol!r} (give tcp://host:port or tls://...)")
+    deadline = time.monotonic() + timeout
+    if protocol == "tcp":
+        _probe(location, deadline, fail)
+    left = max(1.0, deadline - time.monotonic())
+    try:
+        return Client(address, timeout=f"{left}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise fail(" ".join(str(err).split()) or type(err).__name__) from None
+
+
+def _probe(location: str, deadline: float, fail: Callable[[str], SweepError]) -> None:
+    host, _, port = location.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise fail(f"{location!r} is not host:port")
+    host = host.strip("[]")
+    try:
+        with socket.create_connection((host, int(port)), timeout=deadline - time.monotonic()) as s:
+            head = _read(s, 8, deadline)
+            (size,) = struct.unpack("Q", head)  # Dask's frame header: its length, native order
+            if not 0 < size <= _HANDSHAKE_BYTES:
+                raise fail("the address answers, but not as a Dask scheduler")
+            body = _read(s, size, deadline)
+    except TimeoutError:
+        raise fail(f"no Dask handshake within {CONNECT_TIMEOUT:g} s") from None
+    except ConnectionError as err:
+        raise fail(f"the connection was closed or refused ({err.strerror or err})") from None
+    except OSError as err:
+        raise fail(err.strerror or str(err)) from None
+    if b"pickle-protocol" not in body:
+        raise fail("the address answers, but not as a Dask scheduler")
+
+
+def _read(s: socket.socket, n: int, deadline: float) -> bytes:
+    out = bytearray()
+    while len(out) < n:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError
+        s.settimeout(left)
+        part = s.recv(n - len(out))
+        if not part:
+            raise ConnectionResetError("closed before a handshake")
+        out += part
+    return bytes(out)

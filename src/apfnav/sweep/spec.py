@@ -33,9 +33,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from apfnav.engine.batch import parse_record
 from apfnav.sweep.axes import Axis, parse_axis
 from apfnav.sweep.suite import SuiteBase, parse_suite, suite_methods
+from apfnav.world.base import MAX_DOCUMENT_BYTES
 from apfnav.world.registry import BUILTIN, builtin
 from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, parse_text
 
@@ -58,8 +61,11 @@ _KEYS = (
 )
 
 
-class SweepError(ValueError):
+class SweepError(ScenarioError):
     """A sweep spec or store that cannot be used: where (file, field) and why.
+
+    Bad input, as the scenario schema's own :class:`~apfnav.ScenarioError` (its subclass):
+    the command line prints it as one line and exits with code 2.
 
     Parameters
     ----------
@@ -72,12 +78,7 @@ class SweepError(ValueError):
     """
 
     def __init__(self, reason: str, *, field: str = "", source: str = "") -> None:
-        self.reason, self.field, self.source = reason, field, source
-        super().__init__(str(self))
-
-    def __str__(self) -> str:
-        where = self.source or "<sweep>"
-        return f"{where}: {self.field}: {self.reason}" if self.field else f"{where}: {self.reason}"
+        super().__init__(reason, field=field, source=source or "<sweep>")
 
 
 @dataclass(frozen=True)
@@ -206,12 +207,19 @@ def load_spec(path: str | Path) -> Spec:
     try:
         if not p.is_file():
             raise SweepError("no such file" if not p.exists() else "not a file", source=source)
-        text = p.read_bytes()[: 2**24 + 1].decode("utf-8-sig")
-        data = parse_text(text, fmt, source=source)
+        with p.open("rb") as fh:  # never more than the limit, and never cut to it
+            raw = fh.read(MAX_DOCUMENT_BYTES + 1)
+        if len(raw) > MAX_DOCUMENT_BYTES:
+            raise SweepError(
+                f"larger than the limit of {MAX_DOCUMENT_BYTES} bytes (not read)", source=source
+            )
+        data = parse_text(raw.decode("utf-8-sig"), fmt, source=source)
     except OSError as err:
         raise SweepError(f"cannot read: {err.strerror or err}", source=source) from None
     except UnicodeDecodeError:
         raise SweepError("not UTF-8 text", source=source) from None
+    except SweepError:
+        raise
     except ScenarioError as err:
         raise SweepError(err.reason, source=source) from None
     return parse_spec(data, source=source, folder=p.parent)
@@ -256,6 +264,7 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
 
     if not isinstance(data, Mapping):
         raise fail(f"the document must be a table/mapping, not {type(data).__name__}")
+    data = _plain(data)  # NumPy numbers and arrays, tuples: as the numbers and lists they hold
     for key in data:
         if key not in _KEYS:
             close = difflib.get_close_matches(str(key), _KEYS, n=1)
@@ -318,12 +327,25 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
         )
         raise fail(f"required: {what} draws random numbers", "seed")
     name = data.get("name", base.name if suite is None else suite.name)
-    if not isinstance(name, str) or not name:
-        raise fail("must be a non-empty string", "name")
+    if not isinstance(name, str) or not name or len(name) > 200:
+        raise fail("must be a non-empty string of at most 200 characters", "name")
+    if not name.isprintable():
+        raise fail("must be printable text, without control characters", "name")
     spec = Spec(name, base, design, samples, repeat, seed, tuple(methods), record, axes, suite)
     if not 1 <= spec.total <= MAX_SCENARIOS:
         raise fail(f"the sweep has {spec.total} scenarios; 1 to {MAX_SCENARIOS} allowed", "axes")
     return spec
+
+
+def _plain(v: Any) -> Any:
+    # what a caller of the Python API may pass for the numbers and lists of a document
+    if isinstance(v, np.ndarray | np.generic):
+        return v.tolist()
+    if isinstance(v, Mapping):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_plain(x) for x in v]
+    return v
 
 
 def _base(raw: Any, folder: Path | None, fail: Any) -> Scenario:
@@ -342,6 +364,8 @@ def _base(raw: Any, folder: Path | None, fail: Any) -> Scenario:
         if raw in BUILTIN:
             return builtin(raw)
         raise fail(f"no built-in scenario {raw!r} (built-in: {', '.join(BUILTIN)})", "base")
+    except SweepError:
+        raise
     except ScenarioError as err:
         raise fail(str(err), "base") from None
 

@@ -10,13 +10,22 @@ Layout of a store folder::
 A chunk file is written to a temporary name and renamed into place, so it is either complete
 or absent: a killed run loses at most the chunks in flight. A chunk computed twice (a worker
 lost after finishing it) is renamed onto the same name with the same rows, so no row is ever
-duplicated. ``load`` reads every finished chunk back, in scenario order.
+duplicated. Each chunk file records the SHA-256 of its spec and its scenario range in its
+Parquet metadata: a chunk counts as done only if these match the manifest and its row count
+the range (a corrupt, truncated or swapped file is run again and replaced). A run holds
+``STORE/.lock`` (an advisory lock, released when the process ends) while it writes, and
+checks before each chunk it writes that the manifest still holds its spec: two sweeps into
+one store are refused, never mixed. ``load`` reads every finished chunk back, in scenario
+order.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,12 +35,16 @@ from apfnav.io.atomic import atomic_write_bytes, atomic_write_text
 from apfnav.io.paths import OutputPathError, check_outputs
 from apfnav.sweep.spec import Spec, SweepError, parse_spec
 
-__all__ = ["FORMAT", "Store", "encode", "load"]
+__all__ = ["FORMAT", "Store", "encode", "load", "locked"]
 
 #: The ``format`` of a store's manifest.
 FORMAT = "apfnav-sweep"
 FORMAT_VERSION = 1
 _CHUNK = re.compile(r"chunk-(\d{6,})\.parquet")
+#: The lock file of a store (ignored where a store must be empty).
+LOCK = ".lock"
+#: The keys of a chunk file's Parquet metadata: its spec's SHA-256 and scenario range.
+_DIGEST, _RANGE = b"apfnav.spec_sha256", b"apfnav.range"
 
 
 @dataclass(frozen=True)
@@ -66,12 +79,32 @@ class Store:
         return self.path / "chunks" / f"chunk-{c:06d}.parquet"
 
     def done(self) -> set[int]:
-        """The chunks whose file is in place."""
+        """The chunks whose file is in place and holds their rows of this sweep.
+
+        A file that cannot be read, or whose metadata names another spec, another scenario
+        range or another number of rows (a corrupt, truncated or swapped file) is not done:
+        a run computes that chunk again and replaces the file.
+        """
         folder = self.path / "chunks"
         if not folder.is_dir():
             return set()
         found = (_CHUNK.fullmatch(p.name) for p in folder.iterdir())
-        return {int(m.group(1)) for m in found if m is not None and int(m.group(1)) < self.chunks}
+        named = {int(m.group(1)) for m in found if m is not None and int(m.group(1)) < self.chunks}
+        return {c for c in named if self._intact(c)}
+
+    def _intact(self, c: int) -> bool:
+        import pyarrow.parquet as pq
+
+        try:
+            meta = pq.read_metadata(self.file(c))
+        except (OSError, ValueError):  # pyarrow's ArrowInvalid is a ValueError
+            return False
+        return _check(meta, self.spec.digest, self.bounds(c)) is None
+
+    def missing(self) -> Iterator[int]:
+        """The chunks not done, in order, generated one at a time (never all at once)."""
+        done = self.done()
+        return (c for c in range(self.chunks) if c not in done)
 
     def scenarios_done(self) -> int:
         """Scenarios in the finished chunks."""
@@ -95,20 +128,89 @@ class Store:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        lo, hi = self.bounds(c)
-        rows = pq.read_metadata(pa.BufferReader(data)).num_rows
-        if rows != hi - lo:
-            raise ValueError(f"chunk {c} must hold {hi - lo} rows, not {rows}")
+        problem = _check(pq.read_metadata(pa.BufferReader(data)), self.spec.digest, self.bounds(c))
+        if problem is not None:
+            raise ValueError(f"chunk {c}: {problem}")
+        self._still_mine()
         return atomic_write_bytes(self.file(c), data)
 
+    def _still_mine(self) -> None:
+        # the manifest must still hold this sweep (another run may not replace it meanwhile)
+        try:
+            text = (self.path / "manifest.json").read_text("utf-8")
+            digest = json.loads(text).get("spec_sha256")
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, AttributeError):
+            digest = None
+        if digest != self.spec.digest:
+            raise SweepError(
+                "the store's manifest.json no longer holds this sweep (another run changed"
+                " it); nothing more is written",
+                source=str(self.path),
+            )
 
-def encode(table: Any) -> bytes:
-    """A ``pyarrow.Table`` as the bytes of a Parquet file (what a worker sends back).
+
+def _check(meta: Any, digest: str, bounds: tuple[int, int]) -> str | None:
+    """What is wrong with a chunk file's Parquet metadata for ``bounds`` of ``digest``."""
+    lo, hi = bounds
+    kv = meta.metadata or {}
+    if kv.get(_DIGEST) != digest.encode():
+        return "it holds rows of another sweep (spec sha256)"
+    if kv.get(_RANGE) != f"{lo}:{hi}".encode():
+        return f"it holds scenarios {kv.get(_RANGE, b'?').decode(errors='replace')}, not {lo}:{hi}"
+    if meta.num_rows != hi - lo:
+        return f"it holds {meta.num_rows} rows, not {hi - lo}"
+    return None
+
+
+@contextlib.contextmanager
+def locked(path: str | Path) -> Iterator[None]:
+    """Hold the store's lock file (created with its folder) while the block runs.
+
+    Parameters
+    ----------
+    path : str or Path
+        The store folder.
+
+    Raises
+    ------
+    SweepError
+        If another process holds it: another sweep is running into this store.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - no advisory locks here: the manifest checks remain
+        yield
+        return
+    folder = _folder(path)
+    folder.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SweepError(
+                "another sweep is running into this store; wait for it or use another --out",
+                source=str(path),
+            ) from None
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def encode(table: Any, digest: str, lo: int, hi: int) -> bytes:
+    """Rows ``lo .. hi - 1`` of the sweep ``digest`` as the bytes of a Parquet file.
+
+    What a worker sends back; the file's metadata records the spec's SHA-256 and the range,
+    which :meth:`Store.write` and :meth:`Store.done` check.
 
     Parameters
     ----------
     table : pyarrow.Table
         The rows.
+    digest : str
+        :attr:`Spec.digest` of the sweep.
+    lo, hi : int
+        Their scenario range.
 
     Returns
     -------
@@ -118,8 +220,13 @@ def encode(table: Any) -> bytes:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    meta = {
+        **(table.schema.metadata or {}),
+        _DIGEST: digest.encode(),
+        _RANGE: f"{lo}:{hi}".encode(),
+    }
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink)
+    pq.write_table(table.replace_schema_metadata(meta), sink)
     return bytes(sink.getvalue())
 
 
@@ -260,7 +367,7 @@ def create_or_open(path: str | Path, spec: Spec, chunk: int | None, *, write: bo
                 source=str(path),
             )
         return store
-    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+    if folder.exists() and (not folder.is_dir() or any(p.name != LOCK for p in folder.iterdir())):
         kind = "a file" if not folder.is_dir() else "a folder that is not a sweep store"
         raise SweepError(f"not a sweep store: it is {kind} (no manifest.json)", source=str(path))
     size = chunk if chunk is not None else 16384
