@@ -270,6 +270,14 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
             field="metric",
             source=str(store),
         )
+    if metric != "success":
+        import pyarrow as pa
+
+        kind = table.schema.field(metric).type
+        if not (pa.types.is_integer(kind) or pa.types.is_floating(kind)):
+            raise SweepError(
+                f"not a numeric column (it holds {kind})", field="metric", source=str(store)
+            )
     status = np.asarray(table.column("status").to_pylist(), dtype=object)
     ok = status != "invalid"
     rate = metric == "success"

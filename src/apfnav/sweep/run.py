@@ -64,11 +64,11 @@ def run(
     spec: Spec | str | Path,
     store: str | Path,
     *,
-    workers: int | None = None,
+    workers: int | np.integer[Any] | None = None,
     scheduler: str | None = None,
     client: Any = None,
-    chunk: int | None = None,
-    threads: int | None = None,
+    chunk: int | np.integer[Any] | None = None,
+    threads: int | np.integer[Any] | None = None,
     progress: Callable[[int], object] | None = None,
 ) -> RunSummary:
     """Run (or resume) a sweep into a store.

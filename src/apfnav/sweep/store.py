@@ -33,6 +33,7 @@ from typing import Any
 from apfnav._version import __version__
 from apfnav.io.atomic import atomic_write_bytes, atomic_write_text
 from apfnav.io.paths import OutputPathError, check_outputs
+from apfnav.physics.schema import METRIC_NAMES
 from apfnav.sweep.spec import Spec, SweepError, parse_spec
 
 __all__ = ["FORMAT", "Store", "encode", "load", "locked"]
@@ -406,7 +407,6 @@ def load(path: str | Path, *, complete: bool = False) -> Any:
         If ``path`` is not a store, or (``complete``) the sweep is not finished.
     """
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     store = open_store(path)
     done = sorted(store.done())
@@ -414,4 +414,35 @@ def load(path: str | Path, *, complete: bool = False) -> Any:
         raise SweepError(f"{len(done)} of {store.chunks} chunks done", source=str(path))
     if not done:
         return pa.table({"index": pa.array([], pa.int64())})
-    return pa.concat_tables([pq.read_table(store.file(c)) for c in done])
+    tables = [_read(store, c) for c in done]
+    first = tables[0].schema.remove_metadata()
+    for c, t in zip(done, tables, strict=True):
+        if not t.schema.remove_metadata().equals(first):
+            extra = sorted(set(t.column_names) ^ set(first.names))
+            what = f"columns {', '.join(extra)}" if extra else "other column types"
+            raise SweepError(f"{what} than chunk {done[0]}'s", source=str(store.file(c)))
+    return pa.concat_tables(tables)
+
+
+def _read(store: Store, c: int) -> Any:
+    # one chunk's rows, its numeric columns checked (a string where a number belongs is bad)
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    file = store.file(c)
+    try:
+        table = pq.read_table(file)
+    except (OSError, ValueError) as err:
+        raise SweepError(
+            f"unreadable chunk ({' '.join(str(err).split())})", source=str(file)
+        ) from None
+    names = store.spec.robot_names
+    numeric = ["index", "point", "iterations_run"]
+    numeric += [f"{r}.{m}" for r in names for m in METRIC_NAMES]
+    for name in numeric:
+        if name not in table.column_names:
+            raise SweepError("no such column", field=name, source=str(file))
+        kind = table.schema.field(name).type
+        if not (pa.types.is_integer(kind) or pa.types.is_floating(kind) or pa.types.is_null(kind)):
+            raise SweepError(f"holds {kind} where a number belongs", field=name, source=str(file))
+    return table
