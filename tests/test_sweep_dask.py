@@ -77,6 +77,15 @@ def test_a_cluster_store_equals_the_in_process_one(
     assert sweep.load(tmp_path / "store").equals(reference)  # and with other chunk sizes
 
 
+def test_a_scheduler_address_passes_the_handshake_probe(
+    tmp_path: Path, reference: Any, client: Any
+) -> None:
+    address = client.scheduler.address
+    assert address.startswith("tcp://127.0.0.1:")
+    summary = sweep.run(sweep.parse_spec(SPEC), tmp_path / "store", scheduler=address, chunk=3000)
+    assert summary.complete and sweep.load(tmp_path / "store").equals(reference)
+
+
 def test_a_worker_killed_mid_sweep_loses_and_duplicates_nothing(
     tmp_path: Path, reference: Any, client: Any
 ) -> None:
@@ -147,7 +156,7 @@ def test_an_unreachable_scheduler_is_one_line_and_no_store(
     store = tmp_path / "store"
     assert main(["sweep", str(spec), "--out", str(store), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert err.startswith("apfnav: error: tcp://127.0.0.1:9: cannot reach the Dask scheduler")
+    assert err.startswith("apfnav: error: tcp://127.0.0.1:9: cannot reach a Dask scheduler")
     assert not store.exists()
     assert (
         main(["sweep", str(spec), "--out", str(store), "--workers", "2", "--scheduler", "x"]) == 2
