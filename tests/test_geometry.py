@@ -17,6 +17,7 @@ from apfnav.physics import geometry, shapes
 from apfnav.physics.laws import obstacle_force
 from apfnav.physics.polygons import polygon_force
 from apfnav.physics.shapes import MOVER, POLYGON
+from apfnav.physics.structs import BEND
 
 
 def star_polygon(rng: np.random.Generator, n: int, scale: float = 5.0) -> NDArray[np.float64]:
@@ -72,6 +73,42 @@ def test_segment_polygon_distance_equals_shapely() -> None:
             worst = max(worst, abs(d - ref))
     assert worst <= 1e-12
     assert zeros > 100  # crossing and inside segments were among them
+
+
+def test_a_step_through_two_vertices_of_a_polygon_touches_it() -> None:
+    # a step along a diamond's diagonal, beyond both of its ends, passes through two
+    # vertices and the interior between them: distance 0 for every such diamond, though the
+    # rounded orientation of a vertex on the step has either sign
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        c = rng.uniform(-10.0, 10.0, 2)
+        a = rng.uniform(0.0, 2.0 * math.pi)
+        u = rng.uniform(0.1, 5.0) * np.array([math.cos(a), math.sin(a)])
+        n = rng.uniform(0.1, 3.0) * np.array([-math.sin(a), math.cos(a)])
+        poly = np.ascontiguousarray([c - u, c - n, c + u, c + n])
+        ax, ay = poly[0] + 0.5 * (poly[0] - poly[2])
+        bx, by = poly[2] + 0.5 * (poly[2] - poly[0])
+        assert geometry.segment_polygon_distance(poly, 0, 4, ax, ay, bx, by) == 0.0
+
+
+@pytest.mark.parametrize(
+    "step",
+    [
+        (-1.0, 0.0, 3.0, 0.0),  # exactly through two vertices
+        (0.0, 0.0, 2.0, 0.0),  # from one vertex to the other, across the interior
+        (-1.0, 1.0, 0.0, 0.0),  # ending on a vertex
+        (0.5, 0.5, 1.5, 1.5),  # along an edge (collinear with it)
+        (-1.0, -1.0, 3.0, 3.0),  # along an edge's line, beyond both of its ends
+        (1.0, 3.0, 1.0, 0.5),  # ending inside
+        (1.0, 0.5, 1.0, -0.5),  # inside all along
+    ],
+)
+def test_every_step_that_touches_a_polygon_is_at_distance_zero(
+    step: tuple[float, float, float, float],
+) -> None:
+    diamond = np.array([[0.0, 0.0], [1.0, -1.0], [2.0, 0.0], [1.0, 1.0]])
+    assert shapely.LineString([step[:2], step[2:]]).intersects(shapely.Polygon(diamond))
+    assert geometry.segment_polygon_distance(diamond, 0, 4, *step) == 0.0
 
 
 def test_point_and_segment_pair_distances_equal_shapely() -> None:
@@ -178,7 +215,8 @@ def test_moving_disc_clearance_is_on_the_relative_motion() -> None:
     movers = np.zeros(1, dtype=MOVER)
     movers["radius"] = 1.0
     tracks = np.array([[5.0, -6.0], [5.0, 6.0]])
-    assert shapes.mover_clearance(trajectory, 0, 0, movers, tracks, 0) == -1.0
+    bends = np.zeros(0, dtype=BEND)
+    assert shapes.mover_clearance(trajectory, 0, 0, movers, tracks, bends, 0) == -1.0
     # against the disc's samples alone (as if it stood still at each) the step is clear
     for centre in tracks:
         d = geometry.point_segment_distance(0.0, 0.0, 10.0, 0.0, *centre)

@@ -143,6 +143,39 @@ def test_followers_of_one_leader_do_not_check_each_other() -> None:
     assert rows[1]["min_robot_distance"] == 5.0
 
 
+def test_a_leader_and_a_follower_of_its_follower_collide_on_both_sides() -> None:
+    # the chain leader <- f1 <- f2: the leader (-1,0) -> (1,0) and f2 (1,0) -> (-1,0) meet at
+    # the origin mid-step (f1 stands far off); the pair is reported on both robots
+    leader = [(-1.0, 0.0), (1.0, 0.0)]
+    f1 = [(0.0, 5.0), (0.0, 5.0)]
+    f2 = [(1.0, 0.0), (-1.0, 0.0)]
+    rows, events = measure(np.stack([leader, f1, f2], axis=1), target=[-1, 0, 1])
+    assert events.tolist() == [[0, 0, -4], [2, 0, -2]]  # -2 - r: robot r
+    assert rows[2]["min_robot_distance"] == 0.0 == rows[0]["min_robot_distance"]
+    assert rows[2]["violated_obstacle"] == -2.0 and rows[2]["first_violation"] == 0
+
+
+def test_a_moving_disc_that_turns_at_a_waypoint_inside_a_step_is_caught() -> None:
+    # dt = 1; the robot stands at its goal (held); the disc of radius 0.5 is at (10, 0) at
+    # t = 0 and t = 1 but at the robot, (0, 0), at the waypoint t = 0.5 inside step 0: a
+    # gap of -0.5 on that step, which the samples alone (both 9.5 clear) would miss
+    s = parse_scenario(
+        {
+            "name": "bend",
+            "iterations": 2,
+            "goal": {"position": [0.0, 0.0]},
+            "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}],
+            "obstacles": [
+                {"radius": 0.5, "waypoints": [[0.0, 10.0, 0.0], [0.5, 0.0, 0.0], [1.0, 10.0, 0.0]]}
+            ],
+        }
+    )
+    r = simulate(s)
+    assert r.robots[0].min_clearance == -0.5
+    assert r.robots[0].violations == [(0, "obstacles[0]")]
+    assert r.robots[0].status == "collided"
+
+
 # --------------------------------------------------------------------------------------------
 # Stalls and oscillations
 # --------------------------------------------------------------------------------------------

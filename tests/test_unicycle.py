@@ -86,3 +86,50 @@ def test_offset_point_in_the_frame_of_the_robot_followed() -> None:
         trajectory, heading, np.array([-1, 0]), np.array([[0.0, 0.0], [-2.0, 1.0]]), out
     )
     np.testing.assert_array_equal(out, [[0.0, 0.0], [0.0, 1.0]])
+
+
+def test_without_a_force_the_robot_brakes_within_max_accel() -> None:
+    # facing +x at speed 1, no force (a follower within min_distance, say), max_accel 0.25:
+    # the speed falls to 0.75 in one step, not to 0, and the robot drives on straight
+    x, y, theta, v = unicycle_step(1.0, 2.0, 0.0, 1.0, 0.0, 0.0, 1.0, 5.0, 1.0, 0.25)
+    assert (x, y, theta, v) == (1.75, 2.0, 0.0, 0.75)
+    # from rest it stays at rest
+    assert unicycle_step(1.0, 2.0, 0.3, 0.0, 0.0, 0.0, 1.0, 5.0, 1.0, 0.25) == (1.0, 2.0, 0.3, 0.0)
+
+
+def test_a_unicycle_held_at_the_goal_brakes_over_as_many_steps_as_it_needs() -> None:
+    # speeds 0.25, 0.5, 0.75, 1 (max_accel 0.25, dt 1), then 1, 1 to x = 4.5, within the
+    # tolerance 1.2 of the goal (5, 0): held there, it brakes along its heading at 0.25 a
+    # step (0.75, 0.5, 0.25, 0) and stops at x = 6, still within the tolerance: reached at
+    # position 6, the force zero from then on
+    from apfnav import parse_scenario, simulate
+
+    s = parse_scenario(
+        {
+            "name": "brake",
+            "iterations": 14,
+            "goal": {"position": [5.0, 0.0], "tolerance": 1.2},
+            "robots": [
+                {
+                    "name": "u",
+                    "role": "leader",
+                    "start": [0.0, 0.0],
+                    "heading": 0.0,
+                    "kinematics": "unicycle",
+                    "max_speed": 1.0,
+                    "max_turn_rate": 0.5,
+                    "max_accel": 0.25,
+                }
+            ],
+        }
+    )
+    r = simulate(s)
+    x = r.leader.trajectory[:, 0]
+    speeds = np.diff(x)
+    np.testing.assert_array_equal(
+        x, [0.0, 0.25, 0.75, 1.5, 2.5, 3.5, 4.5, 5.25, 5.75, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0]
+    )
+    assert np.abs(np.diff(np.concatenate([[0.0], speeds]))).max() <= 0.25
+    assert np.all(r.leader.trajectory[:, 1] == 0.0)
+    assert np.all(r.force[6:, 0] == 0.0)
+    assert r.leader.reached_at == 6 and r.leader.status == "reached"

@@ -281,7 +281,10 @@ class ScenarioBatch:
             obstacles=Obstacles(
                 discs=structs.table(DISC, rad.shape[0], centre=obs[keep], radius=rad)
             ),
-            obstacle_offsets=Obstacles(disc_offsets, *([np.zeros(n_b + 1, dtype=np.int64)] * 5)),
+            obstacle_offsets=Obstacles(
+                disc_offsets,
+                *([np.zeros(n_b + 1, dtype=np.int64)] * (len(Obstacles._fields) - 1)),
+            ),
             scalars=structs.table(
                 SCALARS,
                 n_b,

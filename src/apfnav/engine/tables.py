@@ -19,12 +19,22 @@ from apfnav.engine.direct import type_key
 from apfnav.engine.methods import MethodSetting, method_setting
 from apfnav.physics import structs
 from apfnav.physics.kernel import LAW_CODES
-from apfnav.physics.structs import DISC, MOVER, POLYGON, ROBOT, SCALARS, WAYPOINT, Obstacles
+from apfnav.physics.structs import (
+    BEND,
+    DISC,
+    MOVER,
+    POLYGON,
+    ROBOT,
+    SCALARS,
+    WAYPOINT,
+    Obstacles,
+)
 from apfnav.world.cache import ScenarioCache
-from apfnav.world.scenario import Scenario
+from apfnav.world.scenario import Obstacle, Scenario
 
 __all__ = [
     "ScenarioArrays",
+    "bend_table",
     "disc_records",
     "obstacle_tables",
     "robot_records",
@@ -257,7 +267,7 @@ def obstacle_tables(scenario: Scenario, setting: MethodSetting | None = None) ->
         The tables.
     """
     m = method_setting(scenario) if setting is None else setting
-    polygons, vertices, movers, tracks = shape_tables(scenario)
+    polygons, vertices, movers, tracks, bends = shape_tables(scenario)
     return Obstacles(
         discs=structs.rows(DISC, disc_records(scenario)),
         polygons=polygons,
@@ -265,6 +275,7 @@ def obstacle_tables(scenario: Scenario, setting: MethodSetting | None = None) ->
         movers=movers,
         tracks=tracks,
         route=structs.rows(WAYPOINT, route) if (route := route_records(m)) else structs.NO_ROUTE,
+        bends=bends,
     )
 
 
@@ -273,8 +284,8 @@ _NO_SHAPES = Obstacles(np.zeros(0, dtype=DISC))
 
 def shape_tables(
     scenario: Scenario,
-) -> tuple[NDArray[Any], NDArray[np.float64], NDArray[Any], NDArray[np.float64]]:
-    """The polygon, vertex, moving-disc and track tables of a scenario (beyond the paper).
+) -> tuple[NDArray[Any], NDArray[np.float64], NDArray[Any], NDArray[np.float64], NDArray[Any]]:
+    """The polygon, vertex, moving-disc, track and bend tables of a scenario (beyond the paper).
 
     Parameters
     ----------
@@ -284,14 +295,14 @@ def shape_tables(
     Returns
     -------
     tuple of ndarray
-        ``polygons``, ``vertices``, ``movers`` and ``tracks`` of
+        ``polygons``, ``vertices``, ``movers``, ``tracks`` and ``bends`` of
         :class:`~apfnav.physics.structs.Obstacles` (empty for a world of static discs).
     """
     polygons = [o.vertices for o in scenario.obstacles if o.vertices is not None]
     movers = [o for o in scenario.obstacles if o.kind == "moving"]
     if not polygons and not movers:
         e = _NO_SHAPES
-        return e.polygons, e.vertices, e.movers, e.tracks
+        return e.polygons, e.vertices, e.movers, e.tracks, e.bends
     counts = [len(v) for v in polygons]
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     times = np.arange(scenario.iterations + 1, dtype=np.float64) * scenario.dt
@@ -302,6 +313,50 @@ def shape_tables(
         np.concatenate([o.track(times) for o in movers]).reshape(-1, 2)
         if movers
         else np.zeros((0, 2)),
+        bend_table(movers, times),
+    )
+
+
+def bend_table(movers: list[Obstacle], times: NDArray[np.float64]) -> NDArray[Any]:
+    """The :data:`~apfnav.physics.structs.BEND` rows of moving discs: their waypoints inside a step.
+
+    A waypoint at time ``t`` with ``times[k] < t < times[k + 1]`` is a bend of step ``k``
+    of its disc, at ``(t - times[k]) / (times[k + 1] - times[k])`` of it; one at a sampled
+    time, before the first or after the last is none (the track holds it, or the disc is
+    at rest there).
+
+    Parameters
+    ----------
+    movers : list of Obstacle
+        The moving discs, in the order of the mover table.
+    times : ndarray, shape (N + 1,)
+        The time of every position.
+
+    Returns
+    -------
+    ndarray of BEND
+        In increasing row, then fraction (the track's rows: ``m * (N + 1) + k``).
+    """
+    rows: list[int] = []
+    fractions: list[float] = []
+    points: list[tuple[float, float]] = []
+    n1 = times.shape[0]
+    for m, o in enumerate(movers):
+        if o.waypoints is None:
+            continue
+        w = np.array(o.waypoints, dtype=np.float64).reshape(-1, 3)
+        ks = np.searchsorted(times, w[:, 0], side="right") - 1  # times[k] <= t < times[k + 1]
+        for (t, x, y), k in zip(w.tolist(), ks.tolist(), strict=True):
+            if 0 <= k < n1 - 1 and t > times[k]:
+                rows.append(m * n1 + k)
+                fractions.append((t - times[k]) / (times[k + 1] - times[k]))
+                points.append((x, y))
+    return structs.table(
+        BEND,
+        len(rows),
+        row=np.array(rows, dtype=np.int64),
+        fraction=np.array(fractions, dtype=np.float64),
+        point=np.array(points, dtype=np.float64).reshape(-1, 2),
     )
 
 

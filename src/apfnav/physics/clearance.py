@@ -60,12 +60,17 @@ _MARGIN = 1e-8
 
 @_inline
 def _interacts(robots: Table, i: int, r: int) -> bool:
-    # the leader meets every other robot; a follower meets the robot it follows and its own
-    # followers (the robots for which the leader's repulsion or the following acts)
+    # the leader meets every other robot and every robot meets the leader; a follower meets
+    # the robot it follows and its own followers (the robots for which the leader's
+    # repulsion or the following acts). Symmetric: a pair is checked from both of its sides.
     if r == i:
         return False
-    j = robots[i].target
-    return bool(j < 0 or r == j or robots[r].target == i)
+    return bool(
+        robots[i].target < 0
+        or robots[r].target < 0
+        or r == robots[i].target
+        or robots[r].target == i
+    )
 
 
 @_inline
@@ -139,7 +144,9 @@ def _clearance(
         c = polygon_clearance(trajectory, k, i, obstacles.polygons, obstacles.vertices, j)
         return float(c - size - d_s - bulge)
     if kind == MOVER:
-        c = mover_clearance(trajectory, k, i, obstacles.movers, obstacles.tracks, j)
+        c = mover_clearance(
+            trajectory, k, i, obstacles.movers, obstacles.tracks, obstacles.bends, j
+        )
         return float(c - size - d_s - bulge)
     return float(_robot_clearance(k, i, j, trajectory, heading, robots, bulge))
 

@@ -31,6 +31,8 @@ __all__ = [
 _inline = numba.njit(cache=True, nogil=True, inline="always")
 _jit = numba.njit(cache=True, nogil=True)
 
+_EPS = float(np.finfo(np.float64).eps)
+
 
 @_inline
 def _segment_offset(
@@ -281,6 +283,12 @@ def polygon_distance(vertices: NDArray[np.float64], x: float, y: float) -> float
     return float(math.sqrt(rx * rx + ry * ry))
 
 
+#: A segment computed nearer a polygon than this many units of rounding of its coordinates
+#: touches it: rounding cannot tell a touch from a miss there (a step through a vertex, along
+#: an edge), and a touch is a collision.
+_TOUCH_ULPS = 64.0
+
+
 @_inline
 def segment_polygon_distance(
     vertices: NDArray[np.float64],
@@ -293,7 +301,11 @@ def segment_polygon_distance(
 ) -> float:
     """Least distance from the segment ``a``–``b`` to the polygon ``vertices[lo:hi]``.
 
-    Zero when the segment crosses the boundary or starts inside the polygon.
+    Zero when the segment touches the closed polygon: it crosses or touches the boundary
+    (through a vertex or along an edge included), or starts or ends inside. A distance within
+    rounding of zero (:data:`_TOUCH_ULPS` units of rounding of the largest coordinate) is
+    taken as a touch, since the rounded orientation of a point on the segment has either
+    sign; a nearer miss than that is reported as a touch, never a touch as a miss.
 
     Parameters
     ----------
@@ -309,14 +321,18 @@ def segment_polygon_distance(
     float
         The distance (0 on contact or inside).
     """
-    if polygon_contains(vertices, lo, hi, ax, ay):
+    if polygon_contains(vertices, lo, hi, ax, ay) or polygon_contains(vertices, lo, hi, bx, by):
         return 0.0
     best = math.inf
+    scale = max(abs(ax), abs(ay), abs(bx), abs(by))
     j = hi - 1
     for i in range(lo, hi):
         d = segment_segment_distance(
             ax, ay, bx, by, vertices[j, 0], vertices[j, 1], vertices[i, 0], vertices[i, 1]
         )
         best = min(best, d)
+        scale = max(scale, abs(vertices[i, 0]), abs(vertices[i, 1]))
         j = i
+    if best <= _TOUCH_ULPS * _EPS * (1.0 + scale):
+        return 0.0
     return best

@@ -172,6 +172,27 @@ def _advance(
         if held[i]:
             force[k, i, 0] = 0.0
             force[k, i, 1] = 0.0
+            if robots[i].unicycle and speed[i] > 0.0 and robots[i].max_accel < math.inf:
+                # beyond the paper: a unicycle held at the goal is never steered again, but
+                # it brakes along its heading within max_accel (no force: no command)
+                zero = _lit(0.0, qx)
+                v, omega = unicycle_command(
+                    zero,
+                    zero,
+                    theta,
+                    speed[i],
+                    dt,
+                    _lit(robots[i].max_speed, qx),
+                    _lit(robots[i].max_turn_rate, qx),
+                    _lit(robots[i].max_accel, qx),
+                    _lit(robots[i].max_step, qx),
+                )
+                nx, ny, nth = arc_step(qx, qy, theta, v, omega, dt)
+                speed[i] = v
+                trajectory[k + 1, i, 0] = nx
+                trajectory[k + 1, i, 1] = ny
+                heading[k + 1, i] = nth
+                continue
             trajectory[k + 1, i, 0] = qx
             trajectory[k + 1, i, 1] = qy
             speed[i] = 0.0

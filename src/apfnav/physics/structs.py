@@ -40,6 +40,7 @@ from apfnav.physics.schema import (
 )
 
 __all__ = [
+    "BEND",
     "DISC",
     "GATE_OFF",
     "MOVER",
@@ -123,6 +124,16 @@ POLYGON = _define(
 #: One moving disc (beyond the paper): its ``radius``; its centre at every position is in
 #: the ``tracks`` table of :class:`Obstacles` (see :mod:`apfnav.physics.shapes`).
 MOVER = _define(("radius", np.float64, (), 0.0))
+
+#: One bend of a moving disc inside a step (beyond the paper): a waypoint whose time lies
+#: strictly inside the step that starts at row ``row`` of the ``tracks`` table, at
+#: ``fraction`` (in (0, 1)) of that step, where the disc's centre is ``point``. The bends of
+#: :class:`Obstacles` are in increasing ``row``, then ``fraction``.
+BEND = _define(
+    ("row", np.int64, (), _REQUIRED),
+    ("fraction", np.float64, (), _REQUIRED),
+    ("point", np.float64, (2,), _REQUIRED),
+)
 
 #: The scalars of one scenario: the ``goal`` and its ``tolerance`` (the leader stops once
 #: within it), the repulsion ``k_r``, ``safety_distance``, ``epsilon``, ``influence_radius``
@@ -212,6 +223,9 @@ class Obstacles(NamedTuple):
     route : ndarray of WAYPOINT, shape (W,)
         The grid guide's route, start first, goal last (beyond the paper; empty without a
         guide). Not an obstacle: it is packed with them because it is a per-scenario table.
+    bends : ndarray of BEND, shape (K,)
+        The moving discs' waypoints inside a step (see :data:`BEND`): the relative motion of
+        a robot and a mover is split there for the clearance.
     """
 
     discs: NDArray[Any]
@@ -220,6 +234,7 @@ class Obstacles(NamedTuple):
     movers: NDArray[Any] = np.zeros(0, dtype=MOVER)
     tracks: NDArray[Any] = np.zeros((0, 2))
     route: NDArray[Any] = NO_ROUTE
+    bends: NDArray[Any] = np.zeros(0, dtype=BEND)
 
 
 def table(dtype: np.dtype[Any], n: int, **columns: Any) -> NDArray[Any]:
@@ -358,6 +373,7 @@ def obstacles_of(tables: Obstacles, offsets: Obstacles, b: int) -> Obstacles:
     m = offsets.movers
     t = offsets.tracks
     w = offsets.route
+    n = offsets.bends
     return Obstacles(
         tables.discs[d[b] : d[b + 1]],
         tables.polygons[p[b] : p[b + 1]],
@@ -365,4 +381,5 @@ def obstacles_of(tables: Obstacles, offsets: Obstacles, b: int) -> Obstacles:
         tables.movers[m[b] : m[b + 1]],
         tables.tracks[t[b] : t[b + 1]],
         tables.route[w[b] : w[b + 1]],
+        tables.bends[n[b] : n[b + 1]],
     )

@@ -6,7 +6,8 @@ robot has a heading ``θ`` and moves forward along it at speed ``v`` while turni
 ``dt·F``), and the robot tracks it with this controller, over one step:
 
 * heading error ``e``: the angle from the heading ``h = (cos θ, sin θ)`` to ``F``, in
-  ``(-π, π]``, as ``atan2(h × F, h · F)``; no force (``F = 0``) means no command at all;
+  ``(-π, π]``, as ``atan2(h × F, h · F)``; no force (``F = 0``) means no command: the robot
+  does not turn and brakes, as hard as ``max_accel`` allows (to a stop at once without it);
 * speed ``v = h · F`` (the projection of ``F`` on the heading), clamped to
   ``[0, max_speed]`` (the robot never reverses), to ``max_step / dt`` and, with
   ``max_accel``, to within ``max_accel·dt`` of the previous speed;
@@ -73,9 +74,12 @@ def unicycle_command(
     Returns
     -------
     tuple of float
-        ``(v, ω)``: ``0 <= v <= max_speed`` and ``|ω| <= max_turn_rate``.
+        ``(v, ω)``: ``0 <= v <= max_speed``, ``|ω| <= max_turn_rate`` and, with
+        ``max_accel``, ``|v - v_prev| <= max_accel·dt`` (for ``v_prev <= max_speed``).
     """
-    if fx == 0.0 and fy == 0.0:
+    if fx == 0.0 and fy == 0.0:  # no command: brake along the heading, within max_accel
+        if max_accel < math.inf:
+            return max(v_prev - max_accel * dt, 0.0), 0.0
         return 0.0, 0.0
     hx = math.cos(theta)
     hy = math.sin(theta)
