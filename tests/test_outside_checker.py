@@ -94,7 +94,13 @@ def random_scene(seed: int) -> Any:
         leader = _robot(rng, "leader", [0.0, float(rng.uniform(-1.0, 1.0))], dt)
         leader["role"] = "leader"
         robots = [leader]
-        for n in range(int(rng.integers(0, 3))):
+        if seed % 5 == 0:  # a chain whose last robot starts ahead of the leader, facing it
+            f1 = _robot(rng, "f1", [-6.0, float(rng.uniform(-2.0, 2.0))], dt)
+            f2 = _robot(rng, "f2", [3.0, leader["start"][1] + float(rng.uniform(-0.3, 0.3))], dt)
+            f1 |= {"role": "follower", "follows": "leader"}
+            f2 |= {"role": "follower", "follows": "f1"}
+            robots += [f1, f2]
+        for n in range(0 if seed % 5 == 0 else int(rng.integers(0, 3))):
             f = _robot(rng, f"f{n + 1}", [float(-2.0 - 2.0 * n), float(rng.uniform(-2, 2))], dt)
             # a chain (f2 follows f1) or a fan (every follower follows the leader)
             follows = robots[-1]["name"] if rng.random() < 0.5 else "leader"
@@ -372,8 +378,14 @@ def test_the_random_scenes_cover_what_is_checked(results: list[Result]) -> None:
         if any(s.follows not in (None, "leader") for s in res.scenario.robots)
     ]
     assert len(chains) >= 3
-    pair = [r for r, _ in specs if any(w in {"leader", "f1", "f2"} for _, w in r.violations)]
-    assert pair
+    # a leader and the follower of its follower collide, and it is reported on both
+    far = [
+        r
+        for res in results
+        for r, spec in zip(res.robots, res.scenario.robots, strict=True)
+        if spec.follows == "f1" and any(w == "leader" for _, w in r.violations)
+    ]
+    assert len(far) >= 2
 
 
 def test_the_checker_sees_a_disc_turning_inside_a_step() -> None:
