@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from apfnav._version import __version__
 from apfnav.analysis.follow import settling_iteration
-from apfnav.analysis.status import STATUSES, Status
+from apfnav.analysis.status import NOT_GUIDED, STATUSES, GuideOutcome, Status
 from apfnav.physics.schema import METRIC_NAMES, STALL_KINDS, column
 from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Robot, Scenario
@@ -271,6 +271,7 @@ def record_head(
     iterations: int,
     status: Status,
     robots: list[dict[str, Any]],
+    guide: GuideOutcome = NOT_GUIDED,
 ) -> dict[str, Any]:
     """The fields every result record starts with, in the contract's order.
 
@@ -286,14 +287,17 @@ def record_head(
         The run's status.
     robots : list of dict
         Each robot's JSON record.
+    guide : GuideOutcome, optional
+        What the grid guide found, for a scenario with ``guide = "grid"``.
 
     Returns
     -------
     dict
         ``apfnav_version``, ``parameters``, ``scenario``, ``method``, ``side``,
-        ``iterations``, ``dt``, ``status`` and ``robots``.
+        ``iterations``, ``dt``, ``status``, ``robots`` and, only for a scenario with a guide
+        (beyond the paper), ``guide_status`` and ``guide_route_length``.
     """
-    return {
+    head = {
         "apfnav_version": __version__,
         "parameters": parameters,
         "scenario": s.name,
@@ -304,6 +308,10 @@ def record_head(
         "status": status,
         "robots": robots,
     }
+    if s.guide != "none":
+        head["guide_status"] = guide.status
+        head["guide_route_length"] = guide.route_length
+    return head
 
 
 def side(s: Scenario) -> str | None:

@@ -13,7 +13,15 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.fields import _info, record_head, robot_fields, run_status, side
 from apfnav.analysis.robot import RobotResult, _robot_json
-from apfnav.analysis.status import STATUSES, Status, run_status_codes, status_codes
+from apfnav.analysis.status import (
+    NOT_GUIDED,
+    STATUSES,
+    GuideOutcome,
+    GuideStatus,
+    Status,
+    run_status_codes,
+    status_codes,
+)
 from apfnav.io.atomic import atomic_write_text
 from apfnav.world.scenario import Scenario
 
@@ -44,6 +52,9 @@ class Result:
     heading : ndarray, shape (iterations + 1, R), optional
         Every robot's heading per position, as :func:`apfnav.physics.kernel.run` writes it
         (``None`` when not kept).
+    guide : GuideOutcome, optional
+        What the grid guide found (beyond the paper): required for a scenario with
+        ``guide = "grid"`` (the engine gives it), ``not_used`` otherwise.
     """
 
     scenario: Scenario
@@ -55,6 +66,28 @@ class Result:
     #: The robots' :func:`~apfnav.analysis.status.status_codes` when the caller has them
     #: (a batch computes every robot's at once); computed from :attr:`metrics` otherwise.
     codes: NDArray[np.int8] | None = field(default=None, repr=False, compare=False)
+    guide: GuideOutcome | None = None
+
+    def __post_init__(self) -> None:
+        guided = self.scenario.guide != "none"
+        if guided and (self.guide is None or self.guide.status == "not_used"):
+            raise TypeError("a guided run's Result needs the guide's outcome (guide=...)")
+        if not guided and self.guide is not None and self.guide != NOT_GUIDED:
+            raise TypeError("a run without a guide has the guide outcome 'not_used'")
+
+    @property
+    def guide_status(self) -> GuideStatus:
+        """The grid guide's outcome: ``route``, ``no_route`` or ``not_used`` (beyond the paper).
+
+        ``no_route``: no route joins the leader's start to the goal on the guide's map (one
+        of them walled in); the leader then followed the plain goal attraction.
+        """
+        return (self.guide or NOT_GUIDED).status
+
+    @property
+    def guide_route_length(self) -> float | None:
+        """Length of the guide's route, start to goal (``None`` without a route)."""
+        return (self.guide or NOT_GUIDED).route_length
 
     @property
     def method(self) -> str:
@@ -207,8 +240,9 @@ class Result:
         dict
             ``apfnav_version``, ``parameters`` (:meth:`apfnav.Scenario.parameters`),
             ``scenario``, ``method``, ``side``, ``iterations``, ``dt``, ``status``,
-            ``robots`` (:meth:`RobotResult.to_dict` each) and, when the whole trajectory is
-            kept, ``leader_follower_distance``.
+            ``robots`` (:meth:`RobotResult.to_dict` each), with a guide ``guide_status``
+            and ``guide_route_length``, and, when the whole trajectory is kept,
+            ``leader_follower_distance``.
         """
         out = record_head(
             self.scenario,
@@ -216,6 +250,7 @@ class Result:
             self.iterations,
             self.status,
             [_robot_json(f, self.scenario.duration is not None) for f in self._fields],
+            self.guide or NOT_GUIDED,
         )
         if self.trajectory.shape[0] == self.iterations + 1:
             # a result that keeps part of the trajectory (a batch's) has none

@@ -1,15 +1,25 @@
-"""End statuses: the precedence of a robot's status and of a run's, from the metrics table."""
+"""End statuses: the precedence of a robot's status and of a run's, from the metrics table;
+and the grid guide's outcome of a run."""
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.physics.schema import column
 
-__all__ = ["STATUSES", "Status", "run_status_codes", "status_codes"]
+__all__ = [
+    "GUIDE_STATUSES",
+    "NOT_GUIDED",
+    "STATUSES",
+    "GuideOutcome",
+    "GuideStatus",
+    "Status",
+    "run_status_codes",
+    "status_codes",
+]
 
 Status = Literal["reached", "stalled", "collided", "max_iterations"]
 #: Every end status, in order of precedence (a collision outranks everything; an oscillation
@@ -84,3 +94,29 @@ def run_status_codes(codes: NDArray[np.int8], leader: int | NDArray[np.int64]) -
         c, np.broadcast_to(np.asarray(leader, dtype=np.int64), c.shape[:-1])[..., None], axis=-1
     )[..., 0]
     return np.where(worst <= 1, worst, own).astype(np.int8)
+
+
+GuideStatus = Literal["route", "no_route", "not_used"]
+#: The grid guide's outcomes (beyond the paper): a route was found and tracked, none exists
+#: (the leader then follows the plain goal attraction), or the run has no guide.
+GUIDE_STATUSES: tuple[GuideStatus, ...] = ("route", "no_route", "not_used")
+
+
+class GuideOutcome(NamedTuple):
+    """What the grid guide (``guide = "grid"``, beyond the paper) found for a run.
+
+    Attributes
+    ----------
+    status : {"route", "no_route", "not_used"}
+        See :data:`GUIDE_STATUSES`.
+    route_length : float or None
+        Length of the route's polyline, the leader's start to the goal (``None`` without a
+        route).
+    """
+
+    status: GuideStatus
+    route_length: float | None
+
+
+#: The outcome of a run without a guide.
+NOT_GUIDED = GuideOutcome("not_used", None)

@@ -19,17 +19,23 @@ a global planner. :func:`grid_path` computes that route once per run:
    that the route keeps to the middle of passages and, where it can, out of the region where
    the repulsion overpowers the attraction (a route through it could not be tracked).
 
+What is on the map: static discs and polygons (a cell is blocked when its centre lies
+inside the polygon or within the inflation of its boundary, by :func:`shapely.distance`). A
+moving disc is not: the route is a static map computed once, and the moving disc's own
+repulsion keeps the leader off it.
+
 The route is handed to the compiled loop as an array of way points (start first, the goal
 last); there the leader's attraction aims at a look-ahead point on it (see
 :mod:`apfnav.physics.guide`). A start or goal cell that is blocked is replaced by the nearest
-free cell; when no route exists, the path is the straight segment from start to goal (the
-APF alone).
+free cell. When no route exists (the start or the goal walled in, every cell blocked, or a
+grid of more than :data:`MAX_CELLS` cells), the outcome says so (``no_route``) and the run
+has no route: the leader follows the plain goal attraction, as without a guide.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,9 +43,18 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from apfnav.analysis.status import GuideOutcome
 from apfnav.world.scenario import Scenario
 
-__all__ = ["CLEARANCE_REACH", "CLEARANCE_WEIGHT", "DEFAULT_CELLS", "grid_path", "lookahead"]
+__all__ = [
+    "CLEARANCE_REACH",
+    "CLEARANCE_WEIGHT",
+    "DEFAULT_CELLS",
+    "MAX_CELLS",
+    "GuideRoute",
+    "grid_path",
+    "lookahead",
+]
 
 #: Cells along the scene's larger side when ``options.guide_cell`` is 0.
 DEFAULT_CELLS = 200
@@ -50,7 +65,28 @@ CLEARANCE_WEIGHT = 4.0
 CLEARANCE_REACH = 4.0
 #: Look-ahead, in cells, when ``options.guide_lookahead`` is 0.
 DEFAULT_LOOKAHEAD_CELLS = 4
+#: Largest grid the guide builds (cells); a finer one for the scene gives no route.
+MAX_CELLS = 4_000_000
 _MOVES = ((1, 0), (0, 1), (1, 1), (1, -1))
+
+
+class GuideRoute(NamedTuple):
+    """The guide's route and its outcome.
+
+    Attributes
+    ----------
+    points : ndarray, shape (P, 2)
+        The leader's start, the centres of the route's cells, the goal; no rows without a
+        route.
+    outcome : GuideOutcome
+        ``route`` with the polyline's length, or ``no_route``.
+    """
+
+    points: NDArray[np.float64]
+    outcome: GuideOutcome
+
+
+_NO_ROUTE = GuideRoute(np.zeros((0, 2)), GuideOutcome("no_route", None))
 
 
 def _cell_size(scenario: Scenario, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> float:
@@ -61,16 +97,34 @@ def _cell_size(scenario: Scenario, lo: NDArray[np.float64], hi: NDArray[np.float
     return side / DEFAULT_CELLS if side > 0.0 else 1.0
 
 
+def _static_extent(scenario: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    # the box around what is on the map: the static discs and the polygons (a moving disc
+    # is not on it); None when nothing is
+    lows, highs = [], []
+    for o in scenario.obstacles:
+        if o.vertices is not None:
+            v = np.asarray(o.vertices, dtype=np.float64)
+            lows.append(v.min(axis=0))
+            highs.append(v.max(axis=0))
+        elif o.kind == "disc":
+            assert o.position is not None
+            c = np.asarray(o.position, dtype=np.float64)
+            lows.append(c - o.radius)
+            highs.append(c + o.radius)
+    if not lows:
+        return None
+    return np.min(lows, axis=0), np.max(highs, axis=0)
+
+
 def _bounds(scenario: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     points = [np.asarray(r.start, dtype=np.float64) for r in scenario.robots]
     points.append(np.asarray(scenario.goal.position, dtype=np.float64))
     lo = np.min(points, axis=0)
     hi = np.max(points, axis=0)
-    if scenario.obstacles:
-        centres = np.array([o.position for o in scenario.obstacles], dtype=np.float64)
-        reach = np.array([o.radius for o in scenario.obstacles], dtype=np.float64)
-        lo = np.minimum(lo, np.min(centres - reach[:, None], axis=0))
-        hi = np.maximum(hi, np.max(centres + reach[:, None], axis=0))
+    extent = _static_extent(scenario)
+    if extent is not None:
+        lo = np.minimum(lo, extent[0])
+        hi = np.maximum(hi, extent[1])
     h = _cell_size(scenario, lo, hi)
     border = 3 * h + _inflation(scenario)
     return lo - border, hi + border, h
@@ -108,12 +162,22 @@ def _blocked(
 def _polygon_blocked(
     vertices: Any, grow: float, xs: NDArray[np.float64], ys: NDArray[np.float64]
 ) -> NDArray[np.bool_]:
-    # the cells whose centre lies inside the polygon or within `grow` of it (shapely)
+    # the cells whose centre lies inside the polygon or within `grow` of it (shapely), looked
+    # at only in the polygon's box grown by `grow`
     import shapely
 
-    gx, gy = np.meshgrid(xs, ys)
-    near = shapely.distance(shapely.Polygon(vertices), shapely.points(gx, gy)) <= grow
-    return np.asarray(near, dtype=bool)
+    v = np.asarray(vertices, dtype=np.float64)
+    (x0, y0), (x1, y1) = v.min(axis=0) - grow, v.max(axis=0) + grow
+    ix0 = int(np.searchsorted(xs, x0, side="left"))
+    ix1 = int(np.searchsorted(xs, x1, side="right"))
+    iy0 = int(np.searchsorted(ys, y0, side="left"))
+    iy1 = int(np.searchsorted(ys, y1, side="right"))
+    out = np.zeros((ys.size, xs.size), dtype=bool)
+    if ix0 < ix1 and iy0 < iy1:
+        gx, gy = np.meshgrid(xs[ix0:ix1], ys[iy0:iy1])
+        shape = shapely.Polygon(v)
+        out[iy0:iy1, ix0:ix1] = shapely.distance(shape, shapely.points(gx, gy)) <= grow
+    return out
 
 
 def _balance(scenario: Scenario) -> float:
@@ -133,8 +197,8 @@ def _nearest_free(blocked: NDArray[np.bool_], cell: tuple[int, int]) -> tuple[in
     return int(free[j, 0]), int(free[j, 1])
 
 
-def grid_path(scenario: Scenario) -> NDArray[np.float64]:
-    """The guide's route for the leader of ``scenario``, start first, goal last.
+def grid_path(scenario: Scenario) -> GuideRoute:
+    """The guide's route for the leader of ``scenario``, start first, goal last, and its outcome.
 
     Parameters
     ----------
@@ -143,9 +207,9 @@ def grid_path(scenario: Scenario) -> NDArray[np.float64]:
 
     Returns
     -------
-    ndarray, shape (P, 2)
-        Way points: the leader's start, the centres of the route's cells, the goal. Without a
-        route, ``[start, goal]``.
+    GuideRoute
+        The way points (the leader's start, the centres of the route's cells, the goal) and
+        the outcome: ``route`` with the polyline's length, or ``no_route`` and no way points.
 
     Examples
     --------
@@ -153,20 +217,21 @@ def grid_path(scenario: Scenario) -> NDArray[np.float64]:
     >>> s = parse_scenario({"name": "wall", "goal": {"position": [10.0, 0.0]},
     ...     "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}],
     ...     "obstacles": [{"position": [5.0, 0.0], "radius": 2.0}]})
-    >>> path = grid_path(s)
-    >>> path[0].tolist(), path[-1].tolist()
-    ([0.0, 0.0], [10.0, 0.0])
+    >>> path, outcome = grid_path(s)
+    >>> path[0].tolist(), path[-1].tolist(), outcome.status
+    ([0.0, 0.0], [10.0, 0.0], 'route')
     >>> bool(np.all(np.hypot(*(path - [5.0, 0.0]).T) > 2.0))  # it goes round the disc
+    True
+    >>> bool(outcome.route_length > 10.0)
     True
     """
     start = np.asarray(scenario.leader.start, dtype=np.float64)
     goal = np.asarray(scenario.goal.position, dtype=np.float64)
-    straight = np.array([start, goal])
     lo, hi, h = _bounds(scenario)
     nx = max(2, math.ceil((hi[0] - lo[0]) / h) + 1)
     ny = max(2, math.ceil((hi[1] - lo[1]) / h) + 1)
-    if nx * ny > 4_000_000:
-        return straight  # too fine a grid for the scene: the APF alone
+    if nx * ny > MAX_CELLS:
+        return _NO_ROUTE  # too fine a grid for the scene
     xs = lo[0] + h * np.arange(nx)
     ys = lo[1] + h * np.arange(ny)
     blocked = _blocked(scenario, xs, ys)
@@ -179,7 +244,7 @@ def grid_path(scenario: Scenario) -> NDArray[np.float64]:
     a = _nearest_free(blocked, cell_of(start))
     b = _nearest_free(blocked, cell_of(goal))
     if a is None or b is None:
-        return straight
+        return _NO_ROUTE
     clearance = h * ndimage.distance_transform_edt(~blocked)
     reach = max(CLEARANCE_REACH * h, _balance(scenario))
     penalty = 1.0 + CLEARANCE_WEIGHT * np.clip(1.0 - clearance / reach, 0.0, 1.0)
@@ -205,14 +270,15 @@ def grid_path(scenario: Scenario) -> NDArray[np.float64]:
     _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
     node = int(index[a])
     if node != source and pred[node] < 0:
-        return straight
+        return _NO_ROUTE  # the start and the goal are not connected
     cells = [node]
     while node != source:
         node = int(pred[node])
         cells.append(node)
     iy, ix = np.divmod(np.asarray(cells), nx)
-    way = np.column_stack([xs[ix], ys[iy]])
-    return np.vstack([start, way, goal])
+    way = np.vstack([start, np.column_stack([xs[ix], ys[iy]]), goal])
+    length = float(np.sum(np.hypot(*np.diff(way, axis=0).T)))
+    return GuideRoute(way, GuideOutcome("route", length))
 
 
 def lookahead(scenario: Scenario) -> float:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.analysis.status import NOT_GUIDED, GuideOutcome
 from apfnav.physics.steer import ESCAPE_CODES, SIDE_AUTO
 from apfnav.physics.structs import GATE_OFF
 from apfnav.world.scenario import Scenario
@@ -51,7 +52,10 @@ class MethodSetting:
     route : ndarray, shape (P, 2)
         The guide's route, start first, goal last (no rows without a guide).
     lookahead : float
-        The guide's look-ahead distance (0 without a guide).
+        The guide's look-ahead distance (0 without a guide or without a route).
+    guide : GuideOutcome
+        What the guide found: ``route`` (and its length), ``no_route`` (the leader then
+        follows the plain goal attraction: no route rows, look-ahead 0) or ``not_used``.
     """
 
     side: int
@@ -62,6 +66,7 @@ class MethodSetting:
     escape_progress: float
     route: NDArray[np.float64]
     lookahead: float
+    guide: GuideOutcome = NOT_GUIDED
 
     @property
     def guided(self) -> bool:
@@ -119,8 +124,8 @@ def method_setting(scenario: Scenario) -> MethodSetting:
     --------
     >>> from apfnav import builtin
     >>> m = method_setting(builtin("paper-1"))
-    >>> m.side, m.gate_cos, m.escape, m.guided
-    (1, -2.0, 0, False)
+    >>> m.side, m.gate_cos, m.escape, m.guided, m.guide.status
+    (1, -2.0, 0, False, 'not_used')
     """
     codes = {"right": 1, "left": -1, "auto": SIDE_AUTO}
     side = 0 if scenario.method == "classic" else codes[scenario.side]
@@ -131,10 +136,10 @@ def method_setting(scenario: Scenario) -> MethodSetting:
     if scenario.guide == "grid":
         from apfnav.engine import guide  # SciPy, loaded only for a guided run
 
-        route = guide.grid_path(scenario)
-        lookahead = guide.lookahead(scenario)
+        route, outcome = guide.grid_path(scenario)
+        lookahead = guide.lookahead(scenario) if outcome.status == "route" else 0.0
     else:
-        route = np.zeros((0, 2))
+        route, outcome = np.zeros((0, 2)), NOT_GUIDED
         lookahead = 0.0
     return MethodSetting(
         side=side,
@@ -145,4 +150,5 @@ def method_setting(scenario: Scenario) -> MethodSetting:
         escape_progress=progress,
         route=route,
         lookahead=lookahead,
+        guide=outcome,
     )

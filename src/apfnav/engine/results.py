@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from apfnav.analysis.fields import _Info, _info, record_head, robot_fields, run_status
 from apfnav.analysis.result import Result
 from apfnav.analysis.robot import _robots_json
-from apfnav.analysis.status import Status, status_codes
+from apfnav.analysis.status import NOT_GUIDED, GuideOutcome, Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.simulate import violation_events
 from apfnav.engine.tables import to_arrays
@@ -243,16 +243,16 @@ class BatchResult:
         trajectory = self.trajectory(b)
         heading = self.heading(b)
         table = self.metrics_of(b)
+        arrays = to_arrays(self.batch.scenarios[b])
         return Result(
             scenario=self.batch.scenarios[b],
             trajectory=trajectory,
             force=self.force(b),
             metrics=table,
-            violations=violation_events(
-                trajectory, heading, to_arrays(self.batch.scenarios[b]), table
-            ),
+            violations=violation_events(trajectory, heading, arrays, table),
             heading=heading,
             codes=self._codes_of(b),
+            guide=arrays.guide,
         )
 
     @cached_property
@@ -275,12 +275,14 @@ class BatchResult:
         off = self.batch.robot_offsets
         r0, r1 = int(off[b]), int(off[b + 1])
         empty = np.empty((0, r1 - r0, 2))
+        scenario = self.batch.scenarios[b]
         return Result(
-            scenario=self.batch.scenarios[b],
+            scenario=scenario,
             trajectory=empty if kept is None else kept,
             force=empty,
             metrics=self.metrics[r0:r1],
             codes=self._codes[r0:r1],
+            guide=_CONSTANT.get(scenario, _constant).guide,
         )
 
     def status(self, b: int) -> Status:
@@ -419,12 +421,14 @@ class _Constant(NamedTuple):
     head: dict[str, Any]
     info: _Info  # what its robots' fields read of it
     times: bool  # the robots' records give reached_at_time
+    guide: GuideOutcome  # what the grid guide found
 
 
 def _constant(s: Scenario) -> _Constant:
-    head = record_head(s, s.parameters(), 0, "reached", [])
+    guide = to_arrays(s).guide if s.guide != "none" else NOT_GUIDED
+    head = record_head(s, s.parameters(), 0, "reached", [], guide)
     head["record"] = head["dtype"] = None  # places for the batch's (the record grows no more)
-    return _Constant(head, _info(s), s.duration is not None)
+    return _Constant(head, _info(s), s.duration is not None, guide)
 
 
 #: Each scenario's :class:`_Constant`, computed once per scenario object.

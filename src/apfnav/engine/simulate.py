@@ -248,6 +248,7 @@ def _run(scenario: Scenario) -> Result:
         metrics=table,
         violations=violation_events(trajectory, heading, a, table),
         heading=heading,
+        guide=a.guide,
     )
 
 

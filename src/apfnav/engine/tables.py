@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.analysis.status import NOT_GUIDED, GuideOutcome
 from apfnav.engine.direct import type_key
 from apfnav.engine.methods import MethodSetting, method_setting
 from apfnav.physics import structs
@@ -47,11 +48,15 @@ class ScenarioArrays:
         The obstacles, one table per kind.
     scalars : ndarray of SCALARS, shape (1,)
         The scenario's scalars, a table of one row.
+    guide : GuideOutcome
+        What the grid guide found (beyond the paper; ``not_used`` without a guide): not a
+        table, the run's record reads it.
     """
 
     robots: NDArray[Any]
     obstacles: Obstacles
     scalars: NDArray[Any]
+    guide: GuideOutcome = NOT_GUIDED
 
     @property
     def iterations(self) -> int:
@@ -111,6 +116,7 @@ def _build(scenario: Scenario) -> ScenarioArrays:
         robots=structs.rows(ROBOT, robot_records(scenario)),
         obstacles=obstacle_tables(scenario, m),
         scalars=structs.rows(SCALARS, [scalar_record(scenario, m)]),
+        guide=m.guide,
     )
 
 
