@@ -321,3 +321,68 @@ def test_a_reader_that_leaves_ends_the_command_with_141() -> None:
     proc.stderr.close()
     assert proc.wait(timeout=600) == 141
     assert "Traceback" not in err and "Exception ignored" not in err
+
+
+def _guided_files(folder: Path) -> tuple[Path, Path]:
+    # paper-1 as a file, and the same with the grid guide
+    plain = folder / "plain.toml"
+    plain.write_text(SCENARIO)
+    guided = folder / "guided.toml"
+    guided.write_text(
+        SCENARIO.replace('method = "perpendicular"', 'guide = "grid"\nmethod = "perpendicular"', 1)
+    )
+    return plain, guided
+
+
+@pytest.fixture
+def broken_guide(monkeypatch: pytest.MonkeyPatch) -> str:
+    # a bug inside the engine: the guide's route raises a ValueError (as it once did on
+    # polygons, converting a NaN to an integer)
+    from apfnav.engine import guide
+
+    message = "cannot convert float NaN to integer"
+
+    def broken(scenario: object) -> None:
+        raise ValueError(message)
+
+    monkeypatch.setattr(guide, "grid_path", broken)
+    return message
+
+
+@pytest.mark.parametrize("command", ["run", "animate"])
+def test_a_value_error_inside_the_engine_is_a_bug_not_bad_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], broken_guide: str, command: str
+) -> None:
+    _, guided = _guided_files(tmp_path)
+    argv = [command, str(guided)]
+    if command == "animate":
+        argv += ["--out", str(tmp_path / "a.gif")]
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 70, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "internal error (a bug" in err and f"ValueError: {broken_guide}" in err
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_a_batch_writes_the_others_when_one_scenario_fails_in_the_engine(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], broken_guide: str
+) -> None:
+    plain, guided = _guided_files(tmp_path)
+    out_path = tmp_path / "o.jsonl"
+    code = main(["batch", str(plain), str(guided), "paper-2", "--out", str(out_path)])
+    out, err = capsys.readouterr()
+    assert code == 1, err
+    records = [json.loads(line) for line in out_path.read_text().splitlines()]
+    assert [r["scenario"] for r in records] == ["paper-1", "paper-2"]
+    lines = err.splitlines()
+    assert len(lines) == 2 and "Traceback" not in err
+    assert lines[0].startswith(f"apfnav: error: {guided}: internal error (a bug")
+    assert f"ValueError: {broken_guide}" in lines[0]
+    assert "1 of 3 scenarios failed" in lines[1]
+    assert "2 scenarios ->" in out
+    # every scenario failing: nothing written, exit 70
+    alone = tmp_path / "alone.jsonl"
+    assert main(["batch", str(guided), "--out", str(alone)]) == 70
+    assert not alone.exists()
+    assert f"{guided}: internal error" in capsys.readouterr().err

@@ -9,7 +9,10 @@ memory limit, a replay that differs with ``--strict``. Bad input is reported on 
 standard error (naming the file, the field and the reason) with no traceback, and no output
 file is written. A signal ends a command with ``128 + signal`` (130 Ctrl-C, 143 SIGTERM, 129
 SIGHUP) and one line, its temporary files removed; 141 when the reader of the standard output
-left (``| head``); 70 is an internal error (a bug), also one line.
+left (``| head``); 70 is an internal error (a bug), also one line: an error raised inside the
+engine is one, a ``ValueError`` included, unless it is the schema's own refusal or the memory
+limit (:func:`apfnav.cli.common.simulating`). ``batch`` exits 1 when some scenarios failed in
+the engine and the others' records were written (each failed one named on stderr).
 
 The commands live in one module each (:mod:`apfnav.cli.run`: run, batch and list;
 :mod:`~apfnav.cli.reproduce`; :mod:`~apfnav.cli.bench`; :mod:`~apfnav.cli.sweep`;
@@ -30,7 +33,7 @@ from collections.abc import Sequence
 import click
 
 from apfnav.cli.bench import bench_cmd
-from apfnav.cli.common import InputError, resolve_document, resolve_scenario
+from apfnav.cli.common import InputError, internal_error, resolve_document, resolve_scenario
 from apfnav.cli.pictures import animate_cmd, field_cmd, report_cmd
 from apfnav.cli.reproduce import reproduce_cmd
 from apfnav.cli.run import batch_cmd, list_cmd, run_cmd
@@ -165,10 +168,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         click.echo("apfnav: interrupted (SIGINT)", err=True)
         return 128 + signal.SIGINT
     except Exception as e:  # a bug: still one line, never a traceback
-        message = " ".join(str(e).split())[:300]
-        click.echo(
-            f"apfnav: internal error (a bug, please report it): {type(e).__name__}: {message}",
-            err=True,
-        )
+        click.echo(f"apfnav: {internal_error(e)}", err=True)
         return 70
     return code if isinstance(code, int) else 0

@@ -4,7 +4,9 @@ Each check is written once here and used by every command that needs it: an outp
 suffix, for what its option asks for, while the options are parsed (:class:`OutputFile`,
 :func:`output_option`); every output, its collisions with the inputs included, before
 anything runs (:func:`check_outputs`); an output that cannot be written, as one line
-(:func:`writing`); bad input raised by the library, as one line (:func:`bad_input`). Nothing
+(:func:`writing`); bad input raised by the library, as one line (:func:`bad_input`), and
+while the engine runs only its refusals of the input, never its other errors, which are bugs
+(:func:`simulating`). Nothing
 here imports more than the standard library and click: the heavy layers are imported inside
 the functions that need them.
 """
@@ -37,11 +39,13 @@ __all__ = [
     "choose_names",
     "folder_option",
     "format_option",
+    "internal_error",
     "output_option",
     "override_options",
     "progress",
     "resolve_document",
     "resolve_scenario",
+    "simulating",
     "stop_option",
     "warn",
     "writing",
@@ -254,6 +258,40 @@ def bad_input(*errors: type[Exception]) -> Iterator[None]:
         yield
     except caught as err:
         raise InputError(str(err)) from None
+
+
+@contextlib.contextmanager
+def simulating() -> Iterator[None]:
+    """Run the engine: its refusals of the input are bad input, any other error a bug.
+
+    A ``ScenarioError`` (a scenario or an override refused, naming the file and the field)
+    and a ``MemoryLimitError`` (a run beyond the memory limit) are bad input, one line and
+    exit 2; anything else raised while the engine runs, a ``ValueError`` included, is an
+    internal error, which :func:`apfnav.cli.main` reports on one line with exit code 70.
+    """
+    from apfnav.engine.memory import MemoryLimitError
+    from apfnav.world.base import ScenarioError
+
+    with bad_input(ScenarioError, MemoryLimitError):
+        yield
+
+
+def internal_error(err: BaseException) -> str:
+    """The one line that reports an internal error (a bug), without the ``apfnav:`` prefix.
+
+    Parameters
+    ----------
+    err : BaseException
+        The error.
+
+    Returns
+    -------
+    str
+        ``internal error (a bug, please report it): TYPE: MESSAGE`` (the message on one
+        line, at most 300 characters).
+    """
+    message = " ".join(str(err).split())[:300]
+    return f"internal error (a bug, please report it): {type(err).__name__}: {message}"
 
 
 def progress(total: int, desc: str, *, unit: str = "it", initial: int = 0) -> Any:

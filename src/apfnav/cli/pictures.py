@@ -17,6 +17,7 @@ from apfnav.cli.common import (
     override_options,
     progress,
     resolve_scenario,
+    simulating,
     writing,
 )
 
@@ -36,7 +37,9 @@ def _load_run(source: str, **overrides: Any) -> Result:
             if any(v is not None for v in overrides.values()):
                 raise InputError(f"{source}: a result JSON replays as recorded; drop the overrides")
             return replay(source)
-        return simulate(resolve_scenario(source), **overrides)
+        scenario = resolve_scenario(source)
+    with simulating():  # an engine's error other than a refusal of the input is a bug
+        return simulate(scenario, **overrides)
 
 
 def _is_result_json(source: str) -> bool:

@@ -20,11 +20,13 @@ from apfnav.cli.common import (
     InputError,
     bad_input,
     check_outputs,
+    internal_error,
     output_option,
     override_options,
     progress,
     resolve_document,
     resolve_scenario,
+    simulating,
     stop_option,
     warn,
     writing,
@@ -34,6 +36,7 @@ from apfnav.io.paths import same_file
 if TYPE_CHECKING:
     from apfnav.analysis.result import Result, RobotResult
     from apfnav.world.files import Document
+    from apfnav.world.scenario import Scenario
 
 __all__ = ["batch_cmd", "list_cmd", "run_cmd"]
 
@@ -106,6 +109,7 @@ def run_cmd(
                 f" file would weigh about {human_bytes(positions * JSON_BYTES_PER_POSITION)})",
                 "drop --json, or use 'apfnav batch --record every:K' or '--record metrics'",
             )
+    with simulating():  # an engine's error other than a refusal of the input is a bug
         result = simulate(s)
     click.echo(
         f"{s.name}: method={result.method} side={result.side or '-'}"
@@ -226,8 +230,14 @@ def batch_cmd(
     iterations: int | None,
     stop_at_stall: bool | None,
 ) -> None:
-    """Simulate many SCENARIOS (files, globs, folders or built-in names) in parallel."""
+    """Simulate many SCENARIOS (files, globs, folders or built-in names) in parallel.
+
+    A scenario that fails in the engine (a bug) does not stop the others: their records are
+    written, each failed one is named on a line of standard error, and the exit code is 1
+    (70 when every scenario failed, and nothing is written).
+    """
     from apfnav.engine.batch import parse_record, simulate_batch
+    from apfnav.engine.simulate import resolve
 
     names = _expand_scenario_args(scenarios, output=out_path)
     check_outputs([out_path], inputs=names)
@@ -240,22 +250,58 @@ def batch_cmd(
                 bar.update()
         if not loaded:
             raise InputError("no scenario given (the folders hold no scenario files)")
-        with progress(len(loaded), "simulating", unit="scenario") as bar:
-            result = simulate_batch(
-                loaded,
-                record=record,
-                dtype=dtype,  # type: ignore[arg-type]
+        runs = [
+            resolve(
+                s,
                 method=method,  # type: ignore[arg-type]
                 side=side,  # type: ignore[arg-type]
                 iterations=iterations,
                 stop_at_stall=stop_at_stall,
-                progress=bar.update,
             )
+            for s in loaded
+        ]
+    good, failed = _prepare(names, runs)
+    if not good:
+        for line in failed:
+            click.echo(f"apfnav: error: {line}", err=True)
+        raise click.exceptions.Exit(70)
+    with simulating(), progress(len(good), "simulating", unit="scenario") as bar:
+        result = simulate_batch(
+            good,
+            record=record,
+            dtype=dtype,  # type: ignore[arg-type]
+            progress=bar.update,
+        )
     with writing(out_path):
         result.save_jsonl(out_path)
     counts = Counter(result.status(b) for b in range(len(result)))
     summary = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     click.echo(f"{len(result)} scenarios -> {out_path}: {summary}")
+    if failed:
+        for line in failed:
+            click.echo(f"apfnav: error: {line}", err=True)
+        click.echo(f"apfnav: {len(failed)} of {len(runs)} scenarios failed (not written)", err=True)
+        raise click.exceptions.Exit(1)
+
+
+def _prepare(names: Sequence[str], runs: Sequence[Scenario]) -> tuple[list[Scenario], list[str]]:
+    """Build every scenario's compiled tables (its route too), one scenario at a time.
+
+    Returns the scenarios that built, in order, and one line per scenario that did not,
+    naming it: an error there is the engine's (the scenario loaded), so a bug.
+    """
+    from apfnav.engine.tables import to_arrays
+
+    good: list[Scenario] = []
+    failed: list[str] = []
+    for name, s in zip(names, runs, strict=True):
+        try:
+            to_arrays(s)  # kept with the scenario: the batch reads the same tables
+        except Exception as err:  # a bug in one scenario's tables: the others still run
+            failed.append(f"{name}: {internal_error(err)}")
+        else:
+            good.append(s)
+    return good, failed
 
 
 _SCENARIO_SUFFIXES = (".toml", ".yaml", ".yml", ".json")
