@@ -240,3 +240,74 @@ def test_groups_of_many_discs_mostly_copies_keep_the_kernel_layout(
     laned_out = simulate_batch(b, record="full", threads=threads, layout="scenarios")
     np.testing.assert_array_equal(auto.trajectories, laned_out.trajectories, strict=True)
     np.testing.assert_array_equal(auto.forces, laned_out.forces, strict=True)
+
+
+def test_every_field_of_the_compiled_tables_is_listed_by_the_lanes() -> None:
+    # an allow-list: each field read, admitted at some values, or unused (named once);
+    # each obstacle table read, or required empty
+    from apfnav.physics import lanes as physics_lanes
+    from apfnav.physics import structs
+
+    lists = (physics_lanes.LANE_READS, physics_lanes.LANE_ADMITS, physics_lanes.LANE_UNUSED)
+    assert physics_lanes.lane_unlisted() == []
+    for name, dtype in physics_lanes.LANE_TABLES.items():
+        names = set(dtype.names or ())
+        for listed in lists:
+            assert set(listed[name]) <= names, (name, set(listed[name]) - names)
+        seen = [f for listed in lists for f in listed[name]]
+        assert len(seen) == len(set(seen)), name  # no field in two lists
+    # every table of the compiled world is one the lanes list field by field, or an
+    # obstacle table the lanes require empty
+    kinds = structs.Obstacles._fields
+    assert set(kinds) >= physics_lanes.LANE_OBSTACLES
+    excluded = {
+        structs.Obstacles._field_defaults[k].dtype
+        for k in kinds
+        if k not in physics_lanes.LANE_OBSTACLES
+    }
+    dtypes = {v for v in vars(structs).values() if isinstance(v, np.dtype) and v.names is not None}
+    assert dtypes, "the structured tables of apfnav.physics.structs"
+    for dtype in dtypes:
+        assert dtype in physics_lanes.LANE_TABLES.values() or dtype in excluded, dtype.names
+    for k in kinds:  # each obstacle table read by the lanes is listed field by field
+        if k in physics_lanes.LANE_OBSTACLES:
+            assert k in physics_lanes.LANE_TABLES
+
+
+def test_a_field_the_lanes_do_not_list_admits_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    from apfnav.physics import lanes as physics_lanes
+    from apfnav.physics.structs import ROBOT
+
+    grown = np.dtype([*((n, ROBOT.fields[n][0]) for n in ROBOT.names or ()), ("new", "f8")])
+    assert physics_lanes.lane_unlisted({"robots": grown}) == ["robots.new"]
+    batch = ScenarioBatch.from_scenarios([builtin("paper-1"), builtin("paper-2")])
+    args = (batch.robots, batch.robot_offsets, batch.obstacle_offsets, batch.scalars)
+    assert lane_eligible(*args).tolist() == [True, True]
+    monkeypatch.setattr(physics_lanes, "_COMPLETE", False)  # as with a field not listed
+    assert lane_eligible(*args).tolist() == [False, False]
+
+
+def test_a_guided_scenario_without_a_route_runs_in_lanes_as_alone() -> None:
+    # no route: no route rows and no look-ahead, the plain attraction, which the lanes step
+    ring = [
+        {"position": [round(10 + 5 * math.cos(a), 9), round(5 * math.sin(a), 9)], "radius": 1.0}
+        for a in np.linspace(0.0, 2 * math.pi, 24, endpoint=False)
+    ]
+    walled = parse_scenario(
+        {
+            "name": "walled",
+            "guide": "grid",
+            "iterations": 60,
+            "goal": {"position": [10.0, 0.0]},
+            "robots": [{"name": "r", "role": "leader", "start": [-5.0, 0.0]}],
+            "obstacles": ring,
+        }
+    )
+    batch = ScenarioBatch.from_scenarios([walled, builtin("polygon-corridor")])
+    args = (batch.robots, batch.robot_offsets, batch.obstacle_offsets, batch.scalars)
+    assert lane_eligible(*args).tolist() == [True, False]
+    out = simulate_batch([walled] * 8, record="full", layout="scenarios")
+    single = simulate(walled)
+    assert single.guide_status == "no_route"
+    np.testing.assert_array_equal(out.result(3).trajectory, single.trajectory, strict=True)
+    assert out.result(3).guide_status == "no_route"

@@ -16,12 +16,16 @@ increasing ``p``, the partial sums combined pairwise, then the robots in order).
 layout covers the scenarios whose step needs nothing but that (:func:`lane_eligible`): the
 paper's law with a fixed side (or the classic one), holonomic robots without offsets, disc
 obstacles without the spatial index, no escape, guide, goal scaling, gate or early stop.
+What it admits is an allow-list naming every field of the compiled tables
+(:data:`LANE_READS`, :data:`LANE_ADMITS`, :data:`LANE_UNUSED`, :data:`LANE_OBSTACLES`): a
+field or an obstacle kind added to the tables runs in the kernel's layout until it is listed.
 Anything else runs in the kernel's own layout; the batch engine picks per scenario.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numba
@@ -38,9 +42,20 @@ from apfnav.physics.laws import (
     _lit,
     _obstacle_turn_force_xy,
 )
-from apfnav.physics.structs import GATE_OFF, Obstacles
+from apfnav.physics.structs import DISC, GATE_OFF, ROBOT, SCALARS, Obstacles
 
-__all__ = ["Lanes", "lane_eligible", "lane_run", "lane_tables"]
+__all__ = [
+    "LANE_ADMITS",
+    "LANE_OBSTACLES",
+    "LANE_READS",
+    "LANE_TABLES",
+    "LANE_UNUSED",
+    "Lanes",
+    "lane_eligible",
+    "lane_run",
+    "lane_tables",
+    "lane_unlisted",
+]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _loop_jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
@@ -49,10 +64,134 @@ _inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, in
 Table = NDArray[Any]
 
 
+# --------------------------------------------------------------------------------------------
+# What the layout admits: an allow-list over every field of the compiled tables
+# --------------------------------------------------------------------------------------------
+Rule = Callable[[Table, NDArray[np.int64]], NDArray[np.bool_]]
+
+
+def _no_grid(s: Table, n_discs: NDArray[np.int64]) -> NDArray[np.bool_]:
+    # the kernel's layout without the spatial index (the lanes have none)
+    return np.asarray(
+        np.isinf(s["influence_radius"])
+        | (s["spatial_index"] == 0)
+        | ((s["spatial_index"] < 0) & (n_discs < GRID_MIN_OBSTACLES)),
+        dtype=np.bool_,
+    )
+
+
+#: The tables whose every field the lists below name, by the name :func:`lane_eligible` reads
+#: them under: the robots, the scalars and the one obstacle kind the lane loop steps.
+LANE_TABLES: dict[str, np.dtype[Any]] = {"robots": ROBOT, "scalars": SCALARS, "discs": DISC}
+#: The obstacle tables (fields of :class:`~apfnav.physics.structs.Obstacles`) the lane loop
+#: reads; a scenario with a row in any other one (polygons, moving discs, a guide's route,
+#: and any kind added later) runs in the kernel's layout.
+LANE_OBSTACLES: frozenset[str] = frozenset({"discs"})
+#: The fields the lane loop reads, whatever their value, by table.
+LANE_READS: dict[str, frozenset[str]] = {
+    "robots": frozenset({"start", "target", "k_a", "min_distance", "max_step", "radius"}),
+    "scalars": frozenset(
+        {
+            "goal",
+            "tolerance",
+            "k_r",
+            "safety_distance",
+            "epsilon",
+            "influence_radius",
+            "dt",
+            "iterations",
+            "follower_repulsion",
+        }
+    ),
+    "discs": frozenset({"centre", "radius"}),
+}
+#: The fields the lane loop handles at some values only, each with the rows it admits (a
+#: scenario with another value runs in the kernel's layout). Scalars' rules take the table
+#: and each scenario's disc count; robots' rules the table (a scenario needs every robot's).
+LANE_ADMITS: dict[str, dict[str, Rule]] = {
+    "robots": {
+        "unicycle": lambda r, _: ~r["unicycle"],
+        "offset": lambda r, _: (r["offset"][:, 0] == 0.0) & (r["offset"][:, 1] == 0.0),
+    },
+    "scalars": {
+        "side": lambda s, _: np.abs(s["side"]) <= 1,  # a fixed side or classic, not auto
+        "gate_cos": lambda s, _: (s["gate_cos"] <= GATE_OFF) | (s["side"] == 0),
+        "goal_scaling": lambda s, _: ~s["goal_scaling"],
+        "escape": lambda s, _: s["escape"] == 0,
+        "lookahead": lambda s, _: s["lookahead"] <= 0.0,
+        "law": lambda s, _: s["law"] == 0,
+        "random_steps": lambda s, _: s["random_steps"] <= 0,
+        "stop_at_stall": lambda s, _: ~(s["stop_at_stall"] & (s["stall_window"] > 0)),
+        "frames": lambda s, _: ~s["frames"],
+        "spatial_index": _no_grid,
+    },
+    "discs": {},
+}
+#: The fields that do not enter the lane loop's step in the scenarios it admits, and why.
+LANE_UNUSED: dict[str, dict[str, str]] = {
+    "robots": {
+        "heading": "a holonomic robot's heading stays at its start (frames refused)",
+        "max_speed": "a unicycle's limit (unicycles refused)",
+        "max_turn_rate": "a unicycle's limit (unicycles refused)",
+        "max_accel": "a unicycle's limit (unicycles refused)",
+    },
+    "scalars": {
+        "stall_window": "stall detection: the metrics' after the run (the early stop refused)",
+        "stall_threshold": "stall detection: the metrics' after the run",
+        "oscillation_period": "oscillation detection: the metrics' after the run",
+        "oscillation_tolerance": "oscillation detection: the metrics' after the run",
+        "progress_window": "no-progress detection: the metrics' after the run",
+        "progress_threshold": "no-progress detection: the metrics' after the run",
+        "escape_window": "the escape rule's (escape refused)",
+        "escape_progress": "the escape rule's (escape refused)",
+        "k_t": "the tangential baseline's gain (law other than the paper's refused)",
+        "d_star": "Khatib's baseline's distance (law other than the paper's refused)",
+        "seed": "the random escape's seed (random steps refused)",
+    },
+    "discs": {},
+}
+
+
+def lane_unlisted(tables: dict[str, np.dtype[Any]] = LANE_TABLES) -> list[str]:
+    """The fields of ``tables`` that the allow-list does not name, as ``table.field``.
+
+    Parameters
+    ----------
+    tables : dict of str to numpy.dtype, optional
+        The tables (default :data:`LANE_TABLES`).
+
+    Returns
+    -------
+    list of str
+        Every field in none of :data:`LANE_READS`, :data:`LANE_ADMITS`,
+        :data:`LANE_UNUSED`; empty when the allow-list is complete (while it is not,
+        :func:`lane_eligible` admits nothing).
+
+    Examples
+    --------
+    >>> lane_unlisted()
+    []
+    """
+    out = []
+    for name, dtype in tables.items():
+        listed = LANE_READS.get(name, frozenset()) | set(LANE_ADMITS.get(name, {}))
+        listed |= set(LANE_UNUSED.get(name, {}))
+        out += [f"{name}.{f}" for f in dtype.names or () if f not in listed]
+    return out
+
+
+_COMPLETE = not lane_unlisted()
+
+
 def lane_eligible(
     robots: Table, robot_offsets: NDArray[np.int64], obstacle_offsets: Obstacles, scalars: Table
 ) -> NDArray[np.bool_]:
     """Which scenarios of a packed batch the scenario-lane layout can run, shape ``(B,)``.
+
+    An allow-list: a scenario is admitted when every field of its tables is one the lane
+    loop reads (:data:`LANE_READS`), has a value it handles (:data:`LANE_ADMITS`) or does
+    not enter its step (:data:`LANE_UNUSED`), and it has no row in an obstacle table but
+    those of :data:`LANE_OBSTACLES`. A field the lists do not name admits nothing.
 
     Parameters
     ----------
@@ -66,28 +205,17 @@ def lane_eligible(
     """
     s = scalars
     n_discs = np.diff(obstacle_offsets.discs)
-    no_grid = (
-        np.isinf(s["influence_radius"])
-        | (s["spatial_index"] == 0)
-        | ((s["spatial_index"] < 0) & (n_discs < GRID_MIN_OBSTACLES))
-    )
-    ok = (
-        (s["law"] == 0)
-        & (np.abs(s["side"]) <= 1)
-        & ((s["gate_cos"] <= GATE_OFF) | (s["side"] == 0))
-        & ~s["goal_scaling"]
-        & (s["escape"] == 0)
-        & (s["random_steps"] <= 0)
-        & ((s["lookahead"] <= 0.0) | (np.diff(obstacle_offsets.route) == 0))
-        & ~(s["stop_at_stall"] & (s["stall_window"] > 0))
-        & ~s["frames"]
-        & (np.diff(obstacle_offsets.polygons) == 0)
-        & (np.diff(obstacle_offsets.movers) == 0)
-        & no_grid
-    )
+    ok = np.full(len(s), _COMPLETE, dtype=np.bool_)
+    for rule in LANE_ADMITS["scalars"].values():
+        ok &= rule(s, n_discs)
+    for kind, offsets in zip(Obstacles._fields, obstacle_offsets, strict=True):
+        if kind not in LANE_OBSTACLES:
+            ok &= np.diff(offsets) == 0
     if robots.shape[0] == 0:
         return np.asarray(ok, dtype=np.bool_)
-    plain = ~robots["unicycle"] & (robots["offset"][:, 0] == 0.0) & (robots["offset"][:, 1] == 0.0)
+    plain = np.ones(robots.shape[0], dtype=np.bool_)
+    for rule in LANE_ADMITS["robots"].values():
+        plain &= rule(robots, n_discs)
     n_r = np.diff(robot_offsets)
     has = n_r > 0
     per = np.ones(len(s), dtype=np.bool_)
