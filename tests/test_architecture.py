@@ -24,6 +24,9 @@ LAYERS = ("io", "physics", "world", "analysis", "engine", "viz", "paper", "bench
 ALLOWED_UP = {
     # Result.plot only hands over to the plotting module (python-control's pattern), lazily
     ("apfnav.analysis.result", "viz"),
+    # apfnav.laws.total_force is the engine's (it builds a scenario's tables), made public
+    # beside the laws it composes, lazily
+    ("apfnav.physics.laws", "engine"),
 }
 
 #: Third-party packages each layer may import (besides the standard library and NumPy).

@@ -84,7 +84,7 @@ def _is_result_json(source: str) -> bool:
 @click.option(
     "--dpi", type=click.IntRange(20, 400), default=80, show_default=True, help="Frame resolution."
 )
-@override_options(sides=("right", "left"))
+@override_options()
 def animate_cmd(
     source: str,
     out_path: str,
@@ -138,7 +138,7 @@ def animate_cmd(
     show_default=True,
     help="Which panels: both side by side, or one.",
 )
-@click.option("--side", type=click.Choice(["right", "left"]), default=None)
+@click.option("--side", type=click.Choice(["right", "left", "auto"]), default=None)
 @click.option("--resolution", type=click.IntRange(11, 1001), default=121, show_default=True)
 def field_cmd(
     source: str,

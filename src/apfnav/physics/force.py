@@ -32,7 +32,7 @@ from apfnav.physics.laws import (
     _lit,
     _obstacle_turn_force_xy,
 )
-from apfnav.physics.shapes import shapes_force
+from apfnav.physics.polygons import polygon_source
 from apfnav.physics.steer import SIDE_AUTO, _follow_xy, _goal_scale, _turn
 from apfnav.physics.structs import GATE_OFF, Obstacles
 
@@ -87,6 +87,43 @@ def _law_xy(
         return fx + tx, fy + ty
     hx, hy = _firas_xy(rx, ry, radius, k_r, d_s, eps, infl)
     return hx, hy
+
+
+@_inline
+def _steered_xy(
+    rx: float,
+    ry: float,
+    radius: float,
+    ax: float,
+    ay: float,
+    rho_g: float,
+    side: int,
+    gate_cos: float,
+    scaled: bool,
+    law: int,
+    k_r: float,
+    d_s: float,
+    eps: float,
+    infl: float,
+    k_t: float,
+) -> tuple[float, float]:
+    """One obstacle's force with every per-obstacle option: its turn, law and goal scaling.
+
+    The one place the options act, for every obstacle kind: a kind only gives the offset
+    ``(rx, ry)`` from its nearest source point to the robot and the radius left around that
+    point (a disc's centre and its radius plus the robot's; a polygon's nearest boundary
+    point and the robot's radius), and this applies the side (:func:`.steer._turn`: fixed,
+    automatic, gated), the scenario's law (:func:`_law_xy`) and the goal scaling
+    (:func:`.steer._goal_scale`) to it. ``(ax, ay)`` is the way to the robot's target and
+    ``rho_g`` its length.
+    """
+    t = _turn(ax, ay, rx, ry, radius, side, gate_cos)
+    fx, fy = _law_xy(rx, ry, radius, k_r, d_s, eps, infl, side, t, law, k_t)
+    if scaled:
+        f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - radius)
+        fx = fx * f
+        fy = fy * f
+    return fx, fy
 
 
 @_inline
@@ -162,12 +199,10 @@ def _obstacle_sum(
                 rx = qx - work[0, p]
                 ry = qy - work[1, p]
                 rad = work[2, p] + size
-                t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-                fx, fy = _law_xy(rx, ry, rad, k_r, d_s, eps, infl, side, t, law, k_t)
-                if scaled:
-                    f = _goal_scale(rho_g, math.sqrt(rx * rx + ry * ry) - rad)
-                    fx = fx * f
-                    fy = fy * f
+                fx, fy = _steered_xy(
+                    rx, ry, rad, ax, ay, rho_g, side, gate_cos, scaled, law, k_r, d_s, eps, infl,
+                    k_t,
+                )  # fmt: skip
                 keep = (p >= a) & (p < b)
                 work[3, p] = fx if keep else zero
                 work[4, p] = fy if keep else zero
@@ -192,6 +227,79 @@ def _obstacle_sum(
     return ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)), (
         ((y0 + y1) + (y2 + y3)) + ((y4 + y5) + (y6 + y7))
     )
+
+
+@_inline
+def _shapes_sum(
+    qx: float,
+    qy: float,
+    k: int,
+    ax: float,
+    ay: float,
+    size: float,
+    side: int,
+    gate_cos: float,
+    scaled: bool,
+    obstacles: Obstacles,
+    scalars: Record,
+) -> tuple[float, float]:
+    """Sum of the forces of every polygon, then every moving disc at position ``k``, in order.
+
+    Beyond the paper (its obstacles are static points). Each kind gives its source point and
+    radius (:func:`apfnav.physics.polygons.polygon_source`; a mover's centre at step ``k``
+    and its radius plus the robot's) to :func:`_steered_xy`, so the side, the gate, the goal
+    scaling and the law act on them exactly as on a disc. A polygon's geometry and force are
+    evaluated in float64 (its vertices' precision), each force rounded to the run's.
+    """
+    law = scalars.law
+    k_r = scalars.k_r
+    d_s = scalars.safety_distance
+    eps = scalars.epsilon
+    infl = scalars.influence_radius
+    k_t = scalars.k_t
+    fx = _lit(0.0, qx)
+    fy = _lit(0.0, qx)
+    polygons = obstacles.polygons
+    if polygons.shape[0] > 0:
+        x = float(qx)
+        y = float(qy)
+        gx = float(ax)
+        gy = float(ay)
+        rho = math.sqrt(gx * gx + gy * gy)
+        gate = float(gate_cos)
+        for p in range(polygons.shape[0]):
+            lo = polygons[p].first
+            rx, ry, rad = polygon_source(
+                obstacles.vertices, lo, lo + polygons[p].count, x, y, float(size)
+            )
+            ox, oy = _steered_xy(
+                rx, ry, rad, gx, gy, rho, side, gate, scaled, law, k_r, d_s, eps, infl, k_t
+            )
+            fx += _lit(ox, qx)
+            fy += _lit(oy, qx)
+    movers = obstacles.movers
+    n_movers = movers.shape[0]
+    if n_movers:
+        tracks = obstacles.tracks
+        stride = tracks.shape[0] // n_movers
+        rho_g = math.sqrt(ax * ax + ay * ay)
+        k_rq = _lit(k_r, qx)
+        d_sq = _lit(d_s, qx)
+        epsq = _lit(eps, qx)
+        inflq = _lit(infl, qx)
+        k_tq = _lit(k_t, qx)
+        for m in range(n_movers):
+            row = m * stride + k
+            rx = qx - _lit(tracks[row, 0], qx)
+            ry = qy - _lit(tracks[row, 1], qx)
+            rad = _lit(movers[m].radius, qx) + size
+            ox, oy = _steered_xy(
+                rx, ry, rad, ax, ay, rho_g, side, gate_cos, scaled, law, k_rq, d_sq, epsq, inflq,
+                k_tq,
+            )  # fmt: skip
+            fx += ox
+            fy += oy
+    return fx, fy
 
 
 # --------------------------------------------------------------------------------------------
@@ -255,36 +363,31 @@ def _force_on(
     ax = tx - qx
     ay = ty - qy
     ox, oy = _obstacle_sum(qx, qy, ax, ay, size, side, gate_cos, scaled, work, cells, grid, scalars)
-    if mode != 0 and scalars.escape == 2 and (ox != 0.0 or oy != 0.0):
-        fx, fy = _follow_xy(ox, oy, k_a, mode)
+    shaped = obstacles.polygons.shape[0] > 0 or obstacles.movers.shape[0] > 0
+    if shaped:
+        # beyond the paper: polygons and moving discs, with the same options as the discs
+        sx, sy = _shapes_sum(qx, qy, k, ax, ay, size, side, gate_cos, scaled, obstacles, scalars)
+    else:
+        sx = sy = _lit(0.0, qx)
+    if mode != 0 and scalars.escape == 2:
+        # following: the pull along the boundary of every obstacle kind's summed repulsion
+        bx = ox + sx if shaped else ox
+        by = oy + sy if shaped else oy
+        if bx != 0.0 or by != 0.0:
+            fx, fy = _follow_xy(bx, by, k_a, mode)
     fx += ox
     fy += oy
-    if obstacles.polygons.shape[0] > 0 or obstacles.movers.shape[0] > 0:
-        # beyond the paper: polygons and moving discs (apfnav.physics.shapes), the paper's law
-        # with the scenario's fixed side (the auto side turns right here; no gate, goal
-        # scaling or escape rule), the boundaries nearer by the robot's radius
-        ox, oy = shapes_force(
-            qx,
-            qy,
-            k,
-            obstacles.polygons,
-            obstacles.vertices,
-            obstacles.movers,
-            obstacles.tracks,
-            _lit(scalars.k_r, qx),
-            _lit(scalars.safety_distance, qx),
-            _lit(scalars.epsilon, qx),
-            _lit(scalars.influence_radius, qx),
-            scalars.side if -1 <= scalars.side <= 1 else 1,
-            size,
-        )
-        fx += ox
-        fy += oy
+    if shaped:
+        fx += sx
+        fy += sy
     if j < 0 or scalars.follower_repulsion:
         k_r = _lit(scalars.k_r, qx)
         d_s = _lit(scalars.safety_distance, qx)
         eps = _lit(scalars.epsilon, qx)
         infl = _lit(scalars.influence_radius, qx)
+        k_t = _lit(scalars.k_t, qx)
+        law = scalars.law
+        zero = _lit(0.0, qx)
         for r in range(trajectory.shape[1]):
             # the leader: every other robot (eq 12); a follower, with follower_repulsion
             # (beyond the paper): every other follower
@@ -292,9 +395,9 @@ def _force_on(
                 rx = qx - trajectory[k, r, 0]
                 ry = qy - trajectory[k, r, 1]
                 rad = size + _lit(robots[r].radius, qx)
-                t = _turn(ax, ay, rx, ry, rad, side, gate_cos)
-                ox, oy = _law_xy(
-                    rx, ry, rad, k_r, d_s, eps, infl, side, t, scalars.law, _lit(scalars.k_t, qx)
+                # a teammate's repulsion: the obstacle law, never goal-scaled (eq 12)
+                ox, oy = _steered_xy(
+                    rx, ry, rad, ax, ay, zero, side, gate_cos, False, law, k_r, d_s, eps, infl, k_t
                 )
                 fx += ox
                 fy += oy

@@ -22,10 +22,48 @@ from numpy.typing import ArrayLike, NDArray
 from apfnav.physics.geometry import polygon_boundary_offset, polygon_contains
 from apfnav.physics.laws import _lit, _obstacle_force_xy, side_code
 
-__all__ = ["polygon_force"]
+__all__ = ["polygon_force", "polygon_source"]
 
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_inline
+def polygon_source(
+    vertices: NDArray[np.floating], lo: int, hi: int, qx: float, qy: float, size: float
+) -> tuple[float, float, float]:
+    """A polygon as the force laws see it: the offset from its nearest point, and a radius.
+
+    The offset ``(rx, ry)`` points from the nearest boundary point of ``vertices[lo:hi]`` to
+    the robot at ``(qx, qy)``; the radius is the robot's ``size``, so the laws' ``d`` is the
+    gap between the robot's disc and the boundary. Inside the polygon (a collision) the
+    offset is reversed, toward the nearest boundary point, and the radius is its length:
+    ``d = 0`` exactly, the largest push. Every per-obstacle option (side, gate, goal scaling,
+    each law) takes a polygon through this (compiled scalar).
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (V, 2)
+        A table of vertices; the polygon is rows ``lo`` to ``hi - 1``, counter-clockwise.
+    lo, hi : int
+        Its rows.
+    qx, qy : float
+        The robot.
+    size : float
+        The robot's radius (0: a point).
+
+    Returns
+    -------
+    tuple of float
+        ``(rx, ry, radius)``.
+    """
+    rx, ry = polygon_boundary_offset(vertices, lo, hi, qx, qy)
+    radius = _lit(size, qx)
+    if polygon_contains(vertices, lo, hi, qx, qy):
+        rx = -rx
+        ry = -ry
+        radius = math.sqrt(rx * rx + ry * ry)  # the law's own c: d = c - radius = 0 exactly
+    return rx, ry, radius
 
 
 @_inline
@@ -44,12 +82,7 @@ def _polygon_force_xy(
 ) -> tuple[float, float]:
     # F_r + F_p of the polygon vertices[lo:hi] on a robot at (qx, qy) whose disc has radius
     # `size` (beyond the paper; 0: a point): the boundary is `size` nearer
-    rx, ry = polygon_boundary_offset(vertices, lo, hi, qx, qy)
-    radius = _lit(size, qx)
-    if polygon_contains(vertices, lo, hi, qx, qy):
-        rx = -rx
-        ry = -ry
-        radius = math.sqrt(rx * rx + ry * ry)  # the law's own c: d = c - radius = 0 exactly
+    rx, ry, radius = polygon_source(vertices, lo, hi, qx, qy, size)
     fx, fy = _obstacle_force_xy(
         rx, ry, radius, k_r, safety_distance, epsilon, influence_radius, side
     )

@@ -4,7 +4,8 @@ Two kinds of obstacle, each a table of its own beside the static discs:
 
 * **polygons**: a :data:`POLYGON` row per polygon, ``first`` and ``count`` of its vertices in
   a vertex table ``(V, 2)`` (counter-clockwise, as the scenario model normalises them). The
-  force is the law of :mod:`apfnav.physics.polygons`; the clearance of a path segment is its
+  force laws see it through :func:`apfnav.physics.polygons.polygon_source` (its nearest
+  boundary point), summed in :mod:`apfnav.physics.force`; the clearance of a path segment is its
   distance to the polygon (:func:`apfnav.physics.geometry.segment_polygon_distance`).
 * **moving discs**: a :data:`MOVER` row per disc (its ``radius``), and a track table
   ``(n_movers * (N + 1), 2)``: mover ``m``'s centre at position ``k`` is row
@@ -27,90 +28,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.physics.geometry import segment_pair_distance, segment_polygon_distance
-from apfnav.physics.laws import _lit, _obstacle_force_xy
-from apfnav.physics.polygons import _polygon_force_xy
 from apfnav.physics.structs import MOVER, POLYGON
 
-__all__ = ["MOVER", "POLYGON", "mover_clearance", "polygon_clearance", "shapes_force"]
+__all__ = ["MOVER", "POLYGON", "mover_clearance", "polygon_clearance"]
 
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False, inline="always")
 
 Table = NDArray[Any]
-
-
-@_inline
-def shapes_force(
-    qx: float,
-    qy: float,
-    k: int,
-    polygons: Table,
-    vertices: NDArray[np.float64],
-    movers: Table,
-    tracks: NDArray[np.float64],
-    k_r: float,
-    safety_distance: float,
-    epsilon: float,
-    influence_radius: float,
-    side: int,
-    size: float = 0.0,
-) -> tuple[float, float]:
-    """Sum of the forces of every polygon, then every moving disc at position ``k``, in order.
-
-    Parameters
-    ----------
-    qx, qy : float
-        The robot (its type is the run's precision; the sum is returned in it).
-    k : int
-        The snapshot (position index).
-    polygons, vertices, movers, tracks
-        The tables (see the module docstring).
-    k_r, safety_distance, epsilon, influence_radius, side
-        As in :func:`apfnav.physics.laws.obstacle_force`.
-    size : float, optional
-        The robot's radius (beyond the paper; 0: a point): every boundary is that much nearer.
-
-    Returns
-    -------
-    tuple of float
-        ``(fx, fy)``.
-    """
-    fx = _lit(0.0, qx)
-    fy = _lit(0.0, qx)
-    for p in range(polygons.shape[0]):
-        lo = polygons[p].first
-        ox, oy = _polygon_force_xy(
-            vertices,
-            lo,
-            lo + polygons[p].count,
-            float(qx),
-            float(qy),
-            float(k_r),
-            float(safety_distance),
-            float(epsilon),
-            float(influence_radius),
-            side,
-            float(size),
-        )
-        fx += _lit(ox, qx)
-        fy += _lit(oy, qx)
-    n_movers = movers.shape[0]
-    if n_movers:
-        stride = tracks.shape[0] // n_movers
-        for m in range(n_movers):
-            row = m * stride + k
-            ox, oy = _obstacle_force_xy(
-                qx - _lit(tracks[row, 0], qx),
-                qy - _lit(tracks[row, 1], qx),
-                _lit(movers[m].radius, qx) + _lit(size, qx),
-                k_r,
-                safety_distance,
-                epsilon,
-                influence_radius,
-                side,
-            )
-            fx += ox
-            fy += oy
-    return fx, fy
 
 
 @_inline

@@ -1,14 +1,10 @@
 """The force field and the potential a robot sees, on a grid, and the figure that shows them.
 
-The forces are those of the simulation, evaluated by the public vectorised laws of
-:mod:`apfnav.physics.laws` (generalized ufuncs over arrays shaped ``(..., 2)``) at every grid
-point at once: the same compiled scalar code the simulation loop calls, so the field at a
-robot's position equals the force the run recorded there (to rounding: the loop sums the
-obstacles in its own order). Nothing of the physics is written here a second time; this
-module only chooses which laws act on which robot, as :func:`apfnav.physics.kernel.robot_force`
-does: a leader is attracted to the goal and repelled by the obstacles and by every other
-robot (a moving point obstacle), a follower is attracted to the robot it follows and
-repelled by the obstacles.
+The forces are those of the simulation: :func:`apfnav.laws.total_force`, the time loop's own
+compiled composition, at every grid point at once, so the field at a robot's recorded position
+equals the force the run recorded there, bit for bit (every obstacle kind, the robot's
+radius and the scenario's options included). Nothing of the physics is written here a second
+time; this module only draws it.
 
 The potential exists for the classic part of the field only (the perpendicular force is
 the repulsion turned by 90°: it has no potential), and only where the laws are gradients of
@@ -170,7 +166,7 @@ def plot_field(
         Iteration of the other robots' positions (clipped to the run's end). Default 0.
     methods : tuple of str, optional
         ``"classic"`` and/or ``"perpendicular"``, one panel each.
-    side : {"right", "left"}, optional
+    side : {"right", "left", "auto"}, optional
         Side of the perpendicular panel; default the scenario's.
     resolution : int, optional
         Grid points along the longer side.
@@ -199,8 +195,9 @@ def plot_field(
     extent = (x[0], x[-1], y[0], y[-1])
     fields = []
     for _method, run_side, result in runs:
-        snap = result.trajectory[min(at, result.iterations)]
-        force = force_field(scenario, pts, robot=i, positions=snap, side=run_side)
+        k = min(at, result.iterations)
+        snap = result.trajectory[k]
+        force = force_field(scenario, pts, robot=i, positions=snap, side=run_side, step=k)
         potential = potential_field(scenario, pts, robot=i, positions=snap)
         if potential is not None and out.potential is None:
             out.potential = potential  # of the first panel's snapshot

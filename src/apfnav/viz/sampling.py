@@ -1,58 +1,27 @@
 """The fields of a scenario sampled on a grid: force, potential, the grid and its bounds.
 
-What :func:`apfnav.viz.field.plot_field` and the animation's background draw, computed with
-the laws of :mod:`apfnav.physics.laws` themselves (no second copy of the physics) and NumPy
-only: matplotlib is not needed here. Every name is importable from :mod:`apfnav.viz.field`
-too.
+What :func:`apfnav.viz.field.plot_field` and the animation's background draw: the force is
+the simulation's own (:func:`apfnav.laws.total_force`, no second composition of the laws),
+the potential the laws' own potentials; matplotlib is not needed here. Every name is
+importable from :mod:`apfnav.viz.field` too.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from apfnav.engine.forces import robot_index, total_force
+from apfnav.engine.simulate import resolve
 from apfnav.physics import laws
 from apfnav.physics.geometry import polygon_contains, polygon_distance
-from apfnav.physics.polygons import polygon_force
 
 if TYPE_CHECKING:  # pragma: no cover
     from apfnav.world.scenario import Scenario
 __all__ = ["force_field", "grid_points", "potential_field", "robot_index", "scene_bounds"]
-
-
-def robot_index(scenario: Scenario, robot: str | int | None) -> int:
-    """Index of a robot given by name or index (``None``: the leader).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The scenario.
-    robot : str, int or None
-        A robot name, an index, or ``None`` for the leader.
-
-    Returns
-    -------
-    int
-        The index in ``scenario.robots``.
-
-    Raises
-    ------
-    ValueError
-        If there is no such robot.
-    """
-    if robot is None:
-        return scenario.leader_index
-    names = scenario.robot_names
-    if isinstance(robot, int):
-        if not 0 <= robot < len(names):
-            raise ValueError(f"robot index {robot} out of range (0..{len(names) - 1})")
-        return robot
-    if robot not in names:
-        raise ValueError(f"no robot named {robot!r}; robots: {', '.join(names)}")
-    return names.index(robot)
 
 
 def _snapshot(scenario: Scenario, positions: ArrayLike | None) -> NDArray[np.float64]:
@@ -72,29 +41,42 @@ def force_field(
     positions: ArrayLike | None = None,
     side: str | None = None,
     teammates: bool = True,
+    step: int = 0,
 ) -> NDArray[np.float64]:
     """Total force on a robot placed at each of ``points``, the others held at ``positions``.
+
+    The simulation's own force (:func:`apfnav.laws.total_force`, the compiled composition of
+    the time loop), so the figure shows what the run feels: every obstacle kind, the robots'
+    radii and the scenario's options (gate, goal scaling, baseline law) included.
 
     Parameters
     ----------
     scenario : Scenario
-        The scenario (gains, obstacles, goal, team).
+        The scenario (gains, obstacles, goal, team, options).
     points : array_like, shape (..., 2)
         Where to evaluate the force.
     robot : str or int, optional
         The robot (name or index); default the leader.
     positions : array_like, shape (R, 2), optional
         Positions of every robot (the one at ``points`` is ignored); default their starts.
-    side : {"right", "left", None}, optional
-        Perpendicular side; ``None`` is the classic APF.
+    side : {"right", "left", "auto", None}, optional
+        The perpendicular force's side; ``None`` (default) is the classic APF.
     teammates : bool, optional
         Include the leader's repulsion by its teammates (default). ``False`` leaves them
-        out: the field of the goal and the obstacles alone.
+        out: the field of the goal and the obstacles alone (the leader's only).
+    step : int, optional
+        The step: where moving discs are (default 0).
 
     Returns
     -------
     ndarray, shape (..., 2)
         The force: eqs (8)/(9) for the classic APF, (12)/(13) with a side.
+
+    Raises
+    ------
+    ValueError
+        If there is no such robot, ``positions`` has the wrong shape, or ``teammates=False``
+        is asked of a follower.
 
     Examples
     --------
@@ -103,34 +85,19 @@ def force_field(
     >>> force_field(s, [[0.0, 0.0], [50.0, 40.0]], side="right").shape
     (2, 2)
     """
-    q = np.asarray(points, dtype=np.float64)
     i = robot_index(scenario, robot)
     snap = _snapshot(scenario, positions)
-    me = scenario.robots[i]
-    f = scenario.forces
-    repel: dict[str, Any] = {
-        "k_r": f.k_r,
-        "side": side,
-        "safety_distance": f.safety_distance,
-        "epsilon": f.epsilon,
-        "influence_radius": f.influence_radius,
-    }
-    if me.follows is None:
-        total = laws.attraction(q, scenario.goal.position, k_a=me.k_a)
+    if side is None:
+        run = resolve(scenario, method="classic")
     else:
-        leader = snap[scenario.robot_names.index(me.follows)]
-        total = laws.follower_attraction(q, leader, k_a=me.k_a, min_distance=me.min_distance)
-    for o in scenario.obstacles:
-        if o.vertices is not None:  # beyond the paper: a polygon
-            total = total + polygon_force(q, o.vertices, **repel)
-        else:  # a disc; a moving one where it is at time 0
-            centre = o.track([0.0])[0]
-            total = total + laws.obstacle_force(q, centre, radius=o.radius, **repel)
-    if me.follows is None and teammates:  # the leader is repelled by its teammates too
-        for r in range(len(scenario.robots)):
-            if r != i:
-                total = total + laws.obstacle_force(q, snap[r], **repel)
-    return np.asarray(total)
+        run = resolve(scenario, method="perpendicular", side=side)  # type: ignore[arg-type]
+    if not teammates:
+        if scenario.robots[i].follows is not None:
+            raise ValueError("teammates=False is the leader's field: a follower's needs its team")
+        run = run.with_overrides(robots=[run.model_dump()["robots"][i]])
+        snap = snap[i : i + 1]
+        i = 0
+    return total_force(run, snap, i, step, points=points)
 
 
 def potential_field(
