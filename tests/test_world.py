@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import typing
 from typing import Any
 
 import numpy as np
@@ -117,3 +118,70 @@ def test_the_paper_scenarios_keep_their_defaults() -> None:
         assert r.kinematics == "holonomic" and r.heading is None and r.offset == (0.0, 0.0)
     assert all(o.kind == "disc" for o in s.obstacles)
     assert s.team.follower_repulsion is False
+
+
+# --- numbers are numbers: a boolean or a string is refused in every numeric field ---
+
+
+def _numeric_fields() -> list[str]:
+    """Every field path of the schema whose value is a number (or numbers), found by walking
+    the models: a new numeric field is covered without editing this list."""
+    from apfnav.world import parts
+    from apfnav.world.model import Scenario
+
+    sections = {
+        "": Scenario,
+        "forces.": parts.Forces,
+        "goal.": parts.Goal,
+        "robots[0].": parts.Robot,
+        "obstacles[0].": parts.Obstacle,
+        "detection.": parts.Detection,
+        "options.": parts.Options,
+        "team.": parts.Team,
+        "baseline.": parts.Baseline,
+    }
+    def leaves(annotation: Any) -> set[Any]:
+        args = typing.get_args(annotation)
+        if typing.get_origin(annotation) is typing.Annotated:
+            return leaves(args[0])
+        return set().union(*(leaves(a) for a in args)) if args else {annotation}
+
+    out = []
+    for prefix, model in sections.items():
+        for name, info in model.model_fields.items():
+            kinds = leaves(info.annotation)
+            if kinds & {int, float} and bool not in kinds:
+                out.append(prefix + name)
+    return out
+
+
+def _with(path: str, value: Any) -> dict[str, Any]:
+    data = doc(obstacles=[{"position": [10.0, 5.0]}])
+    head, _, name = path.rpartition(".")
+    if not head:
+        data[name] = value
+        return data
+    section, _, index = head.partition("[")
+    part = data.setdefault(section, {})
+    if index:
+        part = part[int(index.rstrip("]"))]
+    part[name] = value
+    return data
+
+
+def test_the_walk_finds_the_numeric_fields() -> None:
+    fields = _numeric_fields()
+    for known in ("duration", "iterations", "dt", "version", "forces.k_r", "robots[0].k_a"):
+        assert known in fields
+    assert "goal_scaling" not in fields and "detection.stop_at_stall" not in fields
+
+
+@pytest.mark.parametrize("value", [True, False, "5", "1.5", "inf"], ids=repr)
+@pytest.mark.parametrize("path", _numeric_fields())
+def test_a_boolean_or_a_string_in_a_numeric_field_is_refused(path: str, value: Any) -> None:
+    # ``duration = true`` ran for 1 s and ``duration = "5"`` ran 100 iterations: both refused
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(_with(path, value), source="s.toml")
+    assert err.value.source == "s.toml"
+    assert err.value.field == path or err.value.field.startswith(path + "[")
+    assert "\n" not in str(err.value)

@@ -89,7 +89,10 @@ class Scenario(_Frozen):
     iterations: Annotated[int, Strict(), Field(gt=0, le=10_000_000)] = 100
     #: Length of the run in seconds, instead of ``iterations`` (exactly one of the two may
     #: be given): ``iterations = ceil(duration / dt)``.
-    duration: Annotated[float | None, Field(default=None, gt=0.0, le=LIMIT)] = None
+    #: A number (not a boolean or a string), like every number of the schema.
+    duration: Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT)] | None = (
+        None
+    )
     method: Literal["classic", "perpendicular"] = "perpendicular"
     #: ``"auto"`` (beyond the paper) picks the side per obstacle and step from the geometry.
     side: Literal["right", "left", "auto"] = "right"
@@ -124,7 +127,7 @@ class Scenario(_Frozen):
             raise ValueError("give either 'iterations' or 'duration', not both")
         duration, dt = data["duration"], data.get("dt", 1.0)
         number = (int, float)
-        ok = isinstance(duration, number) and isinstance(dt, number) and not isinstance(dt, bool)
+        ok = all(isinstance(v, number) and not isinstance(v, bool) for v in (duration, dt))
         if ok and math.isfinite(duration) and math.isfinite(dt) and duration > 0 and dt > 0:
             steps = duration / dt
             near = round(steps)
