@@ -110,3 +110,30 @@ def test_another_process_writes_the_same_bytes(
         capture_output=True,
     )
     assert there.read_bytes() == here.read_bytes()
+
+
+@pytest.mark.parametrize("name", list(apfnav.BUILTIN))
+def test_every_builtin_result_replays_and_says_it_matched(
+    name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # a result with moving obstacles (obstacle_positions) was refused as not a result
+    first = tmp_path / "result.json"
+    run_cli(["run", name, "--json", str(first)], capsys)
+    assert main(["run", str(first), "--strict"]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    assert "replay: the rerun matches the recorded result" in out.splitlines()[-1]
+
+
+def test_a_replay_that_differs_says_so_and_not_that_it_matched(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "result.json"
+    run_cli(["run", "moving-crossing", "--json", str(path)], capsys)
+    data = json.loads(path.read_text())
+    data["obstacle_positions"]["obstacles[0]"][3][0] += 1.0
+    path.write_text(json.dumps(data))
+    assert main(["run", str(path)]) == 0
+    out, err = capsys.readouterr()
+    assert "matches" not in out
+    assert "obstacle_positions.obstacles[0][3][0]" in err

@@ -140,6 +140,7 @@ def _numeric_fields() -> list[str]:
         "team.": parts.Team,
         "baseline.": parts.Baseline,
     }
+
     def leaves(annotation: Any) -> set[Any]:
         args = typing.get_args(annotation)
         if typing.get_origin(annotation) is typing.Annotated:

@@ -19,7 +19,7 @@ from typing import Any
 from apfnav._version import __version__
 from apfnav.analysis.result import Result
 
-__all__ = ["differences", "version_note"]
+__all__ = ["compared", "differences", "version_note"]
 
 #: Per-robot fields of a batch line compared with a rerun (the others depend on the record).
 _BATCH_ROBOT_KEYS = (
@@ -58,6 +58,32 @@ def version_note(recorded: Mapping[str, Any]) -> str | None:
         f"recorded by apfnav_version {str(version)[:40]!r}, this is {__version__!r}:"
         " a rerun may differ"
     )
+
+
+def compared(recorded: Mapping[str, Any]) -> str | None:
+    """What :func:`differences` compares of a result document, or ``None`` for nothing.
+
+    Parameters
+    ----------
+    recorded : mapping
+        The result document.
+
+    Returns
+    -------
+    str or None
+        ``"every field"`` for a single-run result, the outcome fields for a float64 batch
+        line, ``None`` for a float32 batch line (not compared).
+
+    Examples
+    --------
+    >>> compared({"status": "reached"}), compared({"dtype": "float32"})
+    ('every field, the trajectories included', None)
+    """
+    if "dtype" not in recorded:
+        return "every field, the trajectories included"
+    if recorded["dtype"] == "float64":
+        return "its status and each robot's outcome"
+    return None
 
 
 def _walk(a: Any, b: Any, path: str, out: list[str], limit: int) -> None:

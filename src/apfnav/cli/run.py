@@ -139,11 +139,12 @@ def _summary_line(robot: RobotResult) -> str:
 
 def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None:
     """Compare a rerun result file with what it recorded (the replay contract)."""
-    from apfnav.analysis.replay import differences, version_note
+    from apfnav.analysis.replay import compared, differences, version_note
 
     if doc.recorded is None:
         return
     notes = []
+    scope = compared(doc.recorded)
     version = version_note(doc.recorded)
     if version:
         notes.append(version)
@@ -153,7 +154,10 @@ def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None
             notes.append(
                 "the rerun differs from the recorded result (a large file: compared as text)"
             )
-    elif not doc.head_only:
+        scope = "the whole file, as text"
+    elif doc.head_only:
+        scope = None  # a large batch line: not compared
+    else:
         diff = differences(doc.recorded, result)
         if diff:
             more = " and more" if len(diff) > 1 else ""
@@ -162,6 +166,8 @@ def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None
         if strict:
             raise InputError(f"{arg}: {note} (--strict)")
         warn(f"{arg}: {note}")
+    if not notes and scope is not None:
+        click.echo(f"replay: the rerun matches the recorded result ({scope})")
 
 
 def _written_by_save(path: str) -> bool:

@@ -90,9 +90,7 @@ class Scenario(_Frozen):
     #: Length of the run in seconds, instead of ``iterations`` (exactly one of the two may
     #: be given): ``iterations = ceil(duration / dt)``.
     #: A number (not a boolean or a string), like every number of the schema.
-    duration: Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT)] | None = (
-        None
-    )
+    duration: Annotated[float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT)] | None = None
     method: Literal["classic", "perpendicular"] = "perpendicular"
     #: ``"auto"`` (beyond the paper) picks the side per obstacle and step from the geometry.
     side: Literal["right", "left", "auto"] = "right"
@@ -330,6 +328,7 @@ RESULT_KEYS = (
     "status",
     "robots",
     "leader_follower_distance",
+    "obstacle_positions",
     "record",
     "dtype",
     "trajectory_stride",
