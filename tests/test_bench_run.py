@@ -286,3 +286,56 @@ def test_cli_bench_writes_vector_figures_and_the_html_report(tmp_path: Path) -> 
     assert "data:image/svg+xml;base64," in page
     assert "http://" not in page.replace("http://www.w3.org", "")
     assert main([*args, "--format", "gif"]) == 2
+
+
+@pytest.mark.parametrize("where", [".", "sub/out"])
+def test_cli_bench_refuses_an_output_folder_inside_the_worlds_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], where: str
+) -> None:
+    # its summary.json would be read as a world file by the next run over that folder
+    worlds = tmp_path / "worlds"
+    worlds.mkdir()
+    (worlds / "world_000.json").write_bytes((DATA / "barn" / "world_000.json").read_bytes())
+    out = worlds / where
+    args = ["bench", "barn", "--worlds", str(worlds), "--out", str(out), "--methods", "classic"]
+    assert main(args) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "inside the folder of BARN world files" in line and str(worlds) in line
+    assert sorted(p.name for p in worlds.iterdir()) == ["world_000.json"]
+    with pytest.raises(ValueError, match="inside the folder of BARN world files"):
+        run(["barn"], methods=["classic"], worlds=worlds, out=out)
+    # a suite that reads no world file may write there
+    assert (
+        main(
+            [
+                "bench",
+                "peers",
+                "--worlds",
+                str(worlds),
+                "--out",
+                str(out),
+                "--limit",
+                "1",
+                "--methods",
+                "classic",
+            ]
+        )
+        == 0
+    )
+
+
+def test_a_method_or_suite_named_twice_runs_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    res = run(["peers", "peers"], methods=["classic", "perpendicular-right", "classic"], limit=2)
+    assert [(r["suite"], r["method"]) for r in res.summary] == [
+        ("peers", "classic"),
+        ("peers", "perpendicular-right"),
+    ]
+    assert len(res.runs["peers"]) == 4
+    out = tmp_path / "b"
+    args = ["bench", "peers", "peers", "--methods", "classic,classic", "--limit", "2"]
+    assert main([*args, "--out", str(out)]) == 0
+    rows = json.loads((out / "summary.json").read_text("utf-8"))
+    assert [(r["method"], r["cases"]) for r in rows] == [("classic", 2)]
+    assert len((out / "peers.jsonl").read_text("utf-8").splitlines()) == 2

@@ -18,8 +18,9 @@ from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.bench.suites import SUITES, build_suite
 from apfnav.engine.batch import BatchResult, simulate_batch
+from apfnav.world.scenario import ScenarioError
 
-__all__ = ["BenchResult", "Run", "run"]
+__all__ = ["BenchResult", "Run", "check_output_folder", "run"]
 
 #: Rows kept per trajectory (about): enough to draw a path and to measure net progress.
 _KEPT_ROWS = 250
@@ -160,6 +161,41 @@ def _check(suites: Sequence[str], methods: Sequence[str]) -> None:
             raise KeyError(f"no method {name!r}; methods: {', '.join(METHODS)}")
 
 
+def check_output_folder(
+    out: str | Path | None, suites: Sequence[str], worlds: str | Path | None
+) -> None:
+    """Refuse an output folder inside the folder of world files that a suite reads.
+
+    Its ``summary.json`` would be read as a world file by the next run over that folder
+    (and a world file could be overwritten). Suites that read no world file are not
+    concerned. Symbolic links are followed on both sides.
+
+    Parameters
+    ----------
+    out : str or Path or None
+        The output folder (``None``: nothing is written).
+    suites : sequence of str
+        The suites to run.
+    worlds : str or Path or None
+        Their folder of BARN world files (default :func:`apfnav.bench.barn.default_worlds`).
+
+    Raises
+    ------
+    ScenarioError
+        Naming both folders.
+    """
+    if out is None or not any(SUITES[s].reads_worlds for s in suites if s in SUITES):
+        return
+    folder = (barn.default_worlds() if worlds is None else Path(worlds)).resolve()
+    target = Path(out).resolve()
+    if target == folder or folder in target.parents:
+        raise ScenarioError(
+            f"the output folder {out} is inside the folder of BARN world files {folder}"
+            " (its files would be read as worlds): write elsewhere",
+            source=str(out),
+        )
+
+
 def run(
     suites: Sequence[str],
     *,
@@ -185,7 +221,8 @@ def run(
     suites : sequence of str
         Names from :data:`apfnav.bench.suites.SUITES`.
     methods : sequence of str, optional
-        Names from :data:`apfnav.bench.methods.METHODS` (default: all of them).
+        Names from :data:`apfnav.bench.methods.METHODS` (default: all of them). A suite or
+        method named twice runs once (the first place it is named).
     out : str or Path, optional
         Output folder; nothing is written without it.
     seed : int, optional
@@ -211,7 +248,8 @@ def run(
     KeyError
         An unknown suite or method.
     apfnav.ScenarioError
-        A BARN world file that does not load.
+        A BARN world file that does not load, or ``out`` inside the folder of world files
+        (:func:`check_output_folder`).
     FileNotFoundError
         ``out`` is an empty path (checked before anything runs).
 
@@ -223,8 +261,10 @@ def run(
     """
     if out is not None and not str(out):
         raise FileNotFoundError(errno.ENOENT, "an empty output folder", "")
-    names = list(METHODS) if methods is None else list(methods)
+    names = list(dict.fromkeys(METHODS if methods is None else methods))  # once each, in order
+    suites = list(dict.fromkeys(suites))
     _check(suites, names)
+    check_output_folder(out, suites, worlds)
     built = {s: build_suite(s, seed=seed, worlds=worlds, limit=limit) for s in suites}
     runs: dict[str, list[Run]] = {}
     rows = []

@@ -73,12 +73,15 @@ class Suite:
     build : callable
         ``build(seed, worlds) -> list of Case``; ``worlds`` is the folder of BARN world
         files (used by the BARN suites only).
+    reads_worlds : bool
+        Whether ``build`` reads the folder of world files (then no output may go there).
     """
 
     name: str
     version: int
     description: str
     build: Callable[[int, Path | None], list[Case]]
+    reads_worlds: bool = False
 
 
 def _scenario(name: str, version: int, description: str, **fields: Any) -> Scenario:
@@ -425,8 +428,14 @@ SUITES: dict[str, Suite] = {
         Suite("clutter", 1, "random disc fields of rising density, leader and follower", _clutter),
         Suite("traps", 2, "U- and V-shaped disc walls across the straight path", _traps),
         Suite("peers", 1, "PythonRobotics' APF example scene and the paper's scenarios", _peers),
-        Suite("barn", 1, "the BARN worlds, a Jackal-sized robot", _barn),
-        Suite("barn-team", 1, "the BARN worlds, a follower 1 m behind the leader", _barn_team),
+        Suite("barn", 1, "the BARN worlds, a Jackal-sized robot", _barn, reads_worlds=True),
+        Suite(
+            "barn-team",
+            1,
+            "the BARN worlds, a follower 1 m behind the leader",
+            _barn_team,
+            reads_worlds=True,
+        ),
     )
 }
 

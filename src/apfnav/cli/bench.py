@@ -64,14 +64,18 @@ def bench_cmd(
     the runs completed, whatever the success rates.
     """
     from apfnav.bench import METHODS, SUITES, build_suite, run
+    from apfnav.bench.runner import check_output_folder
     from apfnav.world.scenario import ScenarioError
 
     for name in suites:
         choose_names(name, list(SUITES), "suite", "'SUITE'")
+    suites = tuple(dict.fromkeys(suites))  # each suite and method once, in order
     chosen = choose_names(methods, list(METHODS), "method", "'--methods'")
+    chosen = None if chosen is None else list(dict.fromkeys(chosen))
     outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
     check_outputs(outputs)
     with bad_input(ScenarioError):  # every suite is built once here: a bad world fails first
+        check_output_folder(out_dir, suites, worlds)
         total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
     total *= len(chosen or METHODS)
     with progress(total, "bench", unit="run") as bar, writing(out_dir, folder=True):
