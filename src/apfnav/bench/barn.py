@@ -27,13 +27,15 @@ any other folder of world files: see the README's "Benchmarks" section.
 
 from __future__ import annotations
 
-import json
+import difflib
 import math
 from pathlib import Path
 from typing import Any
 
 from apfnav.bench import barn_native
 from apfnav.bench.cases import Case
+from apfnav.world.base import LIMIT
+from apfnav.world.files import parse_text, read_bounded
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
 __all__ = [
@@ -41,6 +43,7 @@ __all__ = [
     "ROBOT_RADIUS",
     "case_name",
     "cases",
+    "check_record",
     "default_worlds",
     "load_world",
     "score",
@@ -62,17 +65,22 @@ PARAMETERS: dict[str, float] = {
 }
 #: The follower of ``barn-team``: this far behind the leader (m), and its ``min_distance``.
 FOLLOWER_OFFSET = 1.0
-_KEYS = {
-    "world": int,
-    "obstacles": list,
-    "obstacle_radius": float,
-    "start": list,
-    "goal": list,
-    "goal_tolerance": float,
-    "optimal_path_length": float,
-    "time_limit_s": float,
-    "max_speed": float,
-}
+#: The keys of a world record, in the order of the files.
+_KEYS = (
+    "world",
+    "obstacle_radius",
+    "obstacles",
+    "start",
+    "goal",
+    "goal_tolerance",
+    "optimal_path_length",
+    "time_limit_s",
+    "max_speed",
+)
+#: Most iterations a scenario may have (the schema's bound on ``iterations``).
+_MAX_ITERATIONS = next(
+    int(m.le) for m in Scenario.model_fields["iterations"].metadata if getattr(m, "le", None)
+)
 
 
 def default_worlds() -> Path:
@@ -119,6 +127,15 @@ def world_files(folder: str | Path | None = None) -> list[Path]:
         if not files:  # the challenge's own files, in world order (world_2 before world_10)
             files = sorted(where.glob("world_*.world"), key=barn_native.world_index)
         if files:
+            seen: dict[str, Path] = {}
+            for f in files:  # world_1.world and world_01.world: one case, read twice
+                first = seen.setdefault(case_name(f), f)
+                if first != f:
+                    raise ScenarioError(
+                        f"{first.name} and {f.name} are both case {case_name(f)}",
+                        field="world",
+                        source=str(f),
+                    )
             return files
     raise ScenarioError(
         "the folder holds no BARN world file (*.json, or the challenge's world_N.world)",
@@ -145,26 +162,94 @@ def case_name(path: Path) -> str:
 
 
 def _read(path: Path) -> dict[str, Any]:
+    # one world record, from either kind of file, checked key by key (check_record)
     if path.suffix == ".world":
-        return barn_native.read_world(path)
+        return check_record(barn_native.read_world(path), str(path))
+    raw = read_bounded(path)
     try:
-        data = json.loads(path.read_text("utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
-        raise ScenarioError(f"cannot read the world file: {err}", source=str(path)) from None
-    except json.JSONDecodeError as err:
-        raise ScenarioError(f"not JSON: {err.msg} (line {err.lineno})", source=str(path)) from None
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ScenarioError(f"not UTF-8 text (byte {err.start})", source=str(path)) from None
+    return check_record(parse_text(text, "json", source=str(path)), str(path))
+
+
+def _number(value: Any, key: str, source: str, *, least: float | None = 0.0) -> float:
+    # a finite number (not a boolean), |value| <= LIMIT, above ``least`` (None: any sign)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(
+            f"must be a number, not {type(value).__name__}", field=key, source=source
+        )
+    if not (abs(value) <= LIMIT and math.isfinite(value)):  # a huge int: no float overflow
+        raise ScenarioError(
+            f"must be finite, at most {LIMIT:g} in magnitude", field=key, source=source
+        )
+    if least is not None and not value > least:
+        raise ScenarioError(f"must be greater than {least:g}", field=key, source=source)
+    return float(value)
+
+
+def _point(value: Any, key: str, source: str) -> list[float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ScenarioError("must be a pair [x, y] of numbers", field=key, source=source)
+    return [_number(v, key, source, least=None) for v in value]
+
+
+def check_record(data: Any, source: str) -> dict[str, Any]:
+    """Check a world record (a parsed JSON world file, or a challenge file's record).
+
+    Every key of the format must be there and no other; ``world`` is an index (an integer,
+    0 to ``LIMIT``); ``obstacles`` a list of ``[x, y]`` pairs; ``start`` and ``goal`` pairs;
+    ``obstacle_radius`` at least 0; ``goal_tolerance``, ``optimal_path_length``,
+    ``time_limit_s`` and ``max_speed`` positive. Every number is finite, at most
+    :data:`apfnav.world.base.LIMIT` in magnitude, and not a boolean.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed record.
+    source : str
+        The file, for error messages.
+
+    Returns
+    -------
+    dict
+        The record, its numbers as floats (``world`` an int).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the key (``obstacles[3]``) and the reason.
+    """
     if not isinstance(data, dict):
-        raise ScenarioError("a world file is a JSON object", source=str(path))
-    for key, kind in _KEYS.items():
+        raise ScenarioError("a world file is a JSON object", source=source)
+    for key in data:
+        if key not in _KEYS:
+            close = difflib.get_close_matches(str(key), _KEYS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ScenarioError(f"unknown key{hint}", field=str(key), source=source)
+    for key in _KEYS:
         if key not in data:
-            raise ScenarioError("missing key", field=key, source=str(path))
-        value = data[key]
-        ok = isinstance(value, kind) or (kind is float and isinstance(value, int))
-        if not ok or isinstance(value, bool):
-            raise ScenarioError(f"must be {kind.__name__}", field=key, source=str(path))
-    if not data["optimal_path_length"] > 0:
-        raise ScenarioError("must be positive", field="optimal_path_length", source=str(path))
-    return data
+            raise ScenarioError("missing key", field=key, source=source)
+    world = data["world"]
+    if isinstance(world, bool) or not isinstance(world, int) or not 0 <= world <= LIMIT:
+        raise ScenarioError(
+            f"must be a world index, an integer from 0 to {LIMIT:g}", field="world", source=source
+        )
+    obstacles = data["obstacles"]
+    if not isinstance(obstacles, list):
+        raise ScenarioError("must be a list of [x, y] pairs", field="obstacles", source=source)
+    out: dict[str, Any] = {
+        "world": world,
+        "obstacle_radius": _number(data["obstacle_radius"], "obstacle_radius", source, least=None),
+        "obstacles": [_point(o, f"obstacles[{i}]", source) for i, o in enumerate(obstacles)],
+        "start": _point(data["start"], "start", source),
+        "goal": _point(data["goal"], "goal", source),
+    }
+    if out["obstacle_radius"] < 0:
+        raise ScenarioError("must be at least 0", field="obstacle_radius", source=source)
+    for key in ("goal_tolerance", "optimal_path_length", "time_limit_s", "max_speed"):
+        out[key] = _number(data[key], key, source)
+    return out
 
 
 def load_world(
@@ -203,6 +288,12 @@ def _scenario(
     p = PARAMETERS | (parameters or {})
     dt = p["dt"]
     iterations = round(w["time_limit_s"] / dt)
+    if not 1 <= iterations <= _MAX_ITERATIONS:
+        raise ScenarioError(
+            f"gives {iterations} steps of {dt:g} s (1 to {_MAX_ITERATIONS} allowed)",
+            field="time_limit_s",
+            source=str(path),
+        )
     speed = float(w["max_speed"])
     sx, sy = w["start"]
     gx, gy = w["goal"]
@@ -321,8 +412,16 @@ def cases(folder: str | Path | None, *, seed: int = 0, team: bool = False) -> li
     """
     suite = "barn-team" if team else "barn"
     out = []
+    seen: dict[int, Path] = {}
     for path in world_files(folder):
         w = _read(path)  # once: a challenge world file is a few hundred kB of XML
+        first = seen.setdefault(w["world"], path)
+        if first != path:
+            raise ScenarioError(
+                f"world {w['world']} is also {first.name}: a folder holds each world once",
+                field="world",
+                source=str(path),
+            )
         s = _scenario(path, w, team, None)
         length = float(w["optimal_path_length"])
         out.append(Case(suite, case_name(path), seed, s, length, team=team))

@@ -15,6 +15,7 @@ are published.
 
 from __future__ import annotations
 
+import io
 import math
 import re
 import xml.etree.ElementTree as ET
@@ -22,7 +23,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from apfnav.world.base import LIMIT
+from apfnav.world.files import read_bounded
 from apfnav.world.scenario import ScenarioError
 
 __all__ = ["GOAL_OFFSET", "START", "path_length", "read_world", "world_index"]
@@ -91,8 +95,8 @@ def path_length(cells: Any) -> float:
 
 def _cylinders(path: Path) -> tuple[list[list[float]], float]:
     try:
-        root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError) as err:
+        root = ET.fromstring(read_bounded(path))
+    except ET.ParseError as err:
         raise ScenarioError(f"cannot read the world file: {err}", source=str(path)) from None
     world = root.find("world")
     if world is None:
@@ -102,22 +106,66 @@ def _cylinders(path: Path) -> tuple[list[list[float]], float]:
     for model in world.findall("model"):
         if not model.get("name", "").startswith("unit_cylinder"):
             continue
+        name = model.get("name", "")
         pose = model.findtext("pose")
         radius = model.findtext("link/collision/geometry/cylinder/radius")
         try:
             x, y = (float(v) for v in (pose or "").split()[:2])
-            radii.add(float(radius or ""))
+            r = float(radius or "")
         except ValueError:
-            name = model.get("name", "")
             raise ScenarioError(
                 "a cylinder needs a numeric pose and radius", field=name, source=str(path)
             ) from None
+        if not all(math.isfinite(v) and abs(v) <= LIMIT for v in (x, y, r)) or r < 0:
+            raise ScenarioError(
+                f"a cylinder's pose and radius are finite (at most {LIMIT:g} in magnitude),"
+                " its radius at least 0",
+                field=name,
+                source=str(path),
+            )
+        radii.add(r)
         centres.append([x, y])
     if not centres:
         raise ScenarioError("the world has no unit_cylinder model", source=str(path))
     if len(radii) != 1:
         raise ScenarioError(f"cylinders of several radii {sorted(radii)}", source=str(path))
     return centres, radii.pop()
+
+
+#: Most cells of a reference path read (the challenge's grid has fewer than 2,000).
+MAX_CELLS = 1_000_000
+
+
+def _cells(cells_file: Path) -> NDArray[np.float64]:
+    # the (n, 2) cells of a path file: real, finite, at most LIMIT in magnitude
+    source = str(cells_file)
+    try:
+        raw = read_bounded(cells_file, source=source)
+    except ScenarioError as err:
+        raise ScenarioError(f"the world's reference path: {err.reason}", source=source) from None
+    try:
+        cells = np.load(io.BytesIO(raw), allow_pickle=False)
+    except (OSError, ValueError, EOFError) as err:
+        raise ScenarioError(
+            f"cannot read the world's reference path: {' '.join(str(err).split())}", source=source
+        ) from None
+    if not isinstance(cells, np.ndarray) or cells.ndim != 2 or cells.shape[1] != 2:
+        raise ScenarioError("a reference path is an (n, 2) array of cells", source=source)
+    if cells.dtype.kind not in "iuf":
+        raise ScenarioError(
+            f"a reference path's cells are real numbers (integers or floats), not {cells.dtype}",
+            source=source,
+        )
+    if not 1 <= cells.shape[0] <= MAX_CELLS:
+        raise ScenarioError(
+            f"a reference path has at least one cell and at most {MAX_CELLS}", source=source
+        )
+    out = cells.astype(np.float64)
+    if not (np.all(np.isfinite(out)) and np.all(np.abs(out) <= LIMIT)):
+        raise ScenarioError(
+            f"a reference path's cells are finite, at most {LIMIT:g} in magnitude", source=source
+        )
+    return out
 
 
 def read_world(path: str | Path) -> dict[str, Any]:
@@ -138,20 +186,14 @@ def read_world(path: str | Path) -> dict[str, Any]:
     Raises
     ------
     ScenarioError
-        If the world file or its path file is missing or malformed, naming the file.
+        If the world file or its path file is missing or malformed, naming the file (and
+        the cylinder): a path file is an (n, 2) array of 1 to :data:`MAX_CELLS` real,
+        finite cells; a cylinder's pose and radius are finite.
     """
     path = Path(path)
     index = world_index(path)
     obstacles, radius = _cylinders(path)
-    cells_file = path.parent / "path_files" / f"path_{index}.npy"
-    try:
-        cells = np.load(cells_file, allow_pickle=False)
-    except (OSError, ValueError) as err:
-        raise ScenarioError(
-            f"cannot read the world's reference path: {err}", source=str(cells_file)
-        ) from None
-    if cells.ndim != 2 or cells.shape[1] != 2 or not np.issubdtype(cells.dtype, np.number):
-        raise ScenarioError("a reference path is an (n, 2) array of cells", source=str(cells_file))
+    cells = _cells(path.parent / "path_files" / f"path_{index}.npy")
     goal = [START[0] + GOAL_OFFSET[0], START[1] + GOAL_OFFSET[1]]
     return {
         "world": index,

@@ -28,7 +28,14 @@ from apfnav.world.model import (
     parse_scenario,
 )
 
-__all__ = ["MAX_RESULT_HEAD_BYTES", "Document", "load_document", "load_scenario", "parse_text"]
+__all__ = [
+    "MAX_RESULT_HEAD_BYTES",
+    "Document",
+    "load_document",
+    "load_scenario",
+    "parse_text",
+    "read_bounded",
+]
 
 
 _FORMATS = {".toml": "toml", ".yaml": "yaml", ".yml": "yaml", ".json": "json"}
@@ -380,6 +387,32 @@ def load_scenario(path: str | Path) -> Scenario:
         If the file cannot be read, is in none of the formats or is not a valid scenario.
     """
     return load_document(path).scenario
+
+
+def read_bounded(path: str | Path, *, source: str | None = None) -> bytes:
+    """The bytes of a regular file of at most :data:`MAX_DOCUMENT_BYTES`.
+
+    Never blocks on a FIFO, never reads a device or a directory, never reads more than the
+    limit (a file that grows while read is refused too).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    source : str, optional
+        How error messages name it (default: the path).
+
+    Returns
+    -------
+    bytes
+        Its contents.
+
+    Raises
+    ------
+    ScenarioError
+        If it is not a regular file, cannot be read or is too large, naming it.
+    """
+    return _read_bounded(Path(path), str(path) if source is None else source)
 
 
 def _read_bounded(p: Path, source: str) -> bytes:
