@@ -242,9 +242,11 @@ def test_cli_bench_names_a_bad_world_file(
 ) -> None:
     world = json.loads((DATA / "barn" / "world_000.json").read_text("utf-8"))
     del world["optimal_path_length"]
-    (tmp_path / "world_007.json").write_text(json.dumps(world))
+    worlds = tmp_path / "worlds"
+    worlds.mkdir()
+    (worlds / "world_007.json").write_text(json.dumps(world))
     out = tmp_path / "b"
-    assert main(["bench", "barn", "--worlds", str(tmp_path), "--out", str(out)]) == 2
+    assert main(["bench", "barn", "--worlds", str(worlds), "--out", str(out)]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "world_007.json: optimal_path_length: missing key" in line
     assert not out.exists()
