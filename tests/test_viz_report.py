@@ -326,3 +326,126 @@ def test_cli_report_progress_only_on_a_terminal(
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert main(["report", str(batch), "--out", str(out)]) == 0
     assert "reading" in capsys.readouterr().err
+
+
+# --- only the files given; a malformed record is bad input naming the file and the line ---
+
+
+def test_a_symlink_inside_a_bench_folder_is_not_read(tmp_path: Path) -> None:
+    folder = tmp_path / "bench"
+    write_bench_folder(folder)
+    secret = tmp_path / "elsewhere"
+    secret.mkdir()
+    fig = figure(figsize=(2, 2))
+    fig.add_subplot().plot([0, 1], [1, 0])
+    save_figure(fig, secret / "private.png")
+    (secret / "private.jsonl").write_text(json.dumps(_case("secret", 0, "classic")) + "\n")
+    (folder / "linked.png").symlink_to(secret / "private.png")
+    (folder / "linked.jsonl").symlink_to(secret / "private.jsonl")
+    (folder / "dir.png").mkdir()  # not a file: not read either
+    report = build_report([folder])
+    figs = {f.id for f in report.figures}
+    assert "bench-linked" not in figs and "bench-dir" not in figs and "bench-sarog" in figs
+    html = render_report(report)
+    assert base64.b64encode((secret / "private.png").read_bytes()).decode() not in html
+    assert "secret-000" not in html
+    # a summary.json that is a link elsewhere is not the folder's own
+    (folder / "summary.json").rename(secret / "summary.json")
+    (folder / "summary.json").symlink_to(secret / "summary.json")
+    with pytest.raises(ValueError, match="not a benchmark folder"):
+        build_report([folder])
+
+
+def _result_line(**changes: Any) -> dict[str, Any]:
+    record = {
+        "scenario": "s",
+        "method": "classic",
+        "side": None,
+        "status": "reached",
+        "iterations": 10,
+        "robots": [
+            {
+                "name": "a",
+                "role": "leader",
+                "reached_at": 3,
+                "path_ratio": 1.0,
+                "min_clearance": 2.0,
+            }
+        ],
+    }
+    record.update(changes)
+    return record
+
+
+def _robot(**changes: Any) -> list[dict[str, Any]]:
+    return [{**_result_line()["robots"][0], **changes}]
+
+
+@pytest.mark.parametrize(
+    ("record", "field"),
+    [
+        (_result_line(robots=_robot(min_clearance="abc")), "robots[0].min_clearance"),
+        (
+            _result_line(robots=[*_robot(), *_robot(name="b", min_clearance="x")]),
+            "robots[1].min_clearance",
+        ),
+        (_result_line(robots=_robot(path_ratio=[1.0])), "robots[0].path_ratio"),
+        (_result_line(robots=_robot(reached_at=True)), "robots[0].reached_at"),
+        (_result_line(robots=[5]), "robots[0]"),
+        (_result_line(robots=_robot(trajectory=[[0.0, 1.0], [2.0]])), "robots[0].trajectory"),
+        (_result_line(robots=_robot(trajectory=[1.0, 2.0])), "robots[0].trajectory"),
+        (_result_line(robots=_robot(trajectory=[]), parameters={}), "robots[0].trajectory"),
+        (_result_line(robots=_robot(role=7)), "robots[0].role"),
+        (_result_line(iterations="ten"), "iterations"),
+        (_result_line(status=["reached"]), "status"),
+        (_result_line(trajectory_stride="x"), "trajectory_stride"),
+        (_result_line(parameters=[1]), "parameters"),
+    ],
+    ids=lambda v: v if isinstance(v, str) else None,
+)
+def test_a_malformed_result_line_is_bad_input_naming_the_line(
+    record: dict[str, Any], field: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    src = tmp_path / "b.jsonl"
+    good = _result_line(scenario="fine")
+    src.write_text(json.dumps(good) + "\n" + json.dumps(record) + "\n")
+    out = tmp_path / "r.html"
+    assert main(["report", str(src), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error" not in err
+    assert f"{src}: line 2: {field}: " in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "where"),
+    [
+        (
+            lambda rows, cases: rows[0].update(success_rate="high"),
+            "summary.json: [0]: success_rate",
+        ),
+        (lambda rows, cases: rows[1].update(cases="many"), "summary.json: [1]: cases"),
+        (lambda rows, cases: rows[2].update(method=None), "summary.json: [2]: method"),
+        (
+            lambda rows, cases: cases[4].update(min_clearance="abc"),
+            "sarog.jsonl: line 5: min_clearance",
+        ),
+        (lambda rows, cases: cases[0].update(status=3), "sarog.jsonl: line 1: status"),
+        (lambda rows, cases: cases[2].update(case=["x"]), "sarog.jsonl: line 3: case"),
+    ],
+)
+def test_a_malformed_bench_folder_is_bad_input_naming_the_file(
+    change: Any, where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "bench"
+    rows = write_bench_folder(folder)
+    cases = [json.loads(line) for line in (folder / "sarog.jsonl").read_text().splitlines()]
+    change(rows, cases)
+    (folder / "summary.json").write_text(json.dumps(rows))
+    (folder / "sarog.jsonl").write_text("".join(json.dumps(c) + "\n" for c in cases))
+    out = tmp_path / "r.html"
+    assert main(["report", str(folder), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error" not in err
+    assert f"{folder / where}: " in err
+    assert not out.exists()

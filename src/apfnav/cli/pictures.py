@@ -185,9 +185,10 @@ def field_cmd(
 def report_cmd(sources: tuple[str, ...], out_path: str, title: str, no_animation: bool) -> None:
     """Write an HTML report of result JSONs, batch JSONLs or bench output folders."""
     from apfnav.viz.report import write_report
+    from apfnav.world.scenario import ScenarioError
 
     check_outputs([out_path], inputs=list(sources))
-    with progress(len(sources), "reading") as bar, bad_input(), writing(out_path):
+    with progress(len(sources), "reading") as bar, bad_input(ScenarioError), writing(out_path):
         write_report(
             sources, out_path, title=title, animation=not no_animation, progress=bar.update
         )

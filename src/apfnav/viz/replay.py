@@ -9,11 +9,12 @@ give bit for bit (another apfnav version, or an edited file).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from apfnav.viz.tables import _read_json, check_result
 
 if TYPE_CHECKING:  # pragma: no cover
     from apfnav.analysis.result import Result
@@ -38,28 +39,40 @@ def replay_record(record: Any, *, source: str) -> Result:
 
     Raises
     ------
-    ValueError
-        If the record has no ``parameters``, they are not a valid scenario, or the replay's
+    ScenarioError
+        If the record has no ``parameters``, they are not a valid scenario, it holds what a
+        result does not (:func:`apfnav.viz.tables.check_result`), or the replay's
         trajectories differ from the recorded ones.
     """
     from apfnav.engine.simulate import simulate
-    from apfnav.world.scenario import parse_scenario
+    from apfnav.world.scenario import ScenarioError, parse_scenario
 
     if not isinstance(record, dict) or not isinstance(record.get("parameters"), dict):
-        raise ValueError(f"{source}: not a result JSON (no 'parameters' object)")
+        raise ScenarioError("not a result JSON (no 'parameters' object)", source=source)
+    check_result(record, source)
     scenario = parse_scenario(record["parameters"], source=f"{source}: parameters")
     result = simulate(scenario)
-    stride = int(record.get("trajectory_stride", 1))
-    for i, robot in enumerate(record.get("robots", [])):
+    stride = record.get("trajectory_stride", 1)
+    for i, robot in enumerate(record["robots"]):
         kept = robot.get("trajectory") if isinstance(robot, dict) else None
         if kept is None:
             continue
-        if not np.array_equal(np.asarray(kept, dtype=np.float64), result.trajectory[::stride, i]):
-            raise ValueError(
-                f"{source}: robots[{i}].trajectory: differs from a replay of the recorded"
-                " parameters (written by another apfnav version, or edited)"
+        if not _same(kept, result.trajectory[::stride, i]):
+            raise ScenarioError(
+                "differs from a replay of the recorded parameters (written by another apfnav"
+                " version, or edited)",
+                field=f"robots[{i}].trajectory",
+                source=source,
             )
     return result
+
+
+def _same(kept: Any, replayed: Any) -> bool:
+    # a recorded trajectory that is not an array of numbers of the replay's shape differs
+    try:
+        return bool(np.array_equal(np.asarray(kept, dtype=np.float64), replayed))
+    except (TypeError, ValueError):
+        return False
 
 
 def replay(path: str | Path) -> Result:
@@ -77,15 +90,7 @@ def replay(path: str | Path) -> Result:
 
     Raises
     ------
-    ValueError
+    ScenarioError
         If the file cannot be read, is not JSON or not a result JSON, or does not replay.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") from None
-    try:
-        record = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: not JSON: {err.msg} (line {err.lineno})") from None
-    return replay_record(record, source=str(path))
+    return replay_record(_read_json(Path(path)), source=str(path))

@@ -44,8 +44,12 @@ from apfnav.viz.tables import (
     _row,
     _run_row,
     _table,
+    check_case,
+    check_result,
+    check_summary_row,
     wilson,
 )
+from apfnav.world.base import ScenarioError
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -167,6 +171,13 @@ def _single_run(result: Result, report: Report, *, animation: bool) -> None:
     )
 
 
+def _own_files(folder: Path, *patterns: str) -> list[Path]:
+    """The folder's own regular files matching the patterns, sorted: a symbolic link (to a
+    file elsewhere, or anywhere) and anything not a file are left out, never read."""
+    found = {p for pattern in patterns for p in folder.glob(pattern)}
+    return sorted(p for p in found if not p.is_symlink() and p.is_file())
+
+
 def build_report(
     sources: Iterable[str | Path],
     *,
@@ -195,9 +206,12 @@ def build_report(
 
     Raises
     ------
-    ValueError
-        If a source is missing or not one of those formats (the message names the file,
-        the line or field, and the reason).
+    ScenarioError
+        If a source is missing or not one of those formats, or a record holds what the page
+        cannot read (a string where a metric belongs: see
+        :func:`apfnav.viz.tables.check_result`); the message names the file, the line, the
+        field and the reason. Inside a benchmark folder only its own regular files are read
+        (a symbolic link is left out).
     """
     from apfnav.viz.replay import replay_record
 
@@ -213,27 +227,31 @@ def build_report(
         path = Path(src)
         report.sources.append(str(src))
         if not path.exists():
-            raise ValueError(f"{path}: no such file or folder")
+            raise ScenarioError("no such file or folder", source=str(path))
         if path.is_dir():
             folders.append(path)
-            data = _read_json(path / "summary.json") if (path / "summary.json").is_file() else None
+            own = _own_files(path, "summary.json")
+            data = _read_json(own[0]) if own else None
             if not isinstance(data, list):
-                raise ValueError(
-                    f"{path}: not a benchmark folder (needs summary.json, a list of rows)"
+                raise ScenarioError(
+                    "not a benchmark folder (needs summary.json of its own, a list of rows)",
+                    source=str(path),
                 )
             for n, row in enumerate(data):
-                if not isinstance(row, dict) or "suite" not in row or "method" not in row:
-                    raise ValueError(
-                        f"{path / 'summary.json'}: [{n}]: a row needs 'suite' and 'method'"
-                    )
+                check_summary_row(row, str(path / "summary.json"), f"[{n}]")
                 summary.rows.append(_row(row, BENCH_COLUMNS))
-            for jl in sorted(path.glob("*.jsonl")):
-                cases += [r for r in _read_jsonl(jl) if "suite" in r and "case" in r]
+            for jl in _own_files(path, "*.jsonl"):
+                for n, r in enumerate(_read_jsonl(jl), 1):
+                    if "suite" in r and "case" in r:
+                        check_case(r, str(jl), f"line {n}")
+                        cases.append(r)
         elif path.suffix.lower() == ".jsonl":
             for n, record in enumerate(_read_jsonl(path), 1):
                 if "suite" in record and "case" in record:
+                    check_case(record, str(path), f"line {n}")
                     cases.append(record)
                 else:
+                    check_result(record, str(path), f"line {n}")
                     runs.rows.append(
                         _row(_run_row(record, path.name, f"{path}: line {n}"), RUN_COLUMNS)
                     )
@@ -241,7 +259,8 @@ def build_report(
         else:
             record = _read_json(path)
             if not isinstance(record, dict):
-                raise ValueError(f"{path}: not a result JSON (not an object)")
+                raise ScenarioError("not a result JSON (not an object)", source=str(path))
+            check_result(record, str(path))
             runs.rows.append(_row(_run_row(record, path.name, str(path)), RUN_COLUMNS))
             records.append((str(path), record))
             singles.append((str(path), record))
@@ -292,7 +311,7 @@ def build_report(
                 ReportFigure("worst-paths", "Paths of the worst runs", _uri(worst_fig))
             )
     for folder in folders:
-        for img in sorted([*folder.glob("*.svg"), *folder.glob("*.png")]):
+        for img in _own_files(folder, "*.svg", "*.png"):
             report.figures.append(
                 ReportFigure(f"bench-{img.stem}", f"{folder.name}/{img.name}", _file_uri(img))
             )
