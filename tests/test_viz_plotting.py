@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -119,3 +120,105 @@ def test_reproduce_writes_vector_figures(tmp_path: Path) -> None:
     assert names == ["claims.csv", "claims.md", *(f"fig{i}.svg" for i in range(2, 7))]
     for i in range(2, 7):
         assert ET.parse(tmp_path / f"fig{i}.svg").getroot().tag.endswith("svg")
+
+
+# --- a scenario name is text, never mathtext: every figure that titles it draws it as is ---
+
+#: Names that are not valid mathtext (each used to stop the figure with a parse error).
+NOT_MATH = ["cost $x^_$ run", r"a \frac b $\nosuch$", "$$", r"two $\$ signs$ and \\"]
+
+
+def _titles(fig: Any) -> list[Any]:
+    from matplotlib.text import Text
+
+    return [t for t in fig.findobj(Text) if t.get_text()]
+
+
+def _assert_drawn_plain(fig: Any, name: str, tmp_path: Path) -> None:
+    for suffix in (".png", ".svg"):
+        save_figure(fig, tmp_path / f"f{suffix}")
+    # every title naming it draws it as it is (other texts: no crash, valid mathtext kept)
+    titles = [ax.title for ax in fig.axes] + ([fig._suptitle] if fig._suptitle else [])
+    shown = [t for t in titles if name in t.get_text()]
+    assert shown, "the name is in no title of the figure"
+    assert all(not t.get_parse_math() for t in shown)
+
+
+def _named(name: str) -> Any:
+    from apfnav import builtin
+
+    return builtin("paper-2").with_overrides(name=name, iterations=20)
+
+
+@pytest.mark.parametrize("name", NOT_MATH)
+def test_a_name_that_is_not_mathtext_is_plain_in_the_paths_and_distance_figures(
+    name: str, tmp_path: Path
+) -> None:
+    from apfnav.viz.plotting import plot_follower_distance, plot_goal_distance
+
+    result = simulate(_named(name))
+    for draw in (plot_paths, plot_goal_distance, plot_follower_distance):
+        fig = figure()
+        draw(result, fig.add_subplot())
+        _assert_drawn_plain(fig, name, tmp_path)
+    # the library's own mathtext is still mathtext
+    fig = figure()
+    plot_follower_distance(result, fig.add_subplot())
+    save_figure(fig, tmp_path / "l.png")
+    assert any(t.get_text().startswith("$l_s$") and t.get_parse_math() for t in _titles(fig))
+
+
+@pytest.mark.parametrize("name", NOT_MATH)
+def test_a_name_that_is_not_mathtext_is_plain_in_the_field_and_the_animation(
+    name: str, tmp_path: Path
+) -> None:
+    from PIL import Image
+
+    from apfnav.viz.animate import animation, save_animation
+    from apfnav.viz.field import plot_field
+
+    scenario = _named(name)
+    _assert_drawn_plain(plot_field(scenario, resolution=21).figure, name, tmp_path)
+    result = simulate(scenario)
+    _assert_drawn_plain(animation(result, dpi=30.0).figure, name, tmp_path)
+    with Image.open(save_animation(result, tmp_path / "a.gif", every=10, dpi=30.0)) as gif:
+        assert gif.n_frames == 3
+
+
+@pytest.mark.parametrize("name", NOT_MATH)
+def test_a_name_that_is_not_mathtext_is_plain_in_the_bench_and_report_figures(
+    name: str, tmp_path: Path
+) -> None:
+    from apfnav.bench.runner import Run
+    from apfnav.viz import benchfig
+    from apfnav.viz.report import build_report
+
+    result = simulate(_named(name))
+    rows = [
+        {
+            "suite": name,
+            "method": name,
+            "cases": 4,
+            "success_rate": 0.5,
+            "success_low": 0.1,
+            "success_high": 0.9,
+        }
+    ]
+    fig = figure()
+    benchfig.plot_success(rows, fig.add_subplot())
+    _assert_drawn_plain(fig, name, tmp_path)
+    from apfnav.bench.cases import Case
+
+    case = Case(name, name, 0, result.scenario, None)
+    record = {"status": result.status, "final_distance": 1.0, "collided": False}
+    run = Run(case, name, record, result.trajectory)
+    fig = figure()
+    benchfig.plot_run(run, fig.add_subplot())
+    _assert_drawn_plain(fig, name, tmp_path)
+    # the report's success and worst-path figures, from a batch of two named runs
+    lines = tmp_path / "b.jsonl"
+    lines.write_text(
+        result.to_json().replace("\n", "") + "\n" + result.to_json().replace("\n", "") + "\n"
+    )
+    report = build_report([lines])
+    assert {f.id for f in report.figures} == {"run-success", "worst-paths"}

@@ -14,7 +14,7 @@ from apfnav.io.atomic import atomic_path
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["FIGURE_SUFFIXES", "check_figure_path", "figure", "save_figure"]
+__all__ = ["FIGURE_SUFFIXES", "check_figure_path", "figure", "plain_text", "save_figure"]
 
 #: The figure formats written, chosen by the file's suffix.
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
@@ -75,11 +75,70 @@ def figure(*, figsize: tuple[float, float] = (6.4, 5.6), dpi: float = 120.0) -> 
     ('FigureCanvasAgg', 0)
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    fig = _figure_class()(figsize=figsize, dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+_FIGURE_CLASS: list[type] = []
+
+
+def _figure_class() -> type[Figure]:
+    """A Figure that draws names as text: titles never as mathtext, and any other text
+    that is not valid mathtext as it is (a scenario, suite or method name with ``$``, ``\\``
+    or ``^_`` used to stop the figure with a parse error)."""
+    if _FIGURE_CLASS:
+        return _FIGURE_CLASS[0]
+    from matplotlib.figure import Figure
+
+    class PlainTextFigure(Figure):
+        """A figure whose titles are plain text, and whose other texts are plain unless they
+        are valid mathtext (apfnav's own labels, such as ``$l_s$``, stay mathtext)."""
+
+        def draw(self, renderer: Any) -> None:
+            plain_text(self)
+            super().draw(renderer)
+
+    _FIGURE_CLASS.append(PlainTextFigure)
+    return PlainTextFigure
+
+
+def plain_text(fig: Figure) -> None:
+    """Make a figure's titles plain text, and every other text that is not valid mathtext.
+
+    Every figure of :func:`figure` does this before it is drawn; call it on a figure made
+    elsewhere. A title (of an axes, or the figure's) shows what it names, never mathtext.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure, changed in place.
+    """
+    from matplotlib.text import Text
+
+    # matplotlib keeps the figure's title and the axes' left and right titles privately
+    titles = {id(getattr(fig, "_suptitle", None))}
+    texts: list[Text] = list(fig.findobj(Text))
+    for ax in fig.axes:
+        titles |= {id(getattr(ax, name, None)) for name in ("title", "_left_title", "_right_title")}
+        texts += ax.xaxis.get_majorticklabels() + ax.yaxis.get_majorticklabels()
+    for text in texts:
+        if text.get_parse_math() and (id(text) in titles or not _valid_math(text.get_text())):
+            text.set_parse_math(False)
+
+
+def _valid_math(s: str) -> bool:
+    from matplotlib import cbook
+    from matplotlib.mathtext import MathTextParser
+
+    if not cbook.is_math_text(s):
+        return True  # drawn as text anyway
+    try:
+        MathTextParser("path").parse(s)
+    except ValueError:
+        return False
+    return True
 
 
 def save_figure(fig: Figure, path: str | Path, *, dpi: float | None = None) -> Path:
