@@ -194,3 +194,59 @@ def test_atomic_path_keeps_the_suffix_a_writer_needs(tmp_path: Path) -> None:
         assert tmp.suffix == ".gif" and tmp.parent == tmp_path and tmp.name != "run.gif"
         tmp.write_bytes(b"GIF89a")
     assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
+
+
+# --- frames are streamed: written as they are drawn, none held (memory bounded in frames) ---
+
+
+def _live_images() -> int:
+    import gc
+
+    return sum(isinstance(o, Image.Image) for o in gc.get_objects())
+
+
+def test_gif_frames_are_written_as_they_are_drawn_and_not_held(s2: Result, tmp_path: Path) -> None:
+    # a long run must not need memory proportional to frames x pixels: after frame k the
+    # file already holds the frames before it, and the writer keeps no list of images
+    sizes: list[int] = []
+    held: list[int] = []
+    final = tmp_path / "run.gif"
+
+    def tick(_: int) -> None:
+        (tmp,) = [p for p in tmp_path.iterdir() if p != final]  # the atomic write's file
+        sizes.append(tmp.stat().st_size)
+        if len(sizes) % 20 == 0:
+            held.append(_live_images())
+
+    before = _live_images()
+    save_animation(s2, final, dpi=30.0, progress=tick)
+    assert len(sizes) == 101
+    # strictly growing from the second frame on: each frame reached the file when drawn
+    assert all(b > a for a, b in zip(sizes[1:], sizes[2:], strict=False))
+    assert max(held) - before <= 4, held  # a frame or two in flight, never one per frame
+    with Image.open(final) as gif:
+        assert gif.n_frames == 101
+        # the last frame decodes to what the figure showed: the robots at their end
+        gif.seek(100)
+        last = np.asarray(gif.convert("RGB"))
+    art = animation(s2, dpi=30.0)
+    art.update(len(art.frames) - 1)
+    art.figure.canvas.draw()
+    drawn = np.asarray(art.figure.canvas.buffer_rgba())[..., :3]
+    assert last.shape == drawn.shape
+    close = np.abs(last.astype(int) - drawn.astype(int)).max(axis=-1) <= 48
+    assert close.mean() > 0.99  # a 256-colour palette per changed region
+
+
+def test_an_animation_interrupted_before_its_first_frame_writes_nothing(
+    s2: Result, tmp_path: Path
+) -> None:
+    # the writer's clean-up on the way out must not fail (there is no frame to write)
+    from apfnav.io.signals import Interrupted
+
+    def stop(_: int) -> None:
+        raise Interrupted(15)
+
+    with pytest.raises(Interrupted):
+        save_animation(s2, tmp_path / "run.gif", dpi=30.0, progress=stop)
+    assert list(tmp_path.iterdir()) == []

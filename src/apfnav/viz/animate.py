@@ -151,8 +151,15 @@ class AnimationArtists:
         """
         from matplotlib.animation import FuncAnimation
 
+        count = len(self.frames)
         return FuncAnimation(
-            self.figure, self.update, frames=len(self.frames), interval=1000.0 / fps, repeat=False
+            self.figure,
+            self.update,
+            frames=lambda: iter(range(count)),  # a new generator per pass, one frame at a time
+            save_count=count,
+            cache_frame_data=False,
+            interval=1000.0 / fps,
+            repeat=False,
         )
 
 
@@ -341,32 +348,60 @@ def _gif_writer_class() -> Any:
     from matplotlib.animation import AbstractMovieWriter
 
     class GifWriter(AbstractMovieWriter):
-        """A GIF written with pillow, each frame taken from the canvas as the animation has
-        just drawn it (matplotlib's ``PillowWriter`` draws every frame twice more)."""
+        """A GIF written with pillow frame by frame, as the animation draws it.
+
+        Each frame is taken from the canvas as the animation has just drawn it (matplotlib's
+        ``PillowWriter`` draws every frame twice more and keeps them all until the end), and
+        only the region that changed since the previous frame is written, with its own
+        256-colour palette, left in place over the previous one. The writer holds the
+        previous frame's pixels and nothing else: its memory does not grow with the frames.
+        """
 
         def setup(self, fig: Any, outfile: Any, dpi: float | None = None) -> None:
             super().setup(fig, outfile, dpi)
-            self.images: list[Any] = []
+            self._file: Any = open(outfile, "wb")  # noqa: SIM115 (closed by finish)
+            self._previous: NDArray[np.uint8] | None = None
 
         def grab_frame(self, **savefig_kwargs: Any) -> None:
-            from PIL import Image
+            from PIL import GifImagePlugin, Image
 
             canvas: Any = self.fig.canvas  # an Agg canvas (figure() makes one)
-            rgb = np.asarray(canvas.buffer_rgba())[..., :3]
-            self.images.append(Image.fromarray(rgb.copy(), "RGB"))
+            rgb = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+            ms = round(1000 / self.fps)
+            if self._previous is None:
+                first = Image.fromarray(rgb, "RGB").convert("P", palette=Image.Palette.ADAPTIVE)
+                header, _ = GifImagePlugin.getheader(first, info={"loop": 0, "duration": ms})
+                self._file.writelines(header)
+                box = (0, 0, rgb.shape[1], rgb.shape[0])
+            else:
+                box = _changed_box(self._previous, rgb)
+            x0, y0, x1, y1 = box
+            region = Image.fromarray(np.ascontiguousarray(rgb[y0:y1, x0:x1]), "RGB")
+            frame = region.convert("P", palette=Image.Palette.ADAPTIVE)
+            self._file.writelines(
+                GifImagePlugin.getdata(
+                    frame, offset=(x0, y0), duration=ms, disposal=1, include_color_table=True
+                )
+            )
+            self._file.flush()
+            self._previous = rgb
 
         def finish(self) -> None:
-            first, *rest = self.images
-            first.save(
-                self.outfile,
-                format="GIF",
-                save_all=True,
-                append_images=rest,
-                duration=round(1000 / self.fps),
-                loop=0,
-            )
+            # also on the way out of an interrupted save (no frame yet: nothing to end)
+            if self._previous is not None:
+                self._file.write(b";")  # the GIF trailer
+            self._file.close()
 
     return GifWriter
+
+
+def _changed_box(before: NDArray[np.uint8], after: NDArray[np.uint8]) -> tuple[int, ...]:
+    """The box ``(x0, y0, x1, y1)`` of the pixels that differ (one pixel if none does)."""
+    changed = np.any(before != after, axis=-1)
+    rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    if rows.size == 0:
+        return (0, 0, 1, 1)
+    return (int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1)
 
 
 def _writer(path: Path, fps: int) -> Any:
