@@ -3,6 +3,7 @@ with pillow, the writer checks of the CLI (issue 11, item 1)."""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -221,8 +222,8 @@ def test_gif_frames_are_written_as_they_are_drawn_and_not_held(s2: Result, tmp_p
     before = _live_images()
     save_animation(s2, final, dpi=30.0, progress=tick)
     assert len(sizes) == 101
-    # strictly growing from the second frame on: each frame reached the file when drawn
-    assert all(b > a for a, b in zip(sizes[1:], sizes[2:], strict=False))
+    # strictly growing: each frame reached the file when it was drawn (before the next one)
+    assert all(b > a for a, b in itertools.pairwise(sizes))
     assert max(held) - before <= 4, held  # a frame or two in flight, never one per frame
     with Image.open(final) as gif:
         assert gif.n_frames == 101

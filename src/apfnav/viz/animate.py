@@ -155,7 +155,7 @@ class AnimationArtists:
         return FuncAnimation(
             self.figure,
             self.update,
-            frames=lambda: iter(range(count)),  # a new generator per pass, one frame at a time
+            frames=lambda: (n for n in range(count)),  # a new generator per pass, lazily
             save_count=count,
             cache_frame_data=False,
             interval=1000.0 / fps,
@@ -372,7 +372,7 @@ def _gif_writer_class() -> Any:
                 first = Image.fromarray(rgb, "RGB").convert("P", palette=Image.Palette.ADAPTIVE)
                 header, _ = GifImagePlugin.getheader(first, info={"loop": 0, "duration": ms})
                 self._file.writelines(header)
-                box = (0, 0, rgb.shape[1], rgb.shape[0])
+                box = (0, 0, int(rgb.shape[1]), int(rgb.shape[0]))
             else:
                 box = _changed_box(self._previous, rgb)
             x0, y0, x1, y1 = box
@@ -395,7 +395,7 @@ def _gif_writer_class() -> Any:
     return GifWriter
 
 
-def _changed_box(before: NDArray[np.uint8], after: NDArray[np.uint8]) -> tuple[int, ...]:
+def _changed_box(before: NDArray[np.uint8], after: NDArray[np.uint8]) -> tuple[int, int, int, int]:
     """The box ``(x0, y0, x1, y1)`` of the pixels that differ (one pixel if none does)."""
     changed = np.any(before != after, axis=-1)
     rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
