@@ -341,3 +341,24 @@ def test_a_method_or_suite_named_twice_runs_once(
     rows = json.loads((out / "summary.json").read_text("utf-8"))
     assert [(r["method"], r["cases"]) for r in rows] == [("classic", 2)]
     assert len((out / "peers.jsonl").read_text("utf-8").splitlines()) == 2
+
+
+def test_outputs_are_staged_and_moved_in_all_at_once(tmp_path: Path) -> None:
+    from apfnav.bench.runner import staged_folder
+    from apfnav.io.signals import Interrupted
+
+    out = tmp_path / "deep" / "bench"
+    with pytest.raises(Interrupted), staged_folder(out) as staged:
+        (staged / "a.jsonl").write_text("1\n")
+        raise Interrupted(15)
+    assert list(tmp_path.iterdir()) == []  # not even the parent folder made for it
+    with staged_folder(out) as staged:
+        (staged / "a.jsonl").write_text("1\n")
+        assert not out.exists()
+    assert [p.name for p in out.iterdir()] == ["a.jsonl"]
+    (out / "keep.txt").write_text("mine\n")
+    with staged_folder(out) as staged:
+        (staged / "a.jsonl").write_text("2\n")
+    assert sorted(p.name for p in out.iterdir()) == ["a.jsonl", "keep.txt"]
+    assert (out / "a.jsonl").read_text() == "2\n"
+    assert sorted(p.name for p in out.parent.iterdir()) == ["bench"]  # no staging left

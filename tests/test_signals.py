@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -110,3 +111,97 @@ def test_a_long_run_ends_promptly_on_a_signal(
     lines = [line for line in err.splitlines() if not line.startswith("apfnav: compiling")]
     assert lines == [f"apfnav: interrupted ({sig.name}); no output written by the interrupted step"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["slow.json"]  # nothing written
+
+
+# --- animate before its first frame, bench on a folder of mixed files: nothing half-written ---
+
+DATA = Path(__file__).parent / "data" / "barn"
+
+
+def _interrupt_when(
+    argv: list[str], ready: Any, sig: signal.Signals, timeout: float = 300.0
+) -> tuple[int, str, float]:
+    """Start ``apfnav ARGV``, send ``sig`` once ``ready()`` holds; (exit code, stderr, took)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "apfnav", *argv],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        end = time.monotonic() + timeout
+        while not ready():
+            assert proc.poll() is None, "the command ended before it could be interrupted"
+            assert time.monotonic() < end, "the moment to interrupt never came"
+            time.sleep(0.02)
+        sent = time.monotonic()
+        proc.send_signal(sig)
+        proc.wait(timeout=BOUND)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.stderr is not None
+    err = proc.stderr.read()
+    proc.stderr.close()
+    return proc.returncode, err, took
+
+
+def _interrupted_line(err: str, sig: signal.Signals) -> None:
+    assert "Traceback" not in err and "internal error" not in err, err
+    lines = [line for line in err.splitlines() if not line.startswith("apfnav: compiling")]
+    assert lines == [f"apfnav: interrupted ({sig.name}); no output written by the interrupted step"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
+def test_animate_interrupted_before_its_first_frame(tmp_path: Path, sig: signal.Signals) -> None:
+    # 20,000 discs: each frame takes seconds to draw; the signal comes once the writer has
+    # opened its file, before the first frame is in it (the writer's clean-up used to fail)
+    scene = tmp_path / "scene.json"
+    obstacles = [
+        {"position": [5.0 + (i % 200) * 0.5, 5.0 + (i // 200) * 0.5], "radius": 0.1}
+        for i in range(20_000)
+    ]
+    scene.write_text(
+        json.dumps(
+            {
+                "name": "slow frames",
+                "iterations": 3,
+                "goal": {"position": [-50.0, -50.0]},
+                "robots": [{"name": "r", "role": "leader", "start": [0.0, 0.0]}],
+                "obstacles": obstacles,
+            }
+        )
+    )
+    out = tmp_path / "out"
+    out.mkdir()
+    code, err, took = _interrupt_when(
+        ["animate", str(scene), "--out", str(out / "a.gif")], lambda: any(out.iterdir()), sig
+    )
+    assert code == 128 + sig and took < BOUND
+    _interrupted_line(err, sig)
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
+def test_bench_on_a_folder_of_mixed_files_interrupted_while_writing(
+    tmp_path: Path, sig: signal.Signals
+) -> None:
+    # world files beside other files; the signal comes once the first output appears, while
+    # the rest (tables, figures) is still being written: no output folder at all after it
+    worlds = tmp_path / "worlds"
+    worlds.mkdir()
+    for name in ("world_000.json", "world_149.json", "LICENSE-BARN"):
+        (worlds / name).write_bytes((DATA / name).read_bytes())
+    (worlds / "notes.txt").write_text("not a world\n")
+    (worlds / "native").mkdir()
+    out = tmp_path / "bench"
+    before = {p.name for p in tmp_path.iterdir()}
+    argv = ["bench", "peers", "barn", "barn-team", "--worlds", str(worlds), "--out", str(out)]
+    code, err, took = _interrupt_when(
+        [*argv, "--html"], lambda: {p.name for p in tmp_path.iterdir()} != before, sig
+    )
+    assert code == 128 + sig and took < BOUND
+    _interrupted_line(err, sig)
+    assert {p.name for p in tmp_path.iterdir()} == before  # nothing written, nothing left

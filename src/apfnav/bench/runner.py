@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import math
+import os
+import shutil
+import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,9 +22,10 @@ from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.bench.suites import SUITES, build_suite
 from apfnav.engine.batch import BatchResult, simulate_batch
+from apfnav.io.signals import deferred
 from apfnav.world.scenario import ScenarioError
 
-__all__ = ["BenchResult", "Run", "check_output_folder", "run"]
+__all__ = ["BenchResult", "Run", "check_output_folder", "run", "staged_folder"]
 
 #: Rows kept per trajectory (about): enough to draw a path and to measure net progress.
 _KEPT_ROWS = 250
@@ -207,14 +212,16 @@ def run(
     progress: Callable[[int], object] | None = None,
     threads: int | None = None,
     fmt: str = "png",
+    html: bool = False,
 ) -> BenchResult:
     """Run every case of every suite with every method; optionally write the outputs.
 
     Each (suite, method) is one :func:`apfnav.simulate_batch` call. With ``out`` the folder
     receives ``SUITE.jsonl`` per suite, ``summary.json``, ``summary.csv``, ``summary.md``,
     ``SUITE-success.png`` (success rate per method with 95% Wilson intervals) and
-    ``SUITE-worst.png`` (the worst runs, paths over the obstacles), each written atomically
-    (``.svg`` or ``.pdf`` instead with ``fmt``).
+    ``SUITE-worst.png`` (the worst runs, paths over the obstacles), ``.svg`` or ``.pdf``
+    instead with ``fmt``, all at once when every one is written (:func:`staged_folder`: an
+    interrupted or failed run leaves none of them).
 
     Parameters
     ----------
@@ -237,6 +244,8 @@ def run(
         Threads of the batch engine (default: Numba's).
     fmt : {"png", "svg", "pdf"}, optional
         Format of the figures (default ``"png"``).
+    html : bool, optional
+        Also write ``report.html`` (:func:`apfnav.viz.report.write_report` of the folder).
 
     Returns
     -------
@@ -281,8 +290,66 @@ def run(
             if progress is not None:
                 progress(len(cases))
         runs[suite] = [by_method[m][i] for i in range(len(cases)) for m in names]
-    files = [] if out is None else _write(Path(out), runs, rows, fmt)
+    files: list[Path] = []
+    if out is not None:
+        with staged_folder(Path(out)) as staged:
+            written = _write(staged, runs, rows, fmt)
+            if html:
+                written.append(_write_html(staged, Path(out)))
+        files = [Path(out) / p.name for p in written]
     return BenchResult(runs=runs, summary=rows, files=files)
+
+
+@contextlib.contextmanager
+def staged_folder(out: Path) -> Iterator[Path]:
+    """A folder to write outputs into, moved to ``out`` all at once when the block ends.
+
+    The outputs are written into a hidden temporary folder beside ``out``; when the block
+    completes they are moved into ``out`` with the caught signals held back (the whole
+    folder renamed when ``out`` does not exist yet). On any exception, a signal's included,
+    the temporary folder and any parent folder made for it are removed: ``out`` gets every
+    output or none.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+
+    Yields
+    ------
+    Path
+        The folder to write into (named as ``out``).
+    """
+    made = [p for p in (out.parent, *out.parent.parents) if not p.exists()]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".apfnav-", dir=out.parent))
+    staged = tmp / out.name
+    try:
+        staged.mkdir()
+        yield staged
+        with deferred():
+            if not out.exists():
+                os.rename(staged, out)
+            else:
+                for path in sorted(staged.iterdir()):
+                    os.replace(path, out / path.name)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        for parent in made:  # innermost first, only the ones made here, only when empty
+            with contextlib.suppress(OSError):
+                parent.rmdir()
+        raise
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _write_html(staged: Path, out: Path) -> Path:
+    # the report of the staged folder, naming the folder it is moved to
+    from apfnav.io.atomic import atomic_write_text
+    from apfnav.viz.report import build_report, render_report
+
+    report = build_report([staged])
+    report.sources = [str(out)]
+    return atomic_write_text(staged / "report.html", render_report(report))
 
 
 def _write(

@@ -88,11 +88,8 @@ def bench_cmd(
             limit=limit,
             progress=bar.update,
             fmt=fmt,
+            html=html,
         )
-        if html:
-            from apfnav.viz.report import write_report
-
-            result.files.append(write_report([out_dir], outputs[-1]))
     for row in result.summary:
         click.echo(
             f"{row['suite']:<11} {row['method']:<22} cases={row['cases']:<4}"

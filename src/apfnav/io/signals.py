@@ -9,10 +9,12 @@ from ``BaseException``: ``except Exception`` does not swallow them, and the atom
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
+from collections.abc import Iterator
 
-__all__ = ["Interrupted", "exit_code", "exit_on_signals", "signal_name"]
+__all__ = ["Interrupted", "deferred", "exit_code", "exit_on_signals", "signal_name"]
 
 #: Signals turned into :class:`Interrupted` by :func:`exit_on_signals`.
 CAUGHT = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -90,3 +92,22 @@ def exit_on_signals() -> bool:
         if signal.getsignal(signum) is not signal.SIG_IGN:
             signal.signal(signum, _raise)
     return True
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Hold back the caught signals while the block runs; one that came is handled after it.
+
+    For a step that must not be cut in the middle (several files moved into place). Outside
+    the main thread, or where the platform cannot block signals, it does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread() or not hasattr(
+        signal, "pthread_sigmask"
+    ):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, CAUGHT)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
