@@ -357,9 +357,12 @@ def _gif_writer_class() -> Any:
         previous frame's pixels and nothing else: its memory does not grow with the frames.
         """
 
+        #: The open output file, set by :func:`save_animation` before it saves.
+        stream: Any = None
+
         def setup(self, fig: Any, outfile: Any, dpi: float | None = None) -> None:
             super().setup(fig, outfile, dpi)
-            self._file: Any = open(outfile, "wb")  # noqa: SIM115 (closed by finish)
+            self._file: Any = self.stream
             self._previous: NDArray[np.uint8] | None = None
 
         def grab_frame(self, **savefig_kwargs: Any) -> None:
@@ -390,7 +393,7 @@ def _gif_writer_class() -> Any:
             # also on the way out of an interrupted save (no frame yet: nothing to end)
             if self._previous is not None:
                 self._file.write(b";")  # the GIF trailer
-            self._file.close()
+                self._file.flush()
 
     return GifWriter
 
@@ -481,6 +484,7 @@ def save_animation(
         if progress is not None:
             progress(1)
 
-    with atomic_path(final, suffix=final.suffix) as tmp:
+    with atomic_path(final, suffix=final.suffix) as tmp, open(tmp, "wb") as stream:
+        writer.stream = stream  # where the GIF writer writes (ffmpeg opens the file itself)
         art.movie(fps).save(str(tmp), writer=writer, progress_callback=tick)
     return final
