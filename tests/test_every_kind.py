@@ -146,20 +146,20 @@ def test_total_force_over_points_is_each_point_alone() -> None:
     s = builtin("moving-crossing")
     r = simulate(s)
     pts = np.array([[[5.0, 1.0], [20.0, -14.0]], [[29.0, 10.0], [40.0, 0.5]]])
-    many = laws.total_force(s, r.trajectory[7], 0, 7, points=pts)
+    many = laws.total_force(s, r.trajectory[7], robot=0, step=7, points=pts)
     assert many.shape == (2, 2, 2)
     for a in range(2):
         for b in range(2):
             snap = r.trajectory[7].copy()
             snap[0] = pts[a, b]
-            assert np.array_equal(many[a, b], laws.total_force(s, snap, 0, 7))
+            assert np.array_equal(many[a, b], laws.total_force(s, snap, robot=0, step=7))
 
 
 def test_total_force_sees_moving_discs_at_the_step() -> None:
     s = builtin("moving-crossing")
     q = np.array([[20.0, -12.0]])  # near the constant-velocity disc's start (20, -15)
-    early = laws.total_force(s, q, 0, 0)
-    late = laws.total_force(s, q, 0, 30)
+    early = laws.total_force(s, q, robot=0, step=0)
+    late = laws.total_force(s, q, robot=0, step=30)
     assert not np.array_equal(early, late)
 
 
@@ -187,7 +187,7 @@ def test_the_field_figure_draws_the_simulation_force_with_a_radius() -> None:
     s = _with_radius(builtin("paper-1"), 3.0)
     q = np.array([25.0, 27.0])
     f = force_field(s, q, side="right")
-    assert np.array_equal(f, laws.total_force(s, [q], 0, 0))
+    assert np.array_equal(f, laws.total_force(s, [q], robot=0, step=0))
     point = force_field(builtin("paper-1"), q, side="right")
     assert np.hypot(*(f - point)) > 0.1
 

@@ -77,9 +77,9 @@ def _finite(value: ArrayLike, name: str, shape: tuple[int, ...] | None) -> NDArr
 def total_force(
     scenario: Scenario,
     positions: ArrayLike,
+    *,
     robot: str | int | None = 0,
     step: int = 0,
-    *,
     points: ArrayLike | None = None,
     headings: ArrayLike | None = None,
 ) -> NDArray[np.float64]:

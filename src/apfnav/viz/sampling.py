@@ -97,7 +97,7 @@ def force_field(
         run = run.with_overrides(robots=[run.model_dump()["robots"][i]])
         snap = snap[i : i + 1]
         i = 0
-    return total_force(run, snap, i, step, points=points)
+    return total_force(run, snap, robot=i, step=step, points=points)
 
 
 def potential_field(
