@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import pytest
@@ -20,12 +19,8 @@ def _raw(path: Path) -> dict:
 
 
 def _all_worlds() -> list[Path]:
-    # every world file at hand: the test copies, and the full folder where there is one
-    folders = [os.environ.get("APFNAV_BARN_WORLDS"), barn.default_worlds()]
-    for folder in folders:
-        if folder and Path(folder).is_dir():
-            return barn.world_files(folder)
-    return barn.world_files(DATA)
+    # the packaged worlds 0-149: missing files fail the collection, they never vanish from it
+    return barn.world_files()
 
 
 @pytest.mark.parametrize("path", _all_worlds(), ids=lambda p: p.stem)

@@ -250,13 +250,6 @@ def test_cli_bench_names_a_bad_world_file(
     assert not out.exists()
 
 
-def test_default_worlds_are_beside_the_repository() -> None:
-    from apfnav.bench.barn import default_worlds
-
-    root = Path(__file__).resolve().parents[1]
-    assert default_worlds() == (root / ".." / "shared" / "benchmarks" / "barn").resolve()
-
-
 def test_cli_bench_on_a_folder_of_world_files(tmp_path: Path) -> None:
     out = tmp_path / "b"
     worlds = str(DATA / "barn")

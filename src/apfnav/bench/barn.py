@@ -76,15 +76,18 @@ _KEYS = {
 
 
 def default_worlds() -> Path:
-    """The default folder of BARN world files: ``../shared/benchmarks/barn`` from the repository.
+    """The default folder of BARN world files: worlds 0–149, shipped in the package.
+
+    The folder ``apfnav/bench/data/barn`` holds the challenge's worlds 0–149 as JSON world
+    files (``worlds/world_NNN.json``), with their licence (``LICENSE-BARN``, MIT) and a
+    ``README.md`` that says where they come from.
 
     Returns
     -------
     Path
-        The folder, resolved from the root of the source tree (it may not exist).
+        The packaged folder (inside the installed package, or the source tree's ``src/``).
     """
-    root = Path(__file__).resolve().parents[3]
-    return (root / ".." / "shared" / "benchmarks" / "barn").resolve()
+    return Path(__file__).resolve().parent / "data" / "barn"
 
 
 def world_files(folder: str | Path | None = None) -> list[Path]:

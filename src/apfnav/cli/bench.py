@@ -38,7 +38,7 @@ __all__ = ["bench_cmd"]
     type=click.Path(file_okay=False),
     default=None,
     help="Folder of BARN world files for the barn suites"
-    " (default: ../shared/benchmarks/barn from the repository).",
+    " (default: BARN worlds 0-149, shipped in the package).",
 )
 @click.option(
     "--limit",
