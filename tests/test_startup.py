@@ -73,6 +73,42 @@ def test_help_version_and_argument_errors_load_no_compiler(argv: list[str], code
     assert loaded_after(run) == set()
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "no-such-scenario.toml"],
+        ["run", "paper-3"],  # an unknown built-in name
+        ["batch", "paper-1", "no-such-scenario.yaml", "--out", "x.jsonl"],
+        ["animate", "no-such-scenario.toml", "--out", "x.gif"],
+        ["field", "papr-1", "--out", "x.png"],
+    ],
+)
+def test_a_missing_scenario_is_reported_without_loading_the_compiler(
+    argv: list[str], tmp_path: Path
+) -> None:
+    run = (
+        "import contextlib, io, os, sys\nfrom apfnav.cli import main\n"
+        f"os.chdir({str(tmp_path)!r})\nerr = io.StringIO()\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):\n"
+        f"    code = main({argv!r})\n"
+        "print(json.dumps([code, err.getvalue()]))\n"
+    )
+    probe = (
+        f"import json, sys\n{run}"
+        "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & set(%r))))" % (HEAVY,)
+    )
+    out = fresh(probe)
+    assert out.returncode == 0, out.stderr
+    *_, result, loaded = out.stdout.splitlines()
+    code, err = json.loads(result)
+    assert code == 2
+    (line,) = err.splitlines()  # one line naming the argument
+    name = argv[2] if argv[0] == "batch" else argv[1]
+    assert line.startswith(f"apfnav: error: {name}: ")
+    assert "numba" not in json.loads(loaded) and "pydantic" not in json.loads(loaded)
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
 def test_list_loads_no_compiler_and_shows_what_the_scenarios_say() -> None:
     assert loaded_after("from apfnav.cli import main\nmain(['list'])") == set()
     from apfnav.world.registry import BUILTIN, builtin, catalogue

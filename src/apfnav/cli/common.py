@@ -36,6 +36,7 @@ __all__ = [
     "OutputFile",
     "bad_input",
     "check_outputs",
+    "check_scenario_args",
     "choose_names",
     "folder_option",
     "format_option",
@@ -123,23 +124,56 @@ def resolve_document(arg: str) -> Document:
 
     if arg in BUILTIN:
         return Document(builtin(arg))
+    reason = _missing(arg)
+    if reason is not None:
+        raise ScenarioError(reason, source=arg if arg else "''")
+    return load_document(Path(arg))
+
+
+def _missing(arg: str) -> str | None:
+    """Why ``arg`` names no scenario (no such file, no such built-in), or ``None``."""
+    from apfnav.world.registry import BUILTIN  # the standard library only
+
+    if arg in BUILTIN:
+        return None
     if arg == "":
-        raise ScenarioError("an empty scenario argument", source="''")
-    path = Path(arg)
+        return "an empty scenario argument"
     try:
-        os.stat(path)
+        os.stat(arg)
     except FileNotFoundError:
-        if not path.suffix:
-            close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            raise ScenarioError(
-                f"no such file, and no built-in scenario of that name; {hint}"
-                f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
-                source=arg,
-            ) from None
+        if Path(arg).suffix:
+            return "cannot read the file: No such file or directory"
+        close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        return (
+            f"no such file, and no built-in scenario of that name; {hint}"
+            f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')"
+        )
     except OSError:
         pass  # load_document names the reason
-    return load_document(path)
+    return None
+
+
+def check_scenario_args(args: Sequence[str]) -> None:
+    """Refuse a missing scenario file or an unknown built-in name before loading the engine.
+
+    The check needs the standard library only, so that such an error is reported at once,
+    without importing the compiler.
+
+    Parameters
+    ----------
+    args : sequence of str
+        The scenario arguments (files or built-in names).
+
+    Raises
+    ------
+    InputError
+        For the first argument that names no file and no built-in scenario, naming it.
+    """
+    for arg in args:
+        reason = _missing(arg)
+        if reason is not None:
+            raise InputError(f"{arg or repr(arg)}: {reason}")
 
 
 # --------------------------------------------------------------------------------------------

@@ -13,6 +13,7 @@ from apfnav.cli.common import (
     InputError,
     bad_input,
     check_outputs,
+    check_scenario_args,
     output_option,
     override_options,
     progress,
@@ -102,9 +103,10 @@ def animate_cmd(
     iterations: int | None,
 ) -> None:
     """Animate a run of SCENARIO (or replay RESULT.json): robots, trails, goal, counter."""
+    check_scenario_args([source])  # before the engine is imported
+    check_outputs([out_path], inputs=[source])
     from apfnav.viz.animate import frame_indices
 
-    check_outputs([out_path], inputs=[source])
     result = _load_run(source, method=method, side=side, iterations=iterations)
     frames = len(frame_indices(result.trajectory.shape[0], every))
     with progress(frames, "animating") as bar, writing(out_path):
@@ -153,10 +155,11 @@ def field_cmd(
     resolution: int,
 ) -> None:
     """Draw the potential and the force field of SCENARIO, classic and perpendicular."""
+    check_scenario_args([source])  # before the engine is imported
+    check_outputs([out_path], inputs=[source])
     from apfnav.viz.field import save_field_figure
     from apfnav.world.scenario import ScenarioError
 
-    check_outputs([out_path], inputs=[source])
     scenario = _load_run(source).scenario if _is_result_json(source) else None
     with bad_input(ScenarioError), writing(out_path):
         scenario = scenario or resolve_scenario(source)

@@ -20,6 +20,7 @@ from apfnav.cli.common import (
     InputError,
     bad_input,
     check_outputs,
+    check_scenario_args,
     internal_error,
     output_option,
     override_options,
@@ -83,6 +84,8 @@ def run_cmd(
     robot's status, the iteration it first reached its target, its least clearance to an
     obstacle (minus the safety distance) and its final distance to its target.
     """
+    check_scenario_args([scenario])  # before the engine is imported: no compiler for a typo
+    check_outputs([json_out, plot_out], inputs=[scenario])
     from apfnav.engine.memory import (
         JSON_BYTES_PER_POSITION,
         JSON_MEMORY_PER_POSITION,
@@ -91,7 +94,6 @@ def run_cmd(
     )
     from apfnav.engine.simulate import resolve, run_bytes, simulate
 
-    check_outputs([json_out, plot_out], inputs=[scenario])
     with bad_input():  # ScenarioError included
         doc = resolve_document(scenario)
         s = resolve(
@@ -236,11 +238,12 @@ def batch_cmd(
     written, each failed one is named on a line of standard error, and the exit code is 1
     (70 when every scenario failed, and nothing is written).
     """
+    names = _expand_scenario_args(scenarios, output=out_path)
+    check_scenario_args(names)  # before the engine is imported
+    check_outputs([out_path], inputs=names)
     from apfnav.engine.batch import parse_record, simulate_batch
     from apfnav.engine.simulate import resolve
 
-    names = _expand_scenario_args(scenarios, output=out_path)
-    check_outputs([out_path], inputs=names)
     with bad_input():  # ScenarioError included
         parse_record(record)
         with progress(len(names), "loading", unit="file") as bar:
