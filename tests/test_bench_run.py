@@ -212,8 +212,55 @@ def test_cli_bench_writes_and_exits_0(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "peers       classic" in text and f"to {out}" in text
     rows = json.loads((out / "summary.json").read_text("utf-8"))
     assert [r["method"] for r in rows] == ["classic", "perpendicular-right"]
-    assert main(["bench", "peers", "--limit", "1", "--out", str(out)]) == 0
-    assert json.loads((out / "summary.json").read_text("utf-8"))[0]["cases"] == 1
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    # a second bench into the same folder: refused, the folder untouched
+    assert main(["bench", "gnron", "--limit", "1", "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert f"{out}: holds an earlier benchmark's output; give --force" in line
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # --force replaces it whole: no file of the first run is left beside the second's
+    assert main(["bench", "gnron", "--limit", "1", "--out", str(out), "--force"]) == 0
+    rows = json.loads((out / "summary.json").read_text("utf-8"))
+    assert {r["suite"] for r in rows} == {"gnron"} and rows[0]["cases"] == 1
+    names = {p.name for p in out.iterdir()}
+    assert {"gnron.jsonl", "gnron-success.png", "summary.json", "summary.csv"} <= names
+    assert not [n for n in names if n.startswith("peers")]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_cli_bench_never_touches_a_folder_of_other_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "b"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    for force in ([], ["--force"]):
+        assert main(["bench", "peers", "--limit", "1", "--out", str(out), *force]) == 2
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert f"{out}: the folder holds other files" in line
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+def test_an_interrupted_bench_leaves_the_earlier_folder_as_it_was(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from apfnav.bench import runner
+
+    out = tmp_path / "b"
+    run(["peers"], methods=["classic"], limit=1, out=out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def broken(*args: object, **kwargs: object) -> list[Path]:
+        folder = args[0]
+        assert isinstance(folder, Path) and folder != out  # written beside, not in place
+        (folder / "peers.jsonl").write_text("half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "_write", broken)
+    with pytest.raises(KeyboardInterrupt):
+        run(["peers"], methods=["classic"], limit=1, out=out, replace=True)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["b"]
 
 
 @pytest.mark.parametrize(

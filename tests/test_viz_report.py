@@ -326,3 +326,25 @@ def test_cli_report_progress_only_on_a_terminal(
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert main(["report", str(batch), "--out", str(out)]) == 0
     assert "reading" in capsys.readouterr().err
+
+
+def test_a_folder_of_two_bench_runs_is_refused_not_mixed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # what a second bench of an older version left: summary.json of peers only, the
+    # sarog.jsonl and the sarog figures of the first run still there
+    folder = tmp_path / "bench"
+    rows = write_bench_folder(folder)
+    (folder / "summary.json").write_text(json.dumps([r for r in rows if r["suite"] == "peers"]))
+    out = tmp_path / "r.html"
+    assert main(["report", str(folder), "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert f"{folder / 'sarog.jsonl'}: not the run of {folder / 'summary.json'}" in line
+    assert "different 'apfnav bench' runs" in line and not out.exists()
+    # a figure of a suite the summary does not have: refused as well
+    (folder / "sarog.jsonl").unlink()
+    (folder / "sarog-success.png").write_bytes((folder / "sarog.png").read_bytes())
+    assert main(["report", str(folder), "--out", str(out)]) == 2
+    assert "sarog-success.png: a figure of suite 'sarog'" in capsys.readouterr().err
+    (folder / "sarog-success.png").unlink()
+    assert main(["report", str(folder), "--out", str(out)]) == 0  # one run again: fine

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.bench import barn, report
+from apfnav.bench import barn, outdir, report
 from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.bench.suites import SUITES, build_suite
@@ -171,6 +171,7 @@ def run(
     progress: Callable[[int], object] | None = None,
     threads: int | None = None,
     fmt: str = "png",
+    replace: bool = False,
 ) -> BenchResult:
     """Run every case of every suite with every method; optionally write the outputs.
 
@@ -178,7 +179,9 @@ def run(
     receives ``SUITE.jsonl`` per suite, ``summary.json``, ``summary.csv``, ``summary.md``,
     ``SUITE-success.png`` (success rate per method with 95% Wilson intervals) and
     ``SUITE-worst.png`` (the worst runs, paths over the obstacles), each written atomically
-    (``.svg`` or ``.pdf`` instead with ``fmt``).
+    (``.svg`` or ``.pdf`` instead with ``fmt``). The folder holds that call's files only: it
+    must be new or empty, or with ``replace`` an earlier benchmark's folder, which is then
+    replaced whole once the new one is complete (:mod:`apfnav.bench.outdir`).
 
     Parameters
     ----------
@@ -200,6 +203,8 @@ def run(
         Threads of the batch engine (default: Numba's).
     fmt : {"png", "svg", "pdf"}, optional
         Format of the figures (default ``"png"``).
+    replace : bool, optional
+        Replace an earlier benchmark's output folder whole (default: refuse it).
 
     Returns
     -------
@@ -214,6 +219,9 @@ def run(
         A BARN world file that does not load.
     FileNotFoundError
         ``out`` is an empty path (checked before anything runs).
+    apfnav.bench.outdir.OutputFolderError
+        ``out`` holds files, and is not an earlier benchmark's folder given with ``replace``
+        (checked before anything runs).
 
     Examples
     --------
@@ -223,6 +231,8 @@ def run(
     """
     if out is not None and not str(out):
         raise FileNotFoundError(errno.ENOENT, "an empty output folder", "")
+    if out is not None:
+        outdir.check_folder(out, replace=replace)
     names = list(METHODS) if methods is None else list(methods)
     _check(suites, names)
     built = {s: build_suite(s, seed=seed, worlds=worlds, limit=limit) for s in suites}
@@ -241,7 +251,10 @@ def run(
             if progress is not None:
                 progress(len(cases))
         runs[suite] = [by_method[m][i] for i in range(len(cases)) for m in names]
-    files = [] if out is None else _write(Path(out), runs, rows, fmt)
+    files = []
+    if out is not None:
+        with outdir.staged(out) as tmp:
+            files = [Path(out) / f.name for f in _write(tmp, runs, rows, fmt)]
     return BenchResult(runs=runs, summary=rows, files=files)
 
 

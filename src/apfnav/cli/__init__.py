@@ -33,10 +33,11 @@ from collections.abc import Sequence
 import click
 
 from apfnav.cli.bench import bench_cmd
-from apfnav.cli.common import InputError, internal_error, resolve_document, resolve_scenario
+from apfnav.cli.common import InputError, internal_error
 from apfnav.cli.pictures import animate_cmd, field_cmd, report_cmd
 from apfnav.cli.reproduce import reproduce_cmd
 from apfnav.cli.run import batch_cmd, list_cmd, run_cmd
+from apfnav.cli.scenarios import resolve_document, resolve_scenario
 from apfnav.cli.sweep import sweep_cmd
 from apfnav.cli.warmup import warmup_cmd
 from apfnav.io.signals import Interrupted, exit_code, exit_on_signals, signal_name

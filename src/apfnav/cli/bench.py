@@ -30,7 +30,14 @@ __all__ = ["bench_cmd"]
 @folder_option(
     "out_dir",
     default="out/bench",
-    help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures.",
+    help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures: new or empty"
+    " (one invocation's files only; see --force).",
+)
+@click.option(
+    "--force",
+    is_flag=True,
+    help="Replace the --out folder of an earlier bench whole (once the new one is complete);"
+    " a folder holding other files is never touched.",
 )
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option(
@@ -57,6 +64,7 @@ def bench_cmd(
     limit: int | None,
     fmt: str,
     html: bool,
+    force: bool,
 ) -> None:
     """Run benchmark SUITES with every method and write what they measured.
 
@@ -64,6 +72,7 @@ def bench_cmd(
     the runs completed, whatever the success rates.
     """
     from apfnav.bench import METHODS, SUITES, build_suite, run
+    from apfnav.bench.outdir import OutputFolderError, check_folder
     from apfnav.world.scenario import ScenarioError
 
     for name in suites:
@@ -71,6 +80,8 @@ def bench_cmd(
     chosen = choose_names(methods, list(METHODS), "method", "'--methods'")
     outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
     check_outputs(outputs)
+    with bad_input(OutputFolderError):
+        check_folder(out_dir, replace=force)
     with bad_input(ScenarioError):  # every suite is built once here: a bad world fails first
         total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
     total *= len(chosen or METHODS)
@@ -84,6 +95,7 @@ def bench_cmd(
             limit=limit,
             progress=bar.update,
             fmt=fmt,
+            replace=force,
         )
         if html:
             from apfnav.viz.report import write_report

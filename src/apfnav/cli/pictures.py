@@ -13,14 +13,13 @@ from apfnav.cli.common import (
     InputError,
     bad_input,
     check_outputs,
-    check_scenario_args,
     output_option,
     override_options,
     progress,
-    resolve_scenario,
     simulating,
     writing,
 )
+from apfnav.cli.scenarios import check_scenario_args, resolve_scenario
 
 if TYPE_CHECKING:
     from apfnav.analysis.result import Result

@@ -20,18 +20,16 @@ from apfnav.cli.common import (
     InputError,
     bad_input,
     check_outputs,
-    check_scenario_args,
     internal_error,
     output_option,
     override_options,
     progress,
-    resolve_document,
-    resolve_scenario,
     simulating,
     stop_option,
     warn,
     writing,
 )
+from apfnav.cli.scenarios import check_scenario_args, resolve_document, resolve_scenario
 from apfnav.io.paths import same_file
 
 if TYPE_CHECKING:

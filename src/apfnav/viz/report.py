@@ -227,8 +227,7 @@ def build_report(
                         f"{path / 'summary.json'}: [{n}]: a row needs 'suite' and 'method'"
                     )
                 summary.rows.append(_row(row, BENCH_COLUMNS))
-            for jl in sorted(path.glob("*.jsonl")):
-                cases += [r for r in _read_jsonl(jl) if "suite" in r and "case" in r]
+            cases += _bench_cases(path, data)
         elif path.suffix.lower() == ".jsonl":
             for n, record in enumerate(_read_jsonl(path), 1):
                 if "suite" in record and "case" in record:
@@ -300,6 +299,31 @@ def build_report(
         src, record = singles[0]
         _single_run(replay_record(record, source=src), report, animation=animation)
     return report
+
+
+def _bench_cases(folder: Path, rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The records of a benchmark folder, refused if its files come from different runs.
+
+    Each ``SUITE.jsonl`` must hold the (suite, method) pairs of ``summary.json`` for that
+    suite, and each figure must be of a suite of ``summary.json``: a folder that an older
+    version's second ``apfnav bench`` left half replaced is named, never mixed.
+    """
+    pairs = {(row["suite"], row["method"]) for row in rows}
+    suites = {suite for suite, _ in pairs}
+    hint = "files of different 'apfnav bench' runs; rerun it into a new folder (or --force)"
+    cases: list[dict[str, Any]] = []
+    for jl in sorted(folder.glob("*.jsonl")):
+        records = [r for r in _read_jsonl(jl) if "suite" in r and "case" in r]
+        found = {(r["suite"], r.get("method")) for r in records}
+        expected = {p for p in pairs if p[0] == jl.stem}
+        if found != expected:
+            raise ValueError(f"{jl}: not the run of {folder / 'summary.json'}: {hint}")
+        cases += records
+    for img in sorted(folder.iterdir()):
+        stem, dash, kind = img.stem.rpartition("-")
+        if dash and kind in ("success", "worst") and stem not in suites:
+            raise ValueError(f"{img}: a figure of suite {stem!r}, not in summary.json: {hint}")
+    return cases
 
 
 def render_report(report: Report) -> str:
