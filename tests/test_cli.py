@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 from importlib.metadata import version
@@ -125,8 +126,27 @@ def test_help_documents_the_run_options(capsys: pytest.CaptureFixture[str]) -> N
     _, out, _ = _run(["run", "--help"], capsys)
     for option in ("--method", "--side", "--iterations", "--json", "--plot"):
         assert option in out
-    assert "[classic|perpendicular]" in out
+    from apfnav.world.methods import NAMES
+
+    # every method of apfnav bench, and the paper's perpendicular with --side
+    flat = " ".join(out.split())
+    assert all(f" {name}," in flat or f" {name};" in flat for name in NAMES)
+    assert "or perpendicular, the perpendicular force on the scenario's own side" in flat
     assert "[right|left|auto]" in out
+
+
+def test_every_side_option_takes_auto(capsys: pytest.CaptureFixture[str]) -> None:
+    for command in ("run", "batch", "animate", "field"):
+        _, out, _ = _run([command, "--help"], capsys)
+        assert "--side [right|left|auto]" in out, command
+
+
+def test_bench_help_lists_the_methods_and_the_suites(capsys: pytest.CaptureFixture[str]) -> None:
+    from apfnav.bench import METHODS, SUITES
+
+    _, out, _ = _run(["bench", "--help"], capsys)
+    listed = re.findall(r"[a-z][a-z-]*[a-z]", out.split("Options:")[0])
+    assert set(METHODS) <= set(listed) and set(SUITES) <= set(listed)
 
 
 def test_top_level_help_lists_the_commands(capsys: pytest.CaptureFixture[str]) -> None:

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from apfnav.analysis.result import Result, RobotResult
     from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch
     from apfnav.engine.simulate import simulate
+    from apfnav.world.methods import with_method
     from apfnav.world.registry import BUILTIN, builtin
     from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
@@ -49,6 +50,7 @@ _HOME = {
     "parse_scenario": "apfnav.world.scenario",
     "simulate": "apfnav.engine.simulate",
     "simulate_batch": "apfnav.engine.batch",
+    "with_method": "apfnav.world.methods",
 }
 
 __all__ = [
@@ -65,6 +67,7 @@ __all__ = [
     "parse_scenario",
     "simulate",
     "simulate_batch",
+    "with_method",
 ]
 
 

@@ -17,9 +17,10 @@ from dataclasses import dataclass
 from typing import Literal
 
 from apfnav.bench.cases import Case
+from apfnav.world.methods import GUIDE_REPULSION, LOCAL, with_method
 from apfnav.world.scenario import Scenario
 
-__all__ = ["METHODS", "Method", "configure", "register"]
+__all__ = ["GUIDE_REPULSION", "LOCAL", "METHODS", "Method", "configure", "register"]
 
 Origin = Literal["paper", "baseline", "apfnav"]
 
@@ -111,142 +112,75 @@ def configure(name: str, case: Case) -> Scenario:
     return METHODS[name].apply(case)
 
 
-register(
-    Method(
+def _named(name: str) -> Callable[[Case], Scenario]:
+    # the case's scenario as the named method runs it, with the case's own random seed
+    def apply(case: Case) -> Scenario:
+        return with_method(case.scenario, name, seed=case.case_seed)
+
+    return apply
+
+
+#: What each named method is, and where it comes from (the configurations themselves are
+#: :func:`apfnav.world.methods.with_method`'s, the same for every command).
+_DESCRIPTIONS: tuple[tuple[str, str, Origin], ...] = (
+    (
         "classic",
         "the classic APF: attraction and repulsion (eqs 8, 9)",
         "paper",
-        lambda case: case.scenario.with_overrides(method="classic"),
-    )
-)
-register(
-    Method(
+    ),
+    (
         "perpendicular-right",
         "the paper's perpendicular force, turning right (eqs 10-13)",
         "paper",
-        lambda case: case.scenario.with_overrides(method="perpendicular", side="right"),
-    )
-)
-register(
-    Method(
+    ),
+    (
         "perpendicular-left",
         "the paper's perpendicular force, turning left (its mirror image)",
         "paper",
-        lambda case: case.scenario.with_overrides(method="perpendicular", side="left"),
-    )
-)
-
-
-def _tangential(case: Case) -> Scenario:
-    s = case.scenario
-    baseline = {"law": "tangential", "tangential_gain": 0.5 * s.leader.k_a}
-    return s.with_overrides(method="perpendicular", side="right", baseline=baseline)
-
-
-def _khatib(case: Case) -> Scenario:
-    s = case.scenario
-    baseline = {"law": "khatib", "quadratic_radius": 2.0 * s.goal.tolerance}
-    return s.with_overrides(method="classic", baseline=baseline)
-
-
-def _random_escape(case: Case) -> Scenario:
-    s = case.scenario
-    steps = 2 * s.detection.stall_window
-    baseline = {"random_steps": steps, "seed": case.case_seed}
-    return s.with_overrides(method="classic", baseline=baseline)
-
-
-register(
-    Method(
+    ),
+    (
         "tangential",
         "classic APF plus a tangential (vortex) field turning right, gain k_a / 2, fading to 0"
         " at the influence radius (De Luca & Oriolo 1994)",
         "baseline",
-        _tangential,
-    )
-)
-register(
-    Method(
+    ),
+    (
         "khatib",
         "Khatib's FIRAS repulsion (eta = k_r, rho0 = influence radius) with the conic/quadratic"
         " attraction, quadratic within twice the goal tolerance (Khatib 1986)",
         "baseline",
-        _khatib,
-    )
-)
-register(
-    Method(
+    ),
+    (
         "random-escape",
         "classic APF; on a standstill, 2 x stall_window steps in random directions seeded per"
         " case (Barraquand & Latombe 1991)",
         "baseline",
-        _random_escape,
-    )
-)
-# --------------------------------------------------------------------------------------------
-# apfnav's own methods, beyond the paper (see the README, "Methods beyond the paper")
-# --------------------------------------------------------------------------------------------
-#: The guided method's repulsion: this share of the scenario's ``k_r``. With a global route
-#: the repulsion is only the local safety layer; at full strength it pushes the robot off a
-#: route that keeps to the middle of narrow passages (chosen on the BARN worlds 0–149: 0.1
-#: reached 145 of 150, full strength fewer; the same share on every suite).
-GUIDE_REPULSION = 0.1
-#: The options of apfnav's local method: automatic side, gated, goal-scaled, escape by
-#: switching sides.
-LOCAL: dict[str, object] = {
-    "method": "perpendicular",
-    "side": "auto",
-    "gate": "aligned",
-    "goal_scaling": True,
-    "escape": "switch",
-}
-
-
-def _guided(case: Case) -> Scenario:
-    s = case.scenario
-    forces = {**s.forces.model_dump(), "k_r": s.forces.k_r * GUIDE_REPULSION}
-    return s.with_overrides(**LOCAL, guide="grid", forces=forces)
-
-
-register(
-    Method(
+    ),
+    (
         "auto",
         "the perpendicular force with the automatic side (per obstacle and step)",
         "apfnav",
-        lambda case: case.scenario.with_overrides(method="perpendicular", side="auto"),
-    )
-)
-register(
-    Method(
+    ),
+    (
         "auto-gated",
         "automatic side, the perpendicular force gated to near alignment",
         "apfnav",
-        lambda case: case.scenario.with_overrides(
-            method="perpendicular", side="auto", gate="aligned"
-        ),
-    )
-)
-register(
-    Method(
+    ),
+    (
         "apfnav-local",
         "automatic side, gated, goal-scaled repulsion, escape by switching sides",
         "apfnav",
-        lambda case: case.scenario.with_overrides(**LOCAL),
-    )
-)
-register(
-    Method(
+    ),
+    (
         "apfnav-follow",
         "as apfnav-local, escape by boundary following (Bug2's leave rule)",
         "apfnav",
-        lambda case: case.scenario.with_overrides(**{**LOCAL, "escape": "follow"}),
-    )
-)
-register(
-    Method(
+    ),
+    (
         "apfnav-guide",
         "apfnav-local tracking a shortest route on an inflated grid, a tenth of k_r",
         "apfnav",
-        _guided,
-    )
+    ),
 )
+for _name, _description, _origin in _DESCRIPTIONS:
+    register(Method(_name, _description, _origin, _named(_name)))

@@ -68,8 +68,16 @@ def bench_cmd(
 ) -> None:
     """Run benchmark SUITES with every method and write what they measured.
 
-    Suites: sarog, near-sarog, gnron, clutter, traps, peers, barn, barn-team. Exits 0 when
-    the runs completed, whatever the success rates.
+    \b
+    Suites: sarog, near-sarog, gnron, clutter, traps, peers, barn, barn-team.
+    Methods (--methods; the same names as --method of run, batch and animate):
+      the paper's:  classic, perpendicular-right, perpendicular-left
+      baselines:    tangential, khatib, random-escape
+      apfnav's own: auto, auto-gated, apfnav-local, apfnav-follow, apfnav-guide
+
+    The --out folder holds one invocation's files only: it must be new or empty, or an
+    earlier bench's folder given with --force (replaced whole once the new one is complete).
+    Exits 0 when the runs completed, whatever the success rates.
     """
     from apfnav.bench import METHODS, SUITES, build_suite, run
     from apfnav.bench.outdir import OutputFolderError, check_folder

@@ -26,6 +26,8 @@ import click
 from apfnav.io.paths import OutputPathError
 from apfnav.io.paths import check_outputs as _check_paths
 from apfnav.viz.canvas import FIGURE_SUFFIXES
+from apfnav.world.methods import ALIASES as METHOD_ALIASES
+from apfnav.world.methods import NAMES as METHOD_NAMES
 
 if TYPE_CHECKING:  # the layers below are imported by the commands that use them
     pass
@@ -361,15 +363,18 @@ def override_options(*, sides: Sequence[str] = ("right", "left", "auto")) -> Dec
     """
     method = click.option(
         "--method",
-        type=click.Choice(["classic", "perpendicular"]),
+        type=click.Choice([*METHOD_NAMES, *METHOD_ALIASES]),
+        metavar="METHOD",
         default=None,
-        help="Override the scenario's method.",
+        help="Run the scenario as METHOD runs it, one of apfnav bench's methods: "
+        + ", ".join(METHOD_NAMES)
+        + "; or perpendicular, the perpendicular force on the scenario's own side (or --side).",
     )
     side = click.option(
         "--side",
         type=click.Choice(list(sides)),
         default=None,
-        help="Override the perpendicular side.",
+        help="Override the perpendicular side (with no --method, classic or perpendicular).",
     )
     iterations = click.option(
         "--iterations",

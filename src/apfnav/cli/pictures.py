@@ -24,6 +24,18 @@ from apfnav.cli.scenarios import check_scenario_args, resolve_scenario
 if TYPE_CHECKING:
     from apfnav.analysis.result import Result
 
+#: The named methods that ``apfnav field`` draws (:data:`apfnav.viz.field.FIELD_METHODS`;
+#: written here so that the options are parsed without loading the plotting code).
+FIELD_METHODS = (
+    "classic",
+    "perpendicular-right",
+    "perpendicular-left",
+    "tangential",
+    "khatib",
+    "auto",
+    "auto-gated",
+)
+
 __all__ = ["animate_cmd", "field_cmd", "report_cmd"]
 
 
@@ -137,12 +149,20 @@ def animate_cmd(
 )
 @click.option(
     "--method",
-    type=click.Choice(["both", "classic", "perpendicular"]),
+    type=click.Choice(["both", "perpendicular", *FIELD_METHODS]),
+    metavar="METHOD",
     default="both",
     show_default=True,
-    help="Which panels: both side by side, or one.",
+    help="Which panels: both (classic and perpendicular side by side), or one: classic,"
+    " perpendicular (the scenario's side, or --side) or one of apfnav bench's methods whose"
+    " force depends on the position alone: " + ", ".join(FIELD_METHODS[1:]) + ".",
 )
-@click.option("--side", type=click.Choice(["right", "left", "auto"]), default=None)
+@click.option(
+    "--side",
+    type=click.Choice(["right", "left", "auto"]),
+    default=None,
+    help="Side of the perpendicular panel (default: the scenario's).",
+)
 @click.option("--resolution", type=click.IntRange(11, 1001), default=121, show_default=True)
 def field_cmd(
     source: str,
@@ -168,6 +188,11 @@ def field_cmd(
                 param_hint="'--robot'",
             )
         methods = ("classic", "perpendicular") if method == "both" else (method,)
+        if side is not None and method not in ("both", "perpendicular"):
+            raise click.BadParameter(
+                f"the method {method!r} sets its own side; give --side with perpendicular or both",
+                param_hint="'--side'",
+            )
         save_field_figure(
             scenario,
             out_path,

@@ -96,7 +96,7 @@ def run_cmd(
         doc = resolve_document(scenario)
         s = resolve(
             doc.scenario,
-            method=method,  # type: ignore[arg-type]
+            method=method,
             side=side,  # type: ignore[arg-type]
             iterations=iterations,
             stop_at_stall=stop_at_stall,
@@ -254,7 +254,7 @@ def batch_cmd(
         runs = [
             resolve(
                 s,
-                method=method,  # type: ignore[arg-type]
+                method=method,
                 side=side,  # type: ignore[arg-type]
                 iterations=iterations,
                 stop_at_stall=stop_at_stall,

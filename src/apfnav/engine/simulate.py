@@ -23,7 +23,8 @@ from apfnav.engine.tables import (
     to_arrays,
 )
 from apfnav.physics import kernel, metrics
-from apfnav.world.scenario import Scenario
+from apfnav.world import methods
+from apfnav.world.scenario import Scenario, ScenarioError
 
 __all__ = [
     "ScenarioArrays",
@@ -44,7 +45,7 @@ __all__ = [
 def resolve(
     scenario: Scenario,
     *,
-    method: Literal["classic", "perpendicular"] | None = None,
+    method: str | None = None,
     side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
@@ -88,8 +89,17 @@ oscillation_tolerance, stop_at_stall : optional
         and stop_at_stall is None
     ):
         return scenario  # the common call: nothing to override (and nothing to check)
-    method = as_choice(method, "method", ("classic", "perpendicular"))
+    method = as_choice(method, "method", (*methods.NAMES, *methods.ALIASES))
     side = as_choice(side, "side", ("right", "left", "auto"))
+    if side is not None and method is not None and method not in methods.SIDED:
+        raise ScenarioError(
+            f"method {method!r} sets its own side; give a side with 'perpendicular' only",
+            source=scenario.name,
+            field="side",
+        )
+    if method is not None and method not in ("classic", "perpendicular"):
+        scenario = methods.with_method(scenario, method)
+        method = None
     iterations = as_int(iterations, "iterations", minimum=1)
     stall_window = as_int(stall_window, "stall_window")
     stall_threshold = as_float(stall_threshold, "stall_threshold")
@@ -118,7 +128,7 @@ oscillation_tolerance, stop_at_stall : optional
 def simulate(
     scenario: Scenario,
     *,
-    method: Literal["classic", "perpendicular"] | None = None,
+    method: str | None = None,
     side: Literal["right", "left", "auto"] | None = None,
     iterations: int | None = None,
     stall_window: int | None = None,
@@ -133,10 +143,14 @@ def simulate(
     ----------
     scenario : Scenario
         The scenario.
-    method : {"classic", "perpendicular"}, optional
-        Overrides the scenario's method.
+    method : str, optional
+        Runs the scenario as this method runs it: ``classic``, ``perpendicular`` (the
+        scenario's side, or ``side``) or any named method of
+        :data:`apfnav.world.methods.NAMES` (``perpendicular-right``, ``auto``,
+        ``apfnav-local``, ``random-escape``, ..., as ``apfnav bench`` runs them).
     side : {"right", "left", "auto"}, optional
-        Overrides the scenario's perpendicular side.
+        Overrides the scenario's perpendicular side (with no method, ``classic`` or
+        ``perpendicular``: the other methods set their own).
     iterations : int, optional
         Overrides the scenario's number of iterations.
     stall_window : int, optional

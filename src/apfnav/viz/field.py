@@ -37,6 +37,7 @@ from apfnav.viz.sampling import (
     robot_index,
     scene_bounds,
 )
+from apfnav.world.methods import with_method
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -135,6 +136,18 @@ class FieldArtists:
 
 #: The panels drawn by default: the classic APF and the perpendicular force.
 DEFAULT_METHODS: tuple[str, ...] = ("classic", "perpendicular")
+#: The named methods (:mod:`apfnav.world.methods`) whose force depends on the position
+#: alone, so that one field shows it: not the escapes or the guide, whose force also depends
+#: on the run's past (a stall, a route).
+FIELD_METHODS: tuple[str, ...] = (
+    "classic",
+    "perpendicular-right",
+    "perpendicular-left",
+    "tangential",
+    "khatib",
+    "auto",
+    "auto-gated",
+)
 
 
 def plot_field(
@@ -165,9 +178,11 @@ def plot_field(
     at : int, optional
         Iteration of the other robots' positions (clipped to the run's end). Default 0.
     methods : tuple of str, optional
-        ``"classic"`` and/or ``"perpendicular"``, one panel each.
+        One panel each: ``"classic"``, ``"perpendicular"`` (the scenario's side, or
+        ``side``), or a named method of :data:`FIELD_METHODS` (the scenario as that method
+        runs it, :func:`apfnav.world.methods.with_method`).
     side : {"right", "left", "auto"}, optional
-        Side of the perpendicular panel; default the scenario's.
+        Side of the ``"perpendicular"`` panel; default the scenario's.
     resolution : int, optional
         Grid points along the longer side.
 
@@ -183,22 +198,31 @@ def plot_field(
     i = robot_index(scenario, robot)
     name = scenario.robot_names[i]
     runs = []
+    panels = []  # the scenario each panel runs
     for method in methods:
-        if method not in DEFAULT_METHODS:
-            raise ValueError(f"method must be 'classic' or 'perpendicular', not {method!r}")
-        run_side = None if method == "classic" else (side or scenario.side)
-        runs.append((method, run_side, simulate(scenario, method=method, side=run_side)))  # type: ignore[arg-type]
+        if method in DEFAULT_METHODS:  # the scenario's own, with the method and side given
+            run_side = None if method == "classic" else (side or scenario.side)
+            runs.append((method, run_side, simulate(scenario, method=method, side=run_side)))  # type: ignore[arg-type]
+            panels.append(scenario)
+        elif method in FIELD_METHODS:  # as the named method configures it
+            configured = with_method(scenario, method)
+            run_side = None if configured.method == "classic" else configured.side
+            runs.append((method, run_side, simulate(configured)))
+            panels.append(configured)
+        else:
+            known = ", ".join(map(repr, (*DEFAULT_METHODS, *FIELD_METHODS[1:])))
+            raise ValueError(f"method must be one of {known}, not {method!r}")
     x, y, pts = grid_points(scene_bounds(scenario, [r.trajectory for *_, r in runs]), resolution)
     fig = figure(figsize=(4.6 * len(runs) + 1.4, 5.6))
     out = FieldArtists(figure=fig, robot=name, at=at, x=x, y=y, potential=None)
     axes = fig.subplots(1, len(runs), squeeze=False, sharex=True, sharey=True)[0]
     extent = (x[0], x[-1], y[0], y[-1])
     fields = []
-    for _method, run_side, result in runs:
+    for (_method, run_side, result), panel in zip(runs, panels, strict=True):
         k = min(at, result.iterations)
         snap = result.trajectory[k]
-        force = force_field(scenario, pts, robot=i, positions=snap, side=run_side, step=k)
-        potential = potential_field(scenario, pts, robot=i, positions=snap)
+        force = force_field(panel, pts, robot=i, positions=snap, side=run_side, step=k)
+        potential = potential_field(panel, pts, robot=i, positions=snap)
         if potential is not None and out.potential is None:
             out.potential = potential  # of the first panel's snapshot
         heat = np.hypot(force[..., 0], force[..., 1]) if potential is None else potential
