@@ -142,3 +142,29 @@ def test_field_cli_takes_a_bench_method(
         == 2
     )
     assert "sets its own side" in capsys.readouterr().err
+
+
+def test_a_base_sweep_takes_bench_methods() -> None:
+    from apfnav import sweep
+    from apfnav.physics.metrics import METRIC_NAMES
+    from apfnav.sweep import rows as sweep_rows
+
+    names = ["classic", "perpendicular", "apfnav-local", "random-escape"]
+    data = {"base": "paper-1", "methods": names, "axes": {"forces.k_r": [50.0, 100.0]}}
+    spec = sweep.parse_spec(data)
+    table = sweep_rows.table(spec, 0, spec.total).to_pylist()
+    assert [r["method"] for r in table] == names * 2
+    for i, row in enumerate(table):
+        k_r = [50.0, 100.0][i // len(names)]
+        s = sweep.scenario(spec, i)
+        # the base as the method runs it (as apfnav bench configures it), then the axis
+        expected = apfnav.with_method(apfnav.builtin("paper-1"), row["method"])
+        forces = {**expected.forces.model_dump(), "k_r": k_r}
+        expected = expected.with_overrides(name=s.name, forces=forces)
+        assert s.parameters() == expected.parameters()
+        result = apfnav.simulate(s)
+        assert row["status"] == result.status
+        for m, metric in enumerate(METRIC_NAMES):
+            assert row[f"leader.{metric}"] == result.metrics[0, m], (i, metric)
+    with pytest.raises(sweep.SweepError, match="a bench method or 'perpendicular'"):
+        sweep.parse_spec({**data, "methods": ["magic"]})

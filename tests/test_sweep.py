@@ -270,7 +270,7 @@ def test_a_toml_spec_names_its_base_file_relative_to_itself(tmp_path: Path) -> N
         ({"design": "random", "seed": 3}, "samples: required by a random design"),
         ({"axes": {"robots[5].k_a": [1.0]}}, 'axes."robots[5].k_a": out of range'),
         ({"method": "classic"}, "method: unknown key; did you mean 'methods'?"),
-        ({"methods": ["classic", "fast"]}, "methods[1]: must be 'classic' or 'perpendicular'"),
+        ({"methods": ["classic", "fast"]}, "methods[1]: must be a bench method or 'perpendicular'"),
         ({"record": "most"}, "record: record must be"),
         ({"base": "paper-9"}, "base: no built-in scenario 'paper-9'"),
         (

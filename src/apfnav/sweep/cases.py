@@ -28,6 +28,7 @@ from apfnav.sweep.design import _REDRAWS, DETECTION, Design, _gather, draws, val
 from apfnav.sweep.spec import Spec
 from apfnav.sweep.suite import SuiteBase, configured
 from apfnav.world.cache import ScenarioCache
+from apfnav.world.methods import with_method
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
 __all__ = [
@@ -221,6 +222,10 @@ def parameters(
 ) -> dict[str, Any]:
     """The parameters of scenario ``i``: the base's, with the method and every axis value set.
 
+    A named method (:mod:`apfnav.world.methods`: ``auto``, ``apfnav-local``, ...) sets its
+    options on the base first (:func:`~apfnav.world.methods.with_method`), then the axes set
+    their values.
+
     The one definition of a base sweep's scenario: :func:`scenario` validates it, and a base
     beyond the paper's model runs it as validated (:func:`apfnav.sweep.cases.base_design`).
 
@@ -242,9 +247,13 @@ def parameters(
     dict
         Data for :func:`~apfnav.world.scenario.parse_scenario`.
     """
-    data = spec.base.parameters()
+    method = spec.methods[m]
+    if method in ("classic", "perpendicular"):
+        data = spec.base.parameters()
+        data["method"] = method
+    else:  # the base as the named method runs it (as apfnav bench configures it)
+        data = with_method(spec.base, method).parameters()
     data["name"] = f"{spec.name}[{i}]"
-    data["method"] = spec.methods[m]
     for j, axis in enumerate(spec.axes):
         if axis.kind == "discs":  # every obstacle of the base replaced by the drawn discs
             centres, radii = a["obstacles"][b].tolist(), a["radius"][b].tolist()

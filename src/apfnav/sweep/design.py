@@ -325,7 +325,8 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
         return suite_design(spec, lo, hi)
     from apfnav.sweep.cases import base_design, paper_model
 
-    if not paper_model(spec.base):  # beyond the paper: schema-built scenarios
+    named = any(m not in ("classic", "perpendicular") for m in spec.methods)
+    if named or not paper_model(spec.base):  # beyond the paper: schema-built scenarios
         return base_design(spec, lo, hi)
     index, method, (a, columns, raw) = _gather(spec, lo, hi, _block)
     classic = np.asarray(spec.methods, dtype=object)[method] == "classic"

@@ -39,6 +39,7 @@ from apfnav.engine.batch import parse_record
 from apfnav.sweep.axes import Axis, parse_axis
 from apfnav.sweep.suite import SuiteBase, parse_suite, suite_methods
 from apfnav.world.base import MAX_DOCUMENT_BYTES
+from apfnav.world.methods import ALIASES, NAMES
 from apfnav.world.registry import BUILTIN, builtin
 from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, parse_text
 
@@ -293,13 +294,13 @@ def parse_spec(data: Any, *, source: str = "<sweep>", folder: Path | None = None
     methods = data.get("methods", [base.method])
     if isinstance(methods, str):
         methods = [methods]
-    known = ("classic", "perpendicular") if suite is None else suite_methods()
-    named = "'classic' or 'perpendicular'" if suite is None else "a bench method or 'perpendicular'"
+    known = (*NAMES, *ALIASES) if suite is None else suite_methods()
+    named = "a bench method or 'perpendicular'"
     if not isinstance(methods, list) or not methods:
         raise fail(f"must be a non-empty list of {named}", "methods")
     for i, m in enumerate(methods):
         if m not in known or methods.index(m) != i:
-            hint = "" if suite is None else f" ({', '.join(known)})"
+            hint = f" ({', '.join(known)})"
             raise fail(f"must be {named}, once each, not {m!r}{hint}", f"methods[{i}]")
     record = data.get("record", "metrics")
     try:
