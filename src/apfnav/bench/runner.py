@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import math
-import os
-import shutil
-import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,15 +13,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.bench import barn, report
+from apfnav.bench import barn, outdir, report
 from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.bench.suites import SUITES, build_suite
 from apfnav.engine.batch import BatchResult, simulate_batch
-from apfnav.io.signals import deferred
 from apfnav.world.scenario import ScenarioError
 
-__all__ = ["BenchResult", "Run", "check_output_folder", "run", "staged_folder"]
+__all__ = ["BenchResult", "Run", "check_output_folder", "run"]
 
 #: Rows kept per trajectory (about): enough to draw a path and to measure net progress.
 _KEPT_ROWS = 250
@@ -213,6 +208,7 @@ def run(
     threads: int | None = None,
     fmt: str = "png",
     html: bool = False,
+    replace: bool = False,
 ) -> BenchResult:
     """Run every case of every suite with every method; optionally write the outputs.
 
@@ -220,8 +216,10 @@ def run(
     receives ``SUITE.jsonl`` per suite, ``summary.json``, ``summary.csv``, ``summary.md``,
     ``SUITE-success.png`` (success rate per method with 95% Wilson intervals) and
     ``SUITE-worst.png`` (the worst runs, paths over the obstacles), ``.svg`` or ``.pdf``
-    instead with ``fmt``, all at once when every one is written (:func:`staged_folder`: an
-    interrupted or failed run leaves none of them).
+    instead with ``fmt``. The folder holds that call's files only: it must be new or empty,
+    or with ``replace`` an earlier benchmark's folder, which is then replaced whole once the
+    new one is complete; an interrupted or failed run leaves it as it was
+    (:mod:`apfnav.bench.outdir`).
 
     Parameters
     ----------
@@ -246,6 +244,8 @@ def run(
         Format of the figures (default ``"png"``).
     html : bool, optional
         Also write ``report.html`` (:func:`apfnav.viz.report.write_report` of the folder).
+    replace : bool, optional
+        Replace an earlier benchmark's output folder whole (default: refuse it).
 
     Returns
     -------
@@ -261,6 +261,9 @@ def run(
         (:func:`check_output_folder`).
     FileNotFoundError
         ``out`` is an empty path (checked before anything runs).
+    apfnav.bench.outdir.OutputFolderError
+        ``out`` holds files, and is not an earlier benchmark's folder given with ``replace``
+        (checked before anything runs).
 
     Examples
     --------
@@ -270,6 +273,8 @@ def run(
     """
     if out is not None and not str(out):
         raise FileNotFoundError(errno.ENOENT, "an empty output folder", "")
+    if out is not None:
+        outdir.check_folder(out, replace=replace)
     names = list(dict.fromkeys(METHODS if methods is None else methods))  # once each, in order
     suites = list(dict.fromkeys(suites))
     _check(suites, names)
@@ -292,54 +297,12 @@ def run(
         runs[suite] = [by_method[m][i] for i in range(len(cases)) for m in names]
     files: list[Path] = []
     if out is not None:
-        with staged_folder(Path(out)) as staged:
+        with outdir.staged(out) as staged:
             written = _write(staged, runs, rows, fmt)
             if html:
                 written.append(_write_html(staged, Path(out)))
         files = [Path(out) / p.name for p in written]
     return BenchResult(runs=runs, summary=rows, files=files)
-
-
-@contextlib.contextmanager
-def staged_folder(out: Path) -> Iterator[Path]:
-    """A folder to write outputs into, moved to ``out`` all at once when the block ends.
-
-    The outputs are written into a hidden temporary folder beside ``out``; when the block
-    completes they are moved into ``out`` with the caught signals held back (the whole
-    folder renamed when ``out`` does not exist yet). On any exception, a signal's included,
-    the temporary folder and any parent folder made for it are removed: ``out`` gets every
-    output or none.
-
-    Parameters
-    ----------
-    out : Path
-        The output folder.
-
-    Yields
-    ------
-    Path
-        The folder to write into (named as ``out``).
-    """
-    made = [p for p in (out.parent, *out.parent.parents) if not p.exists()]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".apfnav-", dir=out.parent))
-    staged = tmp / out.name
-    try:
-        staged.mkdir()
-        yield staged
-        with deferred():
-            if not out.exists():
-                os.rename(staged, out)
-            else:
-                for path in sorted(staged.iterdir()):
-                    os.replace(path, out / path.name)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        for parent in made:  # innermost first, only the ones made here, only when empty
-            with contextlib.suppress(OSError):
-                parent.rmdir()
-        raise
-    shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _write_html(staged: Path, out: Path) -> Path:

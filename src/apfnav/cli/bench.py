@@ -30,7 +30,14 @@ __all__ = ["bench_cmd"]
 @folder_option(
     "out_dir",
     default="out/bench",
-    help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures.",
+    help="Folder for SUITE.jsonl, summary.json/.csv/.md and the figures: new or empty"
+    " (one invocation's files only; see --force).",
+)
+@click.option(
+    "--force",
+    is_flag=True,
+    help="Replace the --out folder of an earlier bench whole (once the new one is complete);"
+    " a folder holding other files is never touched.",
 )
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option(
@@ -38,7 +45,7 @@ __all__ = ["bench_cmd"]
     type=click.Path(file_okay=False),
     default=None,
     help="Folder of BARN world files for the barn suites"
-    " (default: ../shared/benchmarks/barn from the repository).",
+    " (default: BARN worlds 0-149, shipped in the package).",
 )
 @click.option(
     "--limit",
@@ -57,13 +64,23 @@ def bench_cmd(
     limit: int | None,
     fmt: str,
     html: bool,
+    force: bool,
 ) -> None:
     """Run benchmark SUITES with every method and write what they measured.
 
-    Suites: sarog, near-sarog, gnron, clutter, traps, peers, barn, barn-team. Exits 0 when
-    the runs completed, whatever the success rates.
+    \b
+    Suites: sarog, near-sarog, gnron, clutter, traps, peers, barn, barn-team.
+    Methods (--methods; the same names as --method of run, batch and animate):
+      the paper's:  classic, perpendicular-right, perpendicular-left
+      baselines:    tangential, khatib, random-escape
+      apfnav's own: auto, auto-gated, apfnav-local, apfnav-follow, apfnav-guide
+
+    The --out folder holds one invocation's files only: it must be new or empty, or an
+    earlier bench's folder given with --force (replaced whole once the new one is complete).
+    Exits 0 when the runs completed, whatever the success rates.
     """
     from apfnav.bench import METHODS, SUITES, build_suite, run
+    from apfnav.bench.outdir import OutputFolderError, check_folder
     from apfnav.bench.runner import check_output_folder
     from apfnav.world.scenario import ScenarioError
 
@@ -74,6 +91,8 @@ def bench_cmd(
     chosen = None if chosen is None else list(dict.fromkeys(chosen))
     outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
     check_outputs(outputs)
+    with bad_input(OutputFolderError):
+        check_folder(out_dir, replace=force)
     with bad_input(ScenarioError):  # every suite is built once here: a bad world fails first
         check_output_folder(out_dir, suites, worlds)
         total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
@@ -89,6 +108,7 @@ def bench_cmd(
             progress=bar.update,
             fmt=fmt,
             html=html,
+            replace=force,
         )
     for row in result.summary:
         click.echo(

@@ -1,4 +1,5 @@
-"""What every command shares: bad input as one line, scenario arguments, outputs, options.
+"""What every command shares: bad input as one line, outputs, options (scenario arguments:
+:mod:`apfnav.cli.scenarios`).
 
 Each check is written once here and used by every command that needs it: an output file's
 suffix, for what its option asks for, while the options are parsed (:class:`OutputFile`,
@@ -15,7 +16,6 @@ from __future__ import annotations
 
 import contextlib
 import difflib
-import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -26,10 +26,11 @@ import click
 from apfnav.io.paths import OutputPathError
 from apfnav.io.paths import check_outputs as _check_paths
 from apfnav.viz.canvas import FIGURE_SUFFIXES
+from apfnav.world.methods import ALIASES as METHOD_ALIASES
+from apfnav.world.methods import NAMES as METHOD_NAMES
 
 if TYPE_CHECKING:  # the layers below are imported by the commands that use them
-    from apfnav.world.files import Document
-    from apfnav.world.scenario import Scenario
+    pass
 
 __all__ = [
     "InputError",
@@ -43,8 +44,6 @@ __all__ = [
     "output_option",
     "override_options",
     "progress",
-    "resolve_document",
-    "resolve_scenario",
     "simulating",
     "stop_option",
     "warn",
@@ -64,82 +63,6 @@ class InputError(click.ClickException):
 def warn(message: str) -> None:
     """Print one warning line on standard error."""
     click.echo(f"apfnav: warning: {message}", err=True)
-
-
-# --------------------------------------------------------------------------------------------
-# Scenario arguments
-# --------------------------------------------------------------------------------------------
-def resolve_scenario(arg: str) -> Scenario:
-    """Return the scenario named by a command-line argument: a built-in name or a file.
-
-    Parameters
-    ----------
-    arg : str
-        ``paper-1``, ``paper-2`` or the path of a TOML, YAML or JSON scenario file.
-
-    Returns
-    -------
-    Scenario
-        The validated scenario.
-
-    Raises
-    ------
-    ScenarioError
-        If ``arg`` is neither an existing file nor a built-in name, or the file is not a
-        valid scenario.
-
-    Examples
-    --------
-    >>> resolve_scenario("paper-2").robot_names
-    ['leader', 'follower']
-    """
-    return resolve_document(arg).scenario
-
-
-def resolve_document(arg: str) -> Document:
-    """As :func:`resolve_scenario`, with what a result file recorded (for the replay check).
-
-    A built-in name always means the built-in scenario, even if a file or folder of that
-    name exists (write ``./paper-1`` for the file).
-
-    Parameters
-    ----------
-    arg : str
-        ``paper-1``, ``paper-2`` or the path of a scenario or result file.
-
-    Returns
-    -------
-    Document
-        The scenario and, for a result file, its record.
-
-    Raises
-    ------
-    ScenarioError
-        As :func:`resolve_scenario`.
-    """
-    from apfnav.world.files import Document, load_document
-    from apfnav.world.registry import BUILTIN, builtin
-    from apfnav.world.scenario import ScenarioError
-
-    if arg in BUILTIN:
-        return Document(builtin(arg))
-    if arg == "":
-        raise ScenarioError("an empty scenario argument", source="''")
-    path = Path(arg)
-    try:
-        os.stat(path)
-    except FileNotFoundError:
-        if not path.suffix:
-            close = difflib.get_close_matches(arg, list(BUILTIN), n=1, cutoff=0.6)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            raise ScenarioError(
-                f"no such file, and no built-in scenario of that name; {hint}"
-                f"built-in: {', '.join(BUILTIN)} (see 'apfnav list')",
-                source=arg,
-            ) from None
-    except OSError:
-        pass  # load_document names the reason
-    return load_document(path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -440,15 +363,18 @@ def override_options(*, sides: Sequence[str] = ("right", "left", "auto")) -> Dec
     """
     method = click.option(
         "--method",
-        type=click.Choice(["classic", "perpendicular"]),
+        type=click.Choice([*METHOD_NAMES, *METHOD_ALIASES]),
+        metavar="METHOD",
         default=None,
-        help="Override the scenario's method.",
+        help="Run the scenario as METHOD runs it, one of apfnav bench's methods: "
+        + ", ".join(METHOD_NAMES)
+        + "; or perpendicular, the perpendicular force on the scenario's own side (or --side).",
     )
     side = click.option(
         "--side",
         type=click.Choice(list(sides)),
         default=None,
-        help="Override the perpendicular side.",
+        help="Override the perpendicular side (with no --method, classic or perpendicular).",
     )
     iterations = click.option(
         "--iterations",

@@ -16,13 +16,25 @@ from apfnav.cli.common import (
     output_option,
     override_options,
     progress,
-    resolve_scenario,
     simulating,
     writing,
 )
+from apfnav.cli.scenarios import check_scenario_args, resolve_scenario
 
 if TYPE_CHECKING:
     from apfnav.analysis.result import Result
+
+#: The named methods that ``apfnav field`` draws (:data:`apfnav.viz.field.FIELD_METHODS`;
+#: written here so that the options are parsed without loading the plotting code).
+FIELD_METHODS = (
+    "classic",
+    "perpendicular-right",
+    "perpendicular-left",
+    "tangential",
+    "khatib",
+    "auto",
+    "auto-gated",
+)
 
 __all__ = ["animate_cmd", "field_cmd", "report_cmd"]
 
@@ -102,9 +114,10 @@ def animate_cmd(
     iterations: int | None,
 ) -> None:
     """Animate a run of SCENARIO (or replay RESULT.json): robots, trails, goal, counter."""
+    check_scenario_args([source])  # before the engine is imported
+    check_outputs([out_path], inputs=[source])
     from apfnav.viz.animate import frame_indices
 
-    check_outputs([out_path], inputs=[source])
     result = _load_run(source, method=method, side=side, iterations=iterations)
     frames = len(frame_indices(result.trajectory.shape[0], every))
     with progress(frames, "animating") as bar, writing(out_path):
@@ -136,12 +149,20 @@ def animate_cmd(
 )
 @click.option(
     "--method",
-    type=click.Choice(["both", "classic", "perpendicular"]),
+    type=click.Choice(["both", "perpendicular", *FIELD_METHODS]),
+    metavar="METHOD",
     default="both",
     show_default=True,
-    help="Which panels: both side by side, or one.",
+    help="Which panels: both (classic and perpendicular side by side), or one: classic,"
+    " perpendicular (the scenario's side, or --side) or one of apfnav bench's methods whose"
+    " force depends on the position alone: " + ", ".join(FIELD_METHODS[1:]) + ".",
 )
-@click.option("--side", type=click.Choice(["right", "left", "auto"]), default=None)
+@click.option(
+    "--side",
+    type=click.Choice(["right", "left", "auto"]),
+    default=None,
+    help="Side of the perpendicular panel (default: the scenario's).",
+)
 @click.option("--resolution", type=click.IntRange(11, 1001), default=121, show_default=True)
 def field_cmd(
     source: str,
@@ -153,10 +174,11 @@ def field_cmd(
     resolution: int,
 ) -> None:
     """Draw the potential and the force field of SCENARIO, classic and perpendicular."""
+    check_scenario_args([source])  # before the engine is imported
+    check_outputs([out_path], inputs=[source])
     from apfnav.viz.field import save_field_figure
     from apfnav.world.scenario import ScenarioError
 
-    check_outputs([out_path], inputs=[source])
     scenario = _load_run(source).scenario if _is_result_json(source) else None
     with bad_input(ScenarioError), writing(out_path):
         scenario = scenario or resolve_scenario(source)
@@ -166,6 +188,11 @@ def field_cmd(
                 param_hint="'--robot'",
             )
         methods = ("classic", "perpendicular") if method == "both" else (method,)
+        if side is not None and method not in ("both", "perpendicular"):
+            raise click.BadParameter(
+                f"the method {method!r} sets its own side; give --side with perpendicular or both",
+                param_hint="'--side'",
+            )
         save_field_figure(
             scenario,
             out_path,

@@ -240,11 +240,7 @@ def build_report(
             for n, row in enumerate(data):
                 check_summary_row(row, str(path / "summary.json"), f"[{n}]")
                 summary.rows.append(_row(row, BENCH_COLUMNS))
-            for jl in _own_files(path, "*.jsonl"):
-                for n, r in enumerate(_read_jsonl(jl), 1):
-                    if "suite" in r and "case" in r:
-                        check_case(r, str(jl), f"line {n}")
-                        cases.append(r)
+            cases += _bench_cases(path, data)
         elif path.suffix.lower() == ".jsonl":
             for n, record in enumerate(_read_jsonl(path), 1):
                 if "suite" in record and "case" in record:
@@ -319,6 +315,37 @@ def build_report(
         src, record = singles[0]
         _single_run(replay_record(record, source=src), report, animation=animation)
     return report
+
+
+def _bench_cases(folder: Path, rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The records of a benchmark folder, refused if its files come from different runs.
+
+    Each ``SUITE.jsonl`` must hold the (suite, method) pairs of ``summary.json`` for that
+    suite, and each figure must be of a suite of ``summary.json``: a folder that an older
+    version's second ``apfnav bench`` left half replaced is named, never mixed.
+    """
+    pairs = {(row["suite"], row["method"]) for row in rows}
+    suites = {suite for suite, _ in pairs}
+    hint = "files of different 'apfnav bench' runs; rerun it into a new folder (or --force)"
+    cases: list[dict[str, Any]] = []
+    for jl in _own_files(folder, "*.jsonl"):
+        records = []
+        for n, r in enumerate(_read_jsonl(jl), 1):
+            if "suite" in r and "case" in r:
+                check_case(r, str(jl), f"line {n}")
+                records.append(r)
+        found = {(r["suite"], r.get("method")) for r in records}
+        expected = {p for p in pairs if p[0] == jl.stem}
+        if found != expected:
+            raise ScenarioError(f"not the run of {folder / 'summary.json'}: {hint}", source=str(jl))
+        cases += records
+    for img in sorted(folder.iterdir()):
+        stem, dash, kind = img.stem.rpartition("-")
+        if dash and kind in ("success", "worst") and stem not in suites:
+            raise ScenarioError(
+                f"a figure of suite {stem!r}, not in summary.json: {hint}", source=str(img)
+            )
+    return cases
 
 
 def render_report(report: Report) -> str:
