@@ -76,7 +76,7 @@ def imports_of(path: Path) -> list[tuple[str, int]]:
 
 
 #: Top-level modules of the package that any layer may import (they import no layer).
-BASE = {"apfnav._version"}
+BASE = {"apfnav._version", "apfnav._extras"}
 
 
 def violations(root: Path) -> list[str]:
@@ -119,10 +119,11 @@ def test_every_import_points_inward() -> None:
 def test_every_subpackage_is_a_layer() -> None:
     folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
     assert folders <= set(LAYERS)
-    # the top of the package holds only the facade, the old-path finder and the version;
+    # the top of the package holds only the facade, the old-path finder, the version and the
+    # check of the optional extras;
     # the command line is the package cli/, on top of every layer
     tops = {p.name for p in PACKAGE.glob("*.py")}
-    assert tops == {"__init__.py", "__main__.py", "_compat.py", "_version.py"}
+    assert tops == {"__init__.py", "__main__.py", "_compat.py", "_extras.py", "_version.py"}
     assert "cli" in folders
 
 

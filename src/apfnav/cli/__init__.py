@@ -1,18 +1,20 @@
 """The ``apfnav`` command line: a thin layer over the library.
 
-Every command is reachable as ``main(argv)``, which returns the exit code instead of exiting:
-0 on success (``run`` succeeds whenever the simulation ran, whatever the robots' status: the
+Every command is reachable as ``main(argv)``, which returns the exit code instead of exiting: 0
+on success (``run`` succeeds whenever the simulation ran, whatever the robots' status: the
 status is in its output), 1 when ``reproduce`` finds a claim of the paper not met, 2 on bad
-input: a scenario that does not load, an unknown option or value, an output file that cannot
-or must not be written (checked, every one, before anything runs), a run too large for the
-memory limit, a replay that differs with ``--strict``. Bad input is reported on one line of
-standard error (naming the file, the field and the reason) with no traceback, and no output
-file is written. A signal ends a command with ``128 + signal`` (130 Ctrl-C, 143 SIGTERM, 129
-SIGHUP) and one line, its temporary files removed; 141 when the reader of the standard output
-left (``| head``); 70 is an internal error (a bug), also one line: an error raised inside the
-engine is one, a ``ValueError`` included, unless it is the schema's own refusal or the memory
-limit (:func:`apfnav.cli.common.simulating`). ``batch`` exits 1 when some scenarios failed in
-the engine and the others' records were written (each failed one named on stderr).
+input: a scenario that does not load, an unknown option or value, an output file that cannot or
+must not be written (checked, every one, before anything runs), a run too large for the memory
+limit, a replay that differs with ``--strict``, a command whose optional extra is not installed
+(``apfnav sweep`` needs ``apfnav[sweep]``, ``apfnav report`` ``apfnav[report]``). Bad input is
+reported on one line of standard error (naming the file, the field and the reason) with no
+traceback, and no output file is written. A signal ends a command with ``128 + signal`` (130
+Ctrl-C, 143 SIGTERM, 129 SIGHUP) and one line, its temporary files removed; 141 when the reader
+of the standard output left (``| head``); 70 is an internal error (a bug), also one line: an
+error raised inside the engine is one, a ``ValueError`` included, unless it is the schema's own
+refusal or the memory limit (:func:`apfnav.cli.common.simulating`). ``batch`` exits 1 when some
+scenarios failed in the engine and the others' records were written (each failed one named on
+stderr).
 
 The commands live in one module each (:mod:`apfnav.cli.run`: run, batch and list;
 :mod:`~apfnav.cli.reproduce`; :mod:`~apfnav.cli.bench`; :mod:`~apfnav.cli.sweep`;
@@ -32,6 +34,7 @@ from collections.abc import Sequence
 
 import click
 
+from apfnav._extras import MissingExtraError
 from apfnav.cli.bench import bench_cmd
 from apfnav.cli.common import InputError, internal_error, resolve_document, resolve_scenario
 from apfnav.cli.pictures import animate_cmd, field_cmd, report_cmd
@@ -148,6 +151,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise
     except MemoryError:
         click.echo("apfnav: error: out of memory", err=True)
+        return 2
+    except MissingExtraError as e:  # an optional dependency not installed: which extra brings it
+        click.echo(f"apfnav: error: {e}", err=True)
         return 2
     except OSError as e:
         where = f"{e.filename}: " if e.filename else ""

@@ -47,7 +47,11 @@ __all__ = ["bench_cmd"]
     help="Run only the first K cases of each suite.",
 )
 @format_option
-@click.option("--html", is_flag=True, help="Also write the HTML report, OUT/report.html.")
+@click.option(
+    "--html",
+    is_flag=True,
+    help="Also write the HTML report, OUT/report.html (needs the 'report' extra).",
+)
 def bench_cmd(
     suites: tuple[str, ...],
     methods: str | None,
@@ -69,6 +73,10 @@ def bench_cmd(
     for name in suites:
         choose_names(name, list(SUITES), "suite", "'SUITE'")
     chosen = choose_names(methods, list(METHODS), "method", "'--methods'")
+    if html:
+        from apfnav._extras import require
+
+        require("report", "apfnav bench --html")  # before any benchmark runs
     outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
     check_outputs(outputs)
     with bad_input(ScenarioError):  # every suite is built once here: a bad world fails first

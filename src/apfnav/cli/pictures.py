@@ -187,6 +187,9 @@ def field_cmd(
 @click.option("--no-animation", is_flag=True, help="Leave out a single run's animation (faster).")
 def report_cmd(sources: tuple[str, ...], out_path: str, title: str, no_animation: bool) -> None:
     """Write an HTML report of result JSONs, batch JSONLs or bench output folders."""
+    from apfnav._extras import require
+
+    require("report")  # the 'report' extra (Jinja2), before anything is read
     from apfnav.viz.report import write_report
 
     check_outputs([out_path], inputs=list(sources))

@@ -28,8 +28,12 @@ def sweep_cmd() -> None:
     """Parameter sweeps: apfnav sweep SPEC --out STORE, status STORE, report STORE.
 
     `apfnav sweep SPEC --out STORE` is `apfnav sweep run SPEC --out STORE`;
-    `apfnav sweep --status STORE` is `apfnav sweep status STORE`.
+    `apfnav sweep --status STORE` is `apfnav sweep status STORE`. Needs the 'sweep' extra:
+    pip install 'apfnav[sweep]'.
     """
+    from apfnav._extras import require
+
+    require("sweep")  # before any subcommand: exit 2 naming the extra
 
 
 @sweep_cmd.command("run")

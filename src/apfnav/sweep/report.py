@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav._extras import require
 from apfnav.io.atomic import atomic_write_text
 from apfnav.sweep.spec import Spec, SweepError
 from apfnav.sweep.store import load, open_store, writable
@@ -253,6 +254,7 @@ def report(store: str | Path, out: str | Path, *, metric: str = "success") -> li
     SweepError
         If ``store`` is not a store, holds no rows yet, or has no such metric column.
     """
+    require("sweep")
     from apfnav.viz.plotting import save_figure
 
     opened = open_store(store)

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from apfnav._extras import require
 from apfnav.sweep.rows import compute
 from apfnav.sweep.spec import Spec, SweepError, load_spec
 from apfnav.sweep.store import Store, create_or_open, locked, writable
@@ -109,6 +110,7 @@ def run(
     SweepError
         A bad spec, or a store that is not one or holds another sweep.
     """
+    require("sweep")
     workers = _count(workers, "workers")
     chunk = _count(chunk, "chunk")
     threads = _count(threads, "threads")

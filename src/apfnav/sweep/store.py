@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from apfnav._extras import require
 from apfnav._version import __version__
 from apfnav.io.atomic import atomic_write_bytes, atomic_write_text
 from apfnav.io.paths import OutputPathError, check_outputs
@@ -267,6 +268,7 @@ def open_store(path: str | Path) -> Store:
     SweepError
         If ``path`` is not a store (no folder, no manifest, not an apfnav sweep manifest).
     """
+    require("sweep")
     folder = _folder(path)
     source = str(path)
     if not folder.is_dir():
@@ -351,6 +353,7 @@ def create_or_open(path: str | Path, spec: Spec, chunk: int | None, *, write: bo
         If ``path`` holds a different sweep, another chunk size, or is a file or a folder that
         is not a store.
     """
+    require("sweep")
     folder = _folder(path)
     if folder.is_dir() and (folder / "manifest.json").exists():
         store = open_store(folder)
@@ -406,6 +409,7 @@ def load(path: str | Path, *, complete: bool = False) -> Any:
     SweepError
         If ``path`` is not a store, or (``complete``) the sweep is not finished.
     """
+    require("sweep")
     import pyarrow as pa
 
     store = open_store(path)

@@ -27,6 +27,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from apfnav._extras import require
 from apfnav.io.atomic import atomic_write_text
 from apfnav.viz.plotting import figure, outside_legend, plot_paths, plot_scene, robot_colour
 from apfnav.viz.tables import (
@@ -315,6 +316,7 @@ def render_report(report: Report) -> str:
     str
         The HTML page.
     """
+    require("report")
     import jinja2
 
     from apfnav._version import __version__
@@ -352,4 +354,5 @@ def write_report(sources: Iterable[str | Path], path: str | Path, **kwargs: Any)
     Path
         The file written.
     """
+    require("report")
     return atomic_write_text(path, render_report(build_report(sources, **kwargs)))
