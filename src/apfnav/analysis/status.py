@@ -3,11 +3,16 @@ and the grid guide's outcome of a run."""
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
+from apfnav.physics.codes import GUIDE_STATUSES as GUIDE_STATUSES
+from apfnav.physics.codes import STATUS_STALLED
+from apfnav.physics.codes import STATUSES as STATUSES
+from apfnav.physics.codes import GuideStatus as GuideStatus
+from apfnav.physics.codes import Status as Status
 from apfnav.physics.schema import column
 
 __all__ = [
@@ -21,10 +26,8 @@ __all__ = [
     "status_codes",
 ]
 
-Status = Literal["reached", "stalled", "collided", "max_iterations"]
-#: Every end status, in order of precedence (a collision outranks everything; an oscillation
-#: that passes through the target is a stall, never a success).
-STATUSES: tuple[Status, ...] = ("collided", "stalled", "reached", "max_iterations")
+# Status and STATUSES (every end status, in order of precedence), GuideStatus and
+# GUIDE_STATUSES (the grid guide's outcomes) are named in apfnav.physics.codes.
 
 
 def status_codes(table: NDArray[np.float64]) -> NDArray[np.int8]:
@@ -93,13 +96,7 @@ def run_status_codes(codes: NDArray[np.int8], leader: int | NDArray[np.int64]) -
     own = np.take_along_axis(
         c, np.broadcast_to(np.asarray(leader, dtype=np.int64), c.shape[:-1])[..., None], axis=-1
     )[..., 0]
-    return np.where(worst <= 1, worst, own).astype(np.int8)
-
-
-GuideStatus = Literal["route", "no_route", "not_used"]
-#: The grid guide's outcomes (beyond the paper): a route was found and tracked, none exists
-#: (the leader then follows the plain goal attraction), or the run has no guide.
-GUIDE_STATUSES: tuple[GuideStatus, ...] = ("route", "no_route", "not_used")
+    return np.where(worst <= STATUS_STALLED, worst, own).astype(np.int8)
 
 
 class GuideOutcome(NamedTuple):

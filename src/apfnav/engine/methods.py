@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.analysis.status import NOT_GUIDED, GuideOutcome
-from apfnav.physics.steer import ESCAPE_CODES, SIDE_AUTO
+from apfnav.physics.codes import ESCAPE_CODES, SIDE_CLASSIC, STEER_SIDE_CODES
 from apfnav.physics.structs import GATE_OFF
 from apfnav.world.scenario import Scenario
 
@@ -38,13 +38,13 @@ class MethodSetting:
     Attributes
     ----------
     side : int
-        ``+1`` right, ``-1`` left, ``0`` classic, :data:`~apfnav.physics.steer.SIDE_AUTO`.
+        ``+1`` right, ``-1`` left, ``0`` classic, :data:`~apfnav.physics.codes.SIDE_AUTO`.
     gate_cos : float
         Cosine of the gate angle, or :data:`~apfnav.physics.steer.GATE_OFF`.
     goal_scaling : bool
         Whether each obstacle's force is scaled by ``ρ_g / (ρ_g + d)``.
     escape : int
-        ``0`` none, ``1`` switch, ``2`` follow (:data:`~apfnav.physics.steer.ESCAPE_CODES`).
+        ``0`` none, ``1`` switch, ``2`` follow (:data:`~apfnav.physics.codes.ESCAPE_CODES`).
     escape_window : int
         Iterations between two checks of the escape rule (at least 1).
     escape_progress : float
@@ -127,8 +127,7 @@ def method_setting(scenario: Scenario) -> MethodSetting:
     >>> m.side, m.gate_cos, m.escape, m.guided, m.guide.status
     (1, -2.0, 0, False, 'not_used')
     """
-    codes = {"right": 1, "left": -1, "auto": SIDE_AUTO}
-    side = 0 if scenario.method == "classic" else codes[scenario.side]
+    side = SIDE_CLASSIC if scenario.method == "classic" else STEER_SIDE_CODES[scenario.side]
     gate_cos = GATE_OFF
     if scenario.gate == "aligned":
         gate_cos = math.cos(math.radians(scenario.options.gate_angle))

@@ -19,7 +19,7 @@ from apfnav.analysis.status import NOT_GUIDED, GuideOutcome
 from apfnav.engine.direct import type_key
 from apfnav.engine.methods import MethodSetting, method_setting
 from apfnav.physics import structs
-from apfnav.physics.kernel import LAW_CODES
+from apfnav.physics.codes import LAW_CODES
 from apfnav.physics.structs import (
     BEND,
     DISC,

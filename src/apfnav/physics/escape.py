@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
+from apfnav.physics.codes import ESCAPE_FOLLOW
 
 __all__ = ["LAST", "MODE", "PLACE", "RANDOM", "SINCE", "STATE_COLUMNS", "new_state"]
 
@@ -95,7 +96,7 @@ def _update(
         return
     px = trajectory[k - window, i, 0]
     py = trajectory[k - window, i, 1]
-    if mode != 0 and kind == 2:
+    if mode != 0 and kind == ESCAPE_FOLLOW:
         if math.sqrt((qx - px) * (qx - px) + (qy - py) * (qy - py)) < 0.25 * least:
             state[i, MODE] = float(-mode)  # stuck while following: the other side
         return

@@ -22,6 +22,7 @@ from apfnav.physics.baselines import (
     _firas_xy,
     _tangential_xy,
 )
+from apfnav.physics.codes import LAW_CODES as LAW_CODES
 from apfnav.physics.escape import MODE, PLACE
 from apfnav.physics.formation import offset_point
 from apfnav.physics.grid import GRID_MIN_OBSTACLES, LANES, cell_range
@@ -54,9 +55,9 @@ Record = Any  # one record of such a table
 # --------------------------------------------------------------------------------------------
 # The obstacle sum
 # --------------------------------------------------------------------------------------------
-#: Codes of the obstacle law (``scalars.law``): the paper's ``F_r + F_p`` (eqs 7, 11), the
-#: classic repulsion plus a tangential field, Khatib's FIRAS (:mod:`apfnav.physics.baselines`).
-LAW_CODES = {"paper": 0, "tangential": 1, "khatib": 2}
+# The codes of the obstacle law (``scalars.law``, LAW_CODES of apfnav.physics.codes): the
+# paper's ``F_r + F_p`` (eqs 7, 11), the classic repulsion plus a tangential field, Khatib's
+# FIRAS (:mod:`apfnav.physics.baselines`).
 
 
 @_inline

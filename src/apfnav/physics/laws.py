@@ -1,10 +1,12 @@
 """The force laws of the paper, eqs (1)–(13), written once.
 
 Every law exists exactly once, as a scalar function compiled with Numba (the ``_*_xy``
-functions below). The compiled simulation loops in :mod:`apfnav.physics.kernel` call those scalar
-functions directly, and the public functions of this module expose the very same scalar code
-as NumPy generalized ufuncs over arrays shaped ``(..., 2)``: one robot, a team, a batch of
-scenarios or a grid for a field plot. There is no second copy of the physics.
+functions of :mod:`apfnav.physics.scalar`). The compiled simulation loops (the obstacle sum of
+:mod:`apfnav.physics.force` that :mod:`apfnav.physics.kernel` runs, and the scenario lanes of
+:mod:`apfnav.physics.lanes`) call those scalar functions directly, and the public functions of
+this module expose the very same scalar code as NumPy generalized ufuncs over arrays shaped
+``(..., 2)``: one robot, a team, a batch of scenarios or a grid for a field plot. There is no
+second copy of the physics.
 
 Conventions (see the interpretation of the paper, section 1):
 
@@ -39,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
+from apfnav.physics.codes import SIDE_CODES as SIDE_CODES
 from apfnav.physics.domain import VECTOR_MAX as VECTOR_MAX
 from apfnav.physics.domain import VECTOR_MIN as VECTOR_MIN
 from apfnav.physics.domain import _normalisable as _normalisable
@@ -91,9 +94,6 @@ __all__ = [
     "unit",
     "warm",
 ]
-
-#: Integer codes of the perpendicular side used by the compiled kernels.
-SIDE_CODES: dict[str | None, int] = {"right": 1, "left": -1, None: 0, "classic": 0}
 
 
 def side_code(side: str | None) -> int:

@@ -142,7 +142,9 @@ def _repulsion_magnitude(
 
 @_jit
 def _perpendicular_xy(ux: float, uy: float, side: int) -> tuple[float, float]:
-    # eq (10): right d_p = (-d_o.y, d_o.x); left d_p = (d_o.y, -d_o.x); classic: 0
+    # eq (10): right d_p = (-d_o.y, d_o.x); left d_p = (d_o.y, -d_o.x); classic: 0. Not in the
+    # time loop (the paper's law there is _obstacle_turn_force_xy, d_p fused into it): the
+    # ufunc of apfnav.laws.perpendicular_direction and the tangential baseline call it.
     s = _lit(side, ux)
     return -s * uy, s * ux
 

@@ -8,6 +8,9 @@ compiler; the compiled measures read them from here too (one source).
 
 from __future__ import annotations
 
+# the kinds of stall, by the code in the ``stall_kind`` column, are named with every other code
+from apfnav.physics.codes import STALL_KINDS as STALL_KINDS
+
 __all__ = [
     "METRIC_NAMES",
     "OSCILLATION_PERIOD",
@@ -34,8 +37,6 @@ PROGRESS_WINDOW = 0
 #: Default progress threshold: least net approach to the target over the progress window.
 PROGRESS_THRESHOLD = 0.1
 
-#: Kinds of stall, by the code in the ``stall_kind`` column.
-STALL_KINDS = (None, "standstill", "oscillation", "no_progress")
 
 #: Columns of the per-robot metrics table returned by :func:`apfnav.physics.metrics.compute`.
 METRIC_NAMES = (

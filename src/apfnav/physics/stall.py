@@ -17,6 +17,12 @@ from numpy.typing import NDArray
 
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
+from apfnav.physics.codes import (
+    STALL_NO_PROGRESS,
+    STALL_NONE,
+    STALL_OSCILLATION,
+    STALL_STANDSTILL,
+)
 from apfnav.physics.formation import headings_or_initial, offset_point
 from apfnav.physics.laws import _lit
 
@@ -304,13 +310,13 @@ def stall_kind(
         return 0, 0, False
     if _window_path(trajectory, k, i, window) < s.stall_threshold:
         _, ok = target_distance(trajectory, h, k, i, robots, s)
-        return (0 if ok else 1), 0, True
+        return (STALL_NONE if ok else STALL_STANDSTILL), 0, True
     p = _cycle_period(trajectory, k, i, window, s.oscillation_period, s.oscillation_tolerance)
     if p > 0:
-        return 2, p, False
+        return STALL_OSCILLATION, p, False
     if _no_progress(trajectory, h, k, i, robots, s):
-        return 3, 0, False
-    return 0, 0, False
+        return STALL_NO_PROGRESS, 0, False
+    return STALL_NONE, 0, False
 
 
 @_jit
@@ -381,7 +387,7 @@ def stall_onset(
         The position where the stall began, or -1 (not stalled).
     """
     last = trajectory.shape[0] - 1
-    if kind == 1:
+    if kind == STALL_STANDSTILL:
         window = scalars.stall_window
         k = last
         while k - 1 >= window and (
@@ -389,12 +395,12 @@ def stall_onset(
         ):
             k -= 1
         return int(k - window)
-    if kind == 2:
+    if kind == STALL_OSCILLATION:
         q = last - scalars.stall_window
         while q - 1 - p >= 0 and _repeats(trajectory, q - 1, i, p, scalars.oscillation_tolerance):
             q -= 1
         return int(q - p)
-    if kind == 3:
+    if kind == STALL_NO_PROGRESS:
         window = scalars.progress_window
         k = last
         while k - 1 >= window and _no_progress(trajectory, heading, k - 1, i, robots, scalars):

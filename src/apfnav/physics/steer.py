@@ -3,7 +3,7 @@ rules beyond the paper (automatic side, gating), written once.
 
 The paper's perpendicular force (eq 11) always turns the same way, to the side picked by
 hand. :func:`_turn` gives the *turn* of one obstacle, the factor of ``F_p`` in
-``F_r + turn * F_p`` (see ``_obstacle_turn_force_xy`` in :mod:`apfnav.physics.laws`):
+``F_r + turn * F_p`` (see ``_obstacle_turn_force_xy`` in :mod:`apfnav.physics.scalar`):
 
 * a fixed side (the paper): ``+1`` right, ``-1`` left, ``0`` classic, whatever the geometry;
 * **automatic side** (``side = "auto"``, beyond the paper): with ``a = q_t - q`` the way to
@@ -28,7 +28,7 @@ hand. :func:`_turn` gives the *turn* of one obstacle, the factor of ``F_p`` in
   at the boundary (full protection), and falls to 0 at the target, so a goal near an
   obstacle (GNRON) becomes reachable.
 
-Codes: :data:`SIDE_AUTO` extends the side codes of :data:`apfnav.physics.laws.SIDE_CODES`;
+Codes (:mod:`apfnav.physics.codes`): :data:`SIDE_AUTO` extends the paper's side codes;
 ``gate_cos`` is the cosine of the gate angle, or :data:`GATE_OFF` for no gating.
 """
 
@@ -42,6 +42,9 @@ from numpy.typing import ArrayLike, NDArray
 
 # the cache stamp and the compile notice, in place before anything here compiles
 from apfnav.physics import _cache, _notice  # noqa: F401
+from apfnav.physics.codes import ESCAPE_CODES as ESCAPE_CODES
+from apfnav.physics.codes import SIDE_AUTO as SIDE_AUTO
+from apfnav.physics.codes import STEER_SIDE_CODES
 from apfnav.physics.laws import _lit, _obstacle_turn_force_xy, _unit_xy
 from apfnav.physics.structs import GATE_OFF
 from apfnav.physics.ufuncs import _gufunc
@@ -55,11 +58,6 @@ __all__ = [
     "steered_force",
     "turn",
 ]
-
-#: Codes of the escape rules (see :mod:`apfnav.physics.escape`).
-ESCAPE_CODES = {"none": 0, "switch": 1, "follow": 2}
-#: Side code of the automatic side (beside +1 right, -1 left, 0 classic).
-SIDE_AUTO = 2
 
 #: The pull of a robot following a boundary leans this far (30°) toward it, so the robot
 #: settles where the repulsion balances ``k_a * FOLLOW_SIN`` instead of drifting off.
@@ -160,7 +158,7 @@ def _steered_gu(
 
 
 def _codes(side: str | None, gate_angle: float | None) -> tuple[int, float]:
-    codes = {"right": 1, "left": -1, None: 0, "classic": 0, "auto": SIDE_AUTO}
+    codes = STEER_SIDE_CODES
     if side not in codes:
         raise ValueError(f"side must be 'right', 'left', 'auto' or None, not {side!r}")
     if gate_angle is None:

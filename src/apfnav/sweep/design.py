@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
-from apfnav.physics.steer import SIDE_AUTO
+from apfnav.physics.codes import STEER_SIDE_CODES
 from apfnav.sweep.spec import Axis, Spec
 from apfnav.world.scenario import Detection, Scenario
 
@@ -38,7 +38,7 @@ BLOCK = 1024
 #: Rounds of redrawing the discs that land too close to a start or the goal.
 _REDRAWS = 100
 #: The side codes of the compiled loop (``None``: the classic method).
-SIDE_CODES = {None: 0, "right": 1, "left": -1, "auto": SIDE_AUTO}
+SIDE_CODES = STEER_SIDE_CODES
 #: Coordinates below this magnitude are set to 0 (the scenario schema's resolution).
 _RESOLUTION = 1e-12
 

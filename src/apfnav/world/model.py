@@ -22,6 +22,7 @@ from typing import Annotated, Any, Literal
 import pydantic_core
 from pydantic import BaseModel, Field, Strict, ValidationError, model_validator
 
+from apfnav.physics.codes import OBSTACLE_KINDS
 from apfnav.world.base import LIMIT as LIMIT
 from apfnav.world.base import MAX_DOCUMENT_BYTES as MAX_DOCUMENT_BYTES
 from apfnav.world.base import MAX_YAML_NODES as MAX_YAML_NODES
@@ -151,9 +152,7 @@ class Scenario(_Frozen):
         ``obstacles[obstacle_order[m]]``.
         """
         kinds = [o.kind for o in self.obstacles]
-        return [
-            j for kind in ("disc", "polygon", "moving") for j, k in enumerate(kinds) if k == kind
-        ]
+        return [j for kind in OBSTACLE_KINDS for j, k in enumerate(kinds) if k == kind]
 
     def initial_headings(self) -> list[float]:
         """Each robot's initial heading (radians): its ``heading``, or toward its target.
