@@ -12,7 +12,7 @@ from apfnav import ScenarioBatch, builtin, simulate, simulate_batch
 from apfnav.engine import batch as batch_module
 from apfnav.engine import simulate as simulate_module
 from apfnav.engine.direct import Direct, type_key
-from apfnav.engine.tables import to_arrays
+from apfnav.engine.scenario_tables import to_arrays
 from apfnav.physics import kernel, metrics
 
 

@@ -137,7 +137,7 @@ def test_apfnav_run_without_any_extra(tmp_path: Path) -> None:
         ("from apfnav import sweep; sweep.run(SPEC, 'store')", "pyarrow", SWEEP),
         ("from apfnav import sweep; sweep.open_store('store')", "dask", SWEEP),
         ("from apfnav import sweep; sweep.load('store')", "distributed", SWEEP),
-        ("from apfnav.sweep.report import report; report('store', 'f')", "pyarrow", SWEEP),
+        ("from apfnav.sweep.store_figures import report; report('store', 'f')", "pyarrow", SWEEP),
         ("from apfnav.viz.report import write_report as w; w([], 'r.html')", "jinja2", REPORT),
     ],
 )

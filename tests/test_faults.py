@@ -160,8 +160,8 @@ def _in_child(fn: Callable[[], int], cwd: Path, env: dict[str, str | None]) -> t
     import tqdm  # noqa: F401
 
     import apfnav.bench
-    import apfnav.sweep.report
     import apfnav.sweep.rows
+    import apfnav.sweep.store_figures
     import apfnav.viz.animate
     import apfnav.viz.field
     import apfnav.viz.report  # noqa: F401
@@ -338,14 +338,14 @@ def _guided_files(folder: Path) -> tuple[Path, Path]:
 def broken_guide(monkeypatch: pytest.MonkeyPatch) -> str:
     # a bug inside the engine: the guide's route raises a ValueError (as it once did on
     # polygons, converting a NaN to an integer)
-    from apfnav.engine import guide
+    from apfnav.engine import grid_route
 
     message = "cannot convert float NaN to integer"
 
     def broken(scenario: object) -> None:
         raise ValueError(message)
 
-    monkeypatch.setattr(guide, "grid_path", broken)
+    monkeypatch.setattr(grid_route, "grid_path", broken)
     return message
 
 

@@ -15,8 +15,8 @@ from apfnav import Scenario, builtin, parse_scenario, simulate, simulate_batch
 from apfnav.bench.cases import Case
 from apfnav.bench.methods import configure
 from apfnav.bench.suites import SUITES, build_suite
-from apfnav.engine import guide
-from apfnav.engine.tables import to_arrays
+from apfnav.engine import grid_route
+from apfnav.engine.scenario_tables import to_arrays
 from apfnav.world.registry import BUILTIN
 
 SCHEMA = json.loads((Path(__file__).parent / "data" / "result.schema.json").read_text("utf-8"))
@@ -80,7 +80,7 @@ def test_the_route_keeps_out_of_every_inflated_polygon() -> None:
     import shapely
 
     s = builtin("polygon-corridor").with_overrides(guide="grid")
-    points, outcome = guide.grid_path(s)
+    points, outcome = grid_route.grid_path(s)
     assert outcome.status == "route"
     grow = s.leader.radius + s.forces.safety_distance + s.options.guide_margin
     cells = shapely.points(points[1:-1])
@@ -94,7 +94,7 @@ def test_a_moving_disc_is_not_on_the_guides_map() -> None:
     # a disc that starts on the straight way and leaves it: the route goes straight through
     mover = {"waypoints": [[0.0, 2.5, 0.0], [5.0, 2.5, 30.0]], "radius": 1.5}
     s = _scene([mover], guide="grid")
-    points, outcome = guide.grid_path(s)
+    points, outcome = grid_route.grid_path(s)
     assert outcome.status == "route"
     assert np.max(np.abs(points[:, 1])) < 0.1  # along the straight way
     assert outcome.route_length == pytest.approx(15.0, rel=1e-3)

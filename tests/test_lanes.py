@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from apfnav import Scenario, ScenarioBatch, builtin, parse_scenario, simulate, simulate_batch
-from apfnav.engine import lanes
+from apfnav.engine import lane_blocks
 from apfnav.physics.lanes import lane_eligible
 
 
@@ -88,7 +88,7 @@ def groups() -> list[Scenario]:
 
 def _laned(scenarios: list[Scenario], min_width: int) -> int:
     b = ScenarioBatch.from_scenarios(scenarios)
-    which, _, widths = lanes.plan(
+    which, _, widths = lane_blocks.plan(
         b.robots, b.robot_offsets, b.obstacle_offsets, b.scalars, 0, len(b), 2, min_width
     )
     assert int(widths.sum()) + which.shape[0] == len(b)
@@ -107,7 +107,7 @@ def test_lanes_equal_the_kernel_layout_bit_for_bit(
     np.testing.assert_array_equal(laned.metrics, plain.metrics, strict=True)
     np.testing.assert_array_equal(laned.iterations_run, plain.iterations_run, strict=True)
     # most of the set really ran in lanes, and some leaders were held at the goal
-    assert _laned(groups, lanes.MIN_WIDTH if layout == "auto" else 1) >= 80
+    assert _laned(groups, lane_blocks.MIN_WIDTH if layout == "auto" else 1) >= 80
     assert sum(laned.status(b) == "reached" for b in range(len(groups))) >= 10
 
 
@@ -161,14 +161,14 @@ def test_what_the_layout_admits() -> None:
 
 def test_plan_groups_one_shape_per_block(groups: list[Scenario]) -> None:
     b = ScenarioBatch.from_scenarios(groups)
-    which, members, widths = lanes.plan(
+    which, members, widths = lane_blocks.plan(
         b.robots, b.robot_offsets, b.obstacle_offsets, b.scalars, 0, len(b), 2
     )
     seen = np.concatenate([which] + [members[c, : widths[c]] for c in range(len(widths))])
     assert sorted(seen.tolist()) == list(range(len(b)))  # every scenario once
     for c in range(len(widths)):
         block = members[c, : widths[c]]
-        assert lanes.MIN_WIDTH // 2 <= widths[c] <= lanes.MAX_WIDTH
+        assert lane_blocks.MIN_WIDTH // 2 <= widths[c] <= lane_blocks.MAX_WIDTH
         assert len({(int(b.n_robots[m]), int(b.n_obstacles[m])) for m in block}) == 1
         assert (members[c, widths[c] :] == block[0]).all()  # the padding copies the first
     # the 9 scenarios above the grid's threshold with a finite influence radius are not laned
@@ -230,10 +230,10 @@ def test_groups_of_many_discs_mostly_copies_keep_the_kernel_layout(
         iterations=5,
     )
     tables = (b.robots, b.robot_offsets, b.obstacle_offsets, b.scalars, 0, n, threads)
-    which, _, widths = lanes.plan(*tables)
+    which, _, widths = lane_blocks.plan(*tables)
     assert (int(widths.sum()), which.shape[0]) == (laned, n - laned)
     # layout="scenarios" (no least fill): every group in blocks
-    which, _, widths = lanes.plan(*tables, lanes.MIN_WIDTH, 0.0)
+    which, _, widths = lane_blocks.plan(*tables, lane_blocks.MIN_WIDTH, 0.0)
     assert (int(widths.sum()), which.shape[0]) == (n, 0)
     # and the layouts agree, bit for bit
     auto = simulate_batch(b, record="full", threads=threads)

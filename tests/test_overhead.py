@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from apfnav import Scenario, ScenarioBatch, builtin, simulate, simulate_batch
-from apfnav.engine import tables
+from apfnav.engine import scenario_tables
 from apfnav.engine.results import _CHUNK
 from apfnav.world.cache import ScenarioCache
 
@@ -56,9 +56,9 @@ def _same_table(a: np.ndarray, b: np.ndarray) -> None:
 def test_packing_from_kept_tables_equals_building_them(worlds: list[Scenario]) -> None:
     mixed = [*worlds, worlds[1], worlds[0].model_copy()]  # repeated and equal objects too
     batch = ScenarioBatch.from_scenarios(mixed)
-    assert tables.to_arrays(worlds[1]) is tables.to_arrays(worlds[1])
+    assert scenario_tables.to_arrays(worlds[1]) is scenario_tables.to_arrays(worlds[1])
     for b, scenario in enumerate(mixed):
-        fresh = tables._build(scenario)  # what to_arrays keeps, built anew
+        fresh = scenario_tables._build(scenario)  # what to_arrays keeps, built anew
         r0, r1 = batch.robot_offsets[b], batch.robot_offsets[b + 1]
         _same_table(batch.robots[r0:r1], fresh.robots)
         _same_table(batch.scalars[b : b + 1], fresh.scalars)
@@ -67,7 +67,7 @@ def test_packing_from_kept_tables_equals_building_them(worlds: list[Scenario]) -
         ):
             _same_table(kind[offsets[b] : offsets[b + 1]], want)
     assert batch.n_obstacles.tolist() == [
-        sum(len(t) for t in tables._build(s).obstacles) for s in mixed
+        sum(len(t) for t in scenario_tables._build(s).obstacles) for s in mixed
     ]
     assert batch.interactions == int(np.sum(batch.iterations * batch.n_robots * batch.n_obstacles))
 
@@ -78,7 +78,7 @@ def test_overrides_pack_the_scenario_as_run(worlds: list[Scenario]) -> None:
     assert batch.scenarios is not None
     for b, s in enumerate(batch.scenarios):
         assert s.method == "classic" and s is not worlds[b]
-        _same_table(batch.scalars[b : b + 1], tables._build(s).scalars)
+        _same_table(batch.scalars[b : b + 1], scenario_tables._build(s).scalars)
 
 
 def _metrics_view(record: dict[str, Any], record_option: str) -> dict[str, Any]:

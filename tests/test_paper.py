@@ -1,7 +1,7 @@
 """The paper's two scenarios meet every item of section 3 of the interpretation.
 
 Asserted on the simulation results directly (not through the claims table of
-:mod:`apfnav.paper.reproduce`), with the reference runs' numbers as golden values where they are
+:mod:`apfnav.paper.reproduction`), with the reference runs' numbers as golden values where they are
 exact. Geometry is checked by hand: both scenarios lie on the diagonal ``y = x`` travelled
 north-east, so a point is on the right of the direction of travel exactly when ``y < x``, and
 its projection on the start–goal line is ``(x + y) / sqrt(2)``.

@@ -20,7 +20,7 @@ from apfnav.paper.claims import (
     line_coordinates,
     pass_margin,
 )
-from apfnav.paper.reproduce import FIGURES, paper_runs, reproduce
+from apfnav.paper.reproduction import FIGURES, paper_runs, reproduce
 
 EXPECTED_FILES = {
     "fig2.png",
@@ -132,7 +132,7 @@ def test_cli_reproduce_exits_1_when_a_claim_fails(
     runs: dict[str, Result], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     swapped = {**runs, "paper-1/classic": runs["paper-1/right"]}
-    monkeypatch.setattr("apfnav.paper.reproduce.paper_runs", lambda: swapped)
+    monkeypatch.setattr("apfnav.paper.reproduction.paper_runs", lambda: swapped)
     assert main(["reproduce", "--out", str(tmp_path)]) == 1
     # the table is still written, with the failures in it
     assert "| S1-classic-fails | paper-1 | classic |" in (tmp_path / "claims.md").read_text()
@@ -203,7 +203,7 @@ def test_hold_iteration_by_hand() -> None:
 
 def test_each_figure_draws_the_run_it_is_captioned_with() -> None:
     # the wiring of fig2..fig6 to the runs, through the data of the artists (not pixels)
-    from apfnav.paper.reproduce import _figures
+    from apfnav.paper.reproduction import _figures
     from apfnav.viz import plotting
 
     runs = paper_runs()

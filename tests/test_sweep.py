@@ -24,7 +24,7 @@ from apfnav import sweep
 from apfnav.cli import main
 from apfnav.physics.metrics import METRIC_NAMES
 from apfnav.sweep import rows as sweep_rows
-from apfnav.sweep.report import axis_columns, curve, plot_curves
+from apfnav.sweep.store_figures import axis_columns, curve, plot_curves
 from apfnav.viz.report import build_report, wilson
 
 #: A small scenario: one leader, one follower, 40 iterations.

@@ -30,7 +30,7 @@ from apfnav.sweep import rows as sweep_rows
 from apfnav.sweep.store import locked
 from apfnav.world.base import MAX_DOCUMENT_BYTES, ScenarioError
 
-run_module = importlib.import_module("apfnav.sweep.run")
+run_module = importlib.import_module("apfnav.sweep.execution")
 
 BASE: dict[str, Any] = {
     "name": "tiny",

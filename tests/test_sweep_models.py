@@ -17,8 +17,8 @@ import apfnav
 from apfnav import sweep
 from apfnav.physics.metrics import METRIC_NAMES
 from apfnav.sweep import rows as sweep_rows
-from apfnav.sweep.cases import paper_model
 from apfnav.sweep.design import design
+from apfnav.sweep.schema_scenarios import paper_model
 from apfnav.world.registry import BUILTIN
 
 #: Leader, its follower and the follower's follower, one disc.

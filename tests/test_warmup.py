@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from apfnav.cli import main
-from apfnav.engine.warmup import warm_scenarios, warmup
+from apfnav.engine.precompile import warm_scenarios, warmup
 
 #: Counts Numba's compiler passes over apfnav code (sent only when it compiles, not loads).
 _COUNTER = """

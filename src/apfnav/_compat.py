@@ -34,7 +34,7 @@ MOVED = {
     "batch": "apfnav.engine.batch",
     "plotting": "apfnav.viz.plotting",
     "claims": "apfnav.paper.claims",
-    "reproduce": "apfnav.paper.reproduce",
+    "reproduce": "apfnav.paper.reproduction",
 }
 
 

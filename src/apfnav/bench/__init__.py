@@ -2,7 +2,7 @@
 
 ``apfnav.bench.run(["sarog", "barn"])`` runs suites (:mod:`apfnav.bench.suites`) with
 methods (:mod:`apfnav.bench.methods`) through the batch engine and writes what they measured
-(:mod:`apfnav.bench.report`); :mod:`apfnav.bench.barn` converts the BARN world files.
+(:mod:`apfnav.bench.records`); :mod:`apfnav.bench.barn` converts the BARN world files.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.bench import barn, report
+from apfnav.bench import barn, records
 from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.bench.suites import SUITES, build_suite
@@ -56,7 +56,7 @@ class BenchResult:
     runs : dict
         Suite name -> its runs, cases in order, every method per case.
     summary : list of dict
-        One row per (suite, method), see :func:`apfnav.bench.report.summarise`.
+        One row per (suite, method), see :func:`apfnav.bench.records.summarise`.
     files : list of Path
         The files written (empty without ``out``).
     """
@@ -83,7 +83,7 @@ def stride(iterations: int) -> int:
 def _net_progress(case: Case, path: NDArray[np.float64], step: int, n: int) -> list[float]:
     # each robot's net progress toward its target over the last PROGRESS_WINDOW of the run
     s = case.scenario
-    window = max(step, int(n * report.PROGRESS_WINDOW) // step * step)
+    window = max(step, int(n * records.PROGRESS_WINDOW) // step * step)
     last = n // step
     first = max(0, last - window // step)
     names = s.robot_names
@@ -118,7 +118,7 @@ def _record(case: Case, method: str, out: BatchResult, b: int, step: int) -> Run
         away = [s.leader_index]
     stuck = status == "stalled" or (
         status == "max_iterations"
-        and all(progress[i] < report.PROGRESS_FRACTION * straight for i in away)
+        and all(progress[i] < records.PROGRESS_FRACTION * straight for i in away)
     )
     clearances = [r["min_clearance"] for r in robots if r["min_clearance"] is not None]
     kinds = [r["stall_kind"] for r in robots if r["stall_kind"] is not None]
@@ -237,7 +237,7 @@ def run(
             result = simulate_batch(scenarios, record=f"every:{step}", threads=threads)
             by_method[method] = [_record(c, method, result, b, step) for b, c in enumerate(cases)]
             wall = time.perf_counter() - t0
-            rows.append(report.summarise([r.record for r in by_method[method]], wall))
+            rows.append(records.summarise([r.record for r in by_method[method]], wall))
             if progress is not None:
                 progress(len(cases))
         runs[suite] = [by_method[m][i] for i in range(len(cases)) for m in names]
@@ -252,8 +252,8 @@ def _write(
 
     files = []
     for suite, suite_runs in runs.items():
-        files.append(report.write_jsonl(folder / f"{suite}.jsonl", [r.record for r in suite_runs]))
-    files += report.write_summaries(folder, rows)
+        files.append(records.write_jsonl(folder / f"{suite}.jsonl", [r.record for r in suite_runs]))
+    files += records.write_summaries(folder, rows)
     for suite, suite_runs in runs.items():
         suite_rows = [r for r in rows if r["suite"] == suite]
         origins = {r["method"]: METHODS[r["method"]].origin for r in suite_rows}

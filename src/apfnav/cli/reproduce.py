@@ -22,7 +22,7 @@ __all__ = ["reproduce_cmd"]
 @format_option
 def reproduce_cmd(out_dir: str, fmt: str) -> None:
     """Run both paper scenarios with both methods; write figures 2-6 and the claims table."""
-    from apfnav.paper.reproduce import FIGURES, output_names, reproduce
+    from apfnav.paper.reproduction import FIGURES, output_names, reproduce
 
     check_outputs([Path(out_dir) / name for name in output_names(fmt)])
     with writing(out_dir, folder=True), progress(len(FIGURES) + 2, "reproducing") as bar:

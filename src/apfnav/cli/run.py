@@ -143,7 +143,7 @@ def _summary_line(robot: RobotResult) -> str:
 
 def _check_replay(arg: str, doc: Document, result: Result, strict: bool) -> None:
     """Compare a rerun result file with what it recorded (the replay contract)."""
-    from apfnav.analysis.replay import differences, version_note
+    from apfnav.analysis.replay_contract import differences, version_note
 
     if doc.recorded is None:
         return
@@ -290,7 +290,7 @@ def _prepare(names: Sequence[str], runs: Sequence[Scenario]) -> tuple[list[Scena
     Returns the scenarios that built, in order, and one line per scenario that did not,
     naming it: an error there is the engine's (the scenario loaded), so a bug.
     """
-    from apfnav.engine.tables import to_arrays
+    from apfnav.engine.scenario_tables import to_arrays
 
     good: list[Scenario] = []
     failed: list[str] = []

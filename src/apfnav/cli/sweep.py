@@ -125,7 +125,7 @@ def sweep_status_cmd(store: str) -> None:
 def sweep_report_cmd(store: str, out_dir: str, metric: str) -> None:
     """Draw the success rate (or a metric) over the axes of the sweep in STORE."""
     from apfnav.sweep import SweepError
-    from apfnav.sweep.report import report
+    from apfnav.sweep.store_figures import report
 
     with bad_input(SweepError):
         written = report(store, out_dir, metric=metric)

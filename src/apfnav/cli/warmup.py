@@ -15,7 +15,7 @@ def warmup_cmd(show: bool) -> None:
     Run it once after installing (``make demo`` does): the first compile takes a minute or
     so, and without it the first run, batch or float32 batch would pay for it instead.
     """
-    from apfnav.engine.warmup import warmup
+    from apfnav.engine.precompile import warmup
 
     done = warmup()
     click.echo(

@@ -5,7 +5,7 @@ Each scenario is run by :func:`apfnav.physics.kernel.run` and measured by
 of packed arrays (:class:`~apfnav.engine.packing.ScenarioBatch`) that hold exactly that scenario's
 robots and obstacles. A scenario's result therefore equals running it alone, bit for bit.
 Groups of small scenarios of one shape run instead in the scenario-lane layout
-(:mod:`apfnav.engine.lanes`, :mod:`apfnav.physics.lanes`): side by side, the vector lanes over
+(:mod:`apfnav.engine.lane_blocks`, :mod:`apfnav.physics.lanes`): side by side, the vector lanes over
 scenarios, with the same laws in the same order, so bit for bit too; the layout is chosen per
 call (``layout="auto"``). The scenarios are spread over the threads with ``numba.prange``; a
 thread reuses one scratch trajectory for every scenario it runs when the full trajectories are
@@ -22,7 +22,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from apfnav.engine import lanes
+from apfnav.engine import lane_blocks
 from apfnav.engine.args import as_choice, as_int, as_scenarios
 from apfnav.engine.direct import Direct, type_key
 from apfnav.engine.interrupt import interruptible
@@ -45,8 +45,12 @@ __all__ = ["MAX_STRIDE", "BatchResult", "ScenarioBatch", "parse_record", "simula
 _DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
 _DTYPE_NAMES = tuple(_DTYPES)
 #: The layouts of simulate_batch, and the least block of the scenario-lane layout of each.
-#: each layout option's (min_width, min_fill) for lanes.plan
-_LAYOUTS = {"auto": (lanes.MIN_WIDTH, lanes.MIN_FILL), "scenarios": (1, 0.0), "obstacles": (0, 0.0)}
+#: each layout option's (min_width, min_fill) for lane_blocks.plan
+_LAYOUTS = {
+    "auto": (lane_blocks.MIN_WIDTH, lane_blocks.MIN_FILL),
+    "scenarios": (1, 0.0),
+    "obstacles": (0, 0.0),
+}
 #: Scenarios handed to a thread at a time (it keeps one scratch buffer for all of them).
 _SUB_CHUNK = 32
 #: A batch of at most this much work (robot steps times one plus their obstacles) runs on
@@ -196,7 +200,7 @@ def _run_threaded(
         if b1 - b0 < max(min_width, 1):  # too few to share a block: no plan needed
             which = np.arange(b0, b1, dtype=np.int64)
         else:
-            which, members, widths = lanes.plan(
+            which, members, widths = lane_blocks.plan(
                 robots,
                 robot_offsets,
                 obstacle_offsets,
@@ -208,7 +212,7 @@ def _run_threaded(
                 min_fill,
             )
             if widths.shape[0] > 0:  # blocks of small same-shaped scenarios, side by side
-                lanes.run_lanes(members, widths, *args, 4 * n_threads)
+                lane_blocks.run_lanes(members, widths, *args, 4 * n_threads)
         if which.shape[0] > 0:
             # sub-chunks of up to _SUB_CHUNK scenarios, fewer for a small batch so that every
             # thread gets a share (each scenario is run alone: the split never changes a
@@ -258,7 +262,9 @@ def batch_bytes(
         largest = int(((batch.iterations + 1) * batch.n_robots).max()) * 2
     per_thread = largest * (2 * itemsize + (8 if itemsize == 4 else 0))
     # the blocks of the scenario-lane layout: their trajectories and forces
-    per_thread += min(largest * 2 * lanes.MAX_WIDTH, lanes.BLOCK_NUMBERS + largest) * itemsize
+    per_thread += (
+        min(largest * 2 * lane_blocks.MAX_WIDTH, lane_blocks.BLOCK_NUMBERS + largest) * itemsize
+    )
     # one scenario has one thread's scratch, whatever the thread count (not asked for then)
     n_threads: int = 1 if size <= 1 else threads or int(numba.get_num_threads())
     return kept + table + per_thread * min(n_threads, size)
@@ -328,8 +334,8 @@ stop_at_stall : optional
         vector lanes over its obstacles; ``"scenarios"`` steps same-shaped scenarios side by
         side, the lanes over scenarios (:mod:`apfnav.physics.lanes`), wherever that layout
         can run them; ``"auto"`` (default) does so for groups of at least
-        :data:`apfnav.engine.lanes.MIN_WIDTH` such scenarios, except groups of many discs
-        whose blocks would run mostly copies (:data:`apfnav.engine.lanes.MIN_FILL`).
+        :data:`apfnav.engine.lane_blocks.MIN_WIDTH` such scenarios, except groups of many discs
+        whose blocks would run mostly copies (:data:`apfnav.engine.lane_blocks.MIN_FILL`).
 
     Returns
     -------

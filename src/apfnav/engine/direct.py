@@ -88,7 +88,7 @@ class Direct:
     --------
     >>> import numpy as np
     >>> from apfnav.physics import kernel
-    >>> from apfnav.engine.tables import to_arrays
+    >>> from apfnav.engine.scenario_tables import to_arrays
     >>> from apfnav import builtin
     >>> a = to_arrays(builtin("paper-1"))
     >>> run = Direct(kernel.run)

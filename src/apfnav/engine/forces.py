@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from apfnav.engine.args import as_scenario
 from apfnav.engine.direct import Direct
-from apfnav.engine.tables import to_arrays
+from apfnav.engine.scenario_tables import to_arrays
 from apfnav.physics import probe
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -1,7 +1,7 @@
 """What the batch engine writes for each scenario it ran: kept rows and metrics, in one place.
 
 Both layouts of the batch engine (:mod:`apfnav.engine.batch`, one scenario at a time, and
-:mod:`apfnav.engine.lanes`, many small ones side by side) hand each finished scenario's
+:mod:`apfnav.engine.lane_blocks`, many small ones side by side) hand each finished scenario's
 trajectory, forces and headings to :func:`finish`, which keeps the rows the record option asks
 for and computes the metrics, so the two layouts cannot differ in what they write.
 """

@@ -24,8 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from apfnav.engine.args import as_scenario
 from apfnav.engine.direct import type_key
+from apfnav.engine.scenario_tables import ScenarioArrays, to_arrays
 from apfnav.engine.simulate import resolve
-from apfnav.engine.tables import ScenarioArrays, to_arrays
 from apfnav.physics import structs
 from apfnav.physics.laws import side_code
 from apfnav.physics.structs import DISC, ROBOT, SCALARS, Obstacles

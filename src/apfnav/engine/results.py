@@ -23,8 +23,8 @@ from apfnav.analysis.result import Result
 from apfnav.analysis.robot import _robots_json
 from apfnav.analysis.status import NOT_GUIDED, GuideOutcome, Status, status_codes
 from apfnav.engine.packing import ScenarioBatch
+from apfnav.engine.scenario_tables import to_arrays
 from apfnav.engine.simulate import violation_events
-from apfnav.engine.tables import to_arrays
 from apfnav.io.atomic import atomic_path, flush_to_disk
 from apfnav.world.cache import ScenarioCache
 from apfnav.world.scenario import Scenario

@@ -12,7 +12,7 @@ from apfnav.engine.args import as_bool, as_choice, as_float, as_int, as_scenario
 from apfnav.engine.direct import Direct
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
-from apfnav.engine.tables import (
+from apfnav.engine.scenario_tables import (
     ScenarioArrays,
     disc_records,
     obstacle_tables,

@@ -2,7 +2,7 @@
 
 One row per claim of the paper (section 3 of apfnav's interpretation): the claim stated
 precisely, the value measured, PASS or FAIL. :func:`evaluate_claims` takes the results of the
-runs named in :data:`RUNS`; :func:`apfnav.paper.reproduce.reproduce` makes them and writes
+runs named in :data:`RUNS`; :func:`apfnav.paper.reproduction.reproduce` makes them and writes
 the table.
 
 One departure from the paper is built in and stated in the table (claim

@@ -1,7 +1,7 @@
 """Tracking a guide route in the compiled loop (``guide = "grid"``, beyond the paper).
 
 The route (a table of way points, :data:`apfnav.physics.structs.WAYPOINT`, start first, goal
-last) is computed once per run by :mod:`apfnav.engine.guide`. Each step, the leader's
+last) is computed once per run by :mod:`apfnav.engine.grid_route`. Each step, the leader's
 attraction aims at a look-ahead point on it instead of at the goal:
 
 1. the robot's place on the route is the way point nearest to it among the next

@@ -320,10 +320,11 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
     if not 0 <= lo < hi <= spec.total:
         raise ValueError(f"scenarios {lo}..{hi} out of range for a sweep of {spec.total}")
     if spec.suite is not None:
-        from apfnav.sweep.cases import suite_design  # the suite's path (schema-built scenarios)
+        # the suite's path (schema-built scenarios)
+        from apfnav.sweep.schema_scenarios import suite_design
 
         return suite_design(spec, lo, hi)
-    from apfnav.sweep.cases import base_design, paper_model
+    from apfnav.sweep.schema_scenarios import base_design, paper_model
 
     if not paper_model(spec.base):  # beyond the paper: schema-built scenarios
         return base_design(spec, lo, hi)
@@ -417,9 +418,9 @@ def scenario(spec: Spec, i: int) -> Scenario:
     100.0
     """
     if spec.suite is not None:
-        from apfnav.sweep.cases import suite_scenario
+        from apfnav.sweep.schema_scenarios import suite_scenario
 
         return suite_scenario(spec, i)
-    from apfnav.sweep.cases import base_scenario
+    from apfnav.sweep.schema_scenarios import base_scenario
 
     return base_scenario(spec, i)

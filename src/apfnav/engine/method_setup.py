@@ -3,7 +3,7 @@
 The paper's methods are a fixed side (or none) with the perpendicular force always on; the
 options beyond it (``side = "auto"``, ``gate``, ``goal_scaling``, ``escape``, ``guide``) are
 resolved here, once per run, into plain numbers, and the grid guide's route is computed
-(:mod:`apfnav.engine.guide`). For the paper's methods the numbers select exactly the paper's
+(:mod:`apfnav.engine.grid_route`). For the paper's methods the numbers select exactly the paper's
 arithmetic (see :mod:`apfnav.physics.steer`).
 """
 
@@ -133,10 +133,10 @@ def method_setting(scenario: Scenario) -> MethodSetting:
         gate_cos = math.cos(math.radians(scenario.options.gate_angle))
     window, progress = escape_setting(scenario)
     if scenario.guide == "grid":
-        from apfnav.engine import guide  # SciPy, loaded only for a guided run
+        from apfnav.engine import grid_route  # SciPy, loaded only for a guided run
 
-        route, outcome = guide.grid_path(scenario)
-        lookahead = guide.lookahead(scenario) if outcome.status == "route" else 0.0
+        route, outcome = grid_route.grid_path(scenario)
+        lookahead = grid_route.lookahead(scenario) if outcome.status == "route" else 0.0
     else:
         route, outcome = np.zeros((0, 2)), NOT_GUIDED
         lookahead = 0.0

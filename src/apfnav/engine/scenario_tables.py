@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from apfnav.analysis.status import NOT_GUIDED, GuideOutcome
 from apfnav.engine.direct import type_key
-from apfnav.engine.methods import MethodSetting, method_setting
+from apfnav.engine.method_setup import MethodSetting, method_setting
 from apfnav.physics import structs
 from apfnav.physics.codes import LAW_CODES
 from apfnav.physics.structs import (
@@ -191,7 +191,7 @@ def route_records(setting: MethodSetting) -> list[dict[str, Any]]:
     Parameters
     ----------
     setting : MethodSetting
-        The run's method setting (:func:`~apfnav.engine.methods.method_setting`).
+        The run's method setting (:func:`~apfnav.engine.method_setup.method_setting`).
 
     Returns
     -------

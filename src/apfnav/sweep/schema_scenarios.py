@@ -222,7 +222,8 @@ def parameters(
     """The parameters of scenario ``i``: the base's, with the method and every axis value set.
 
     The one definition of a base sweep's scenario: :func:`scenario` validates it, and a base
-    beyond the paper's model runs it as validated (:func:`apfnav.sweep.cases.base_design`).
+    beyond the paper's model runs it as validated
+    (:func:`apfnav.sweep.schema_scenarios.base_design`).
 
     Parameters
     ----------
@@ -288,7 +289,7 @@ def paper_model(base: Scenario) -> bool:
     An allow-list: the base rebuilt from those fields alone must equal it, so any other key
     set (a robot's radius or kinematics, a gate, a guide, a baseline law, polygons, moving
     discs, a duration, options, ... and any key added later) sends the sweep through the
-    scenarios themselves (:func:`apfnav.sweep.cases.base_design`), never through arrays
+    scenarios themselves (:func:`apfnav.sweep.schema_scenarios.base_design`), never through arrays
     that would drop it.
 
     Parameters
