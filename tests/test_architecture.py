@@ -217,3 +217,34 @@ def test_a_long_module_is_caught(tmp_path: Path) -> None:
     path.write_text(text + "\n" * padding, "utf-8")
     assert too_long(copy)["world/registry.py"] == MAX_MODULE_LINES + 1
     assert set(too_long(copy)) == {"world/registry.py"}
+
+
+def shared_names(root: Path) -> dict[str, list[str]]:
+    """Module file names (``__init__.py`` aside) used more than once under ``root``."""
+    where: dict[str, list[str]] = {}
+    for path in sorted(root.rglob("*.py")):
+        if path.name != "__init__.py" and "__pycache__" not in path.parts:
+            where.setdefault(path.name, []).append(path.relative_to(root).as_posix())
+    return {name: paths for name, paths in where.items() if len(paths) > 1}
+
+
+def test_no_two_modules_share_a_name() -> None:
+    # a name says where a thing lives: `lanes.py` alone, not one in engine/ and one in physics/
+    assert shared_names(PACKAGE) == {}
+
+
+def test_a_shared_module_name_is_caught(tmp_path: Path) -> None:
+    copy = tmp_path / "apfnav"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(copy / "physics" / "guide.py", copy / "engine" / "guide.py")
+    assert shared_names(copy) == {"guide.py": ["engine/guide.py", "physics/guide.py"]}
+
+
+def test_the_readme_index_names_files_that_exist() -> None:
+    readme = (PACKAGE.parents[1] / "README.md").read_text("utf-8")
+    section = readme.split("## Architecture", 1)[1].split("\n## ", 1)[0]
+    index = section.split("Where things live", 1)[1]
+    rows = [line for line in index.splitlines() if line.startswith("| ") and "`" in line]
+    named = [f for row in rows for f in row.split("|")[2].split("`")[1::2]]
+    assert len(named) > 40
+    assert [f for f in named if not (PACKAGE / f).is_file()] == []
