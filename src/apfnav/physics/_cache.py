@@ -224,13 +224,13 @@ def install() -> bool:
         ``True`` if the stamped locators are in place, ``False`` if this Numba's caching
         differs (Numba's own stamps are used).
     """
-    from numba.core import caching
-
     missing = missing_names()
     stamp = not any(name in missing for name in STAMP_NAMES)
     if not stamp:
         _step_aside(missing, stamp)
         return False
+    from numba.core import caching
+
     impl: Any = getattr(caching, "CacheImpl", None) or caching._CacheImpl
     if not any(issubclass(c, _PackageStamp) for c in impl._locator_classes):
         bases = [
