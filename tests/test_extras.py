@@ -132,6 +132,22 @@ def test_apfnav_run_without_any_extra(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
+    ("args", "written"),
+    [
+        (["bench", "sarog", "--limit", "1", "--out", "b"], "b/summary.json"),
+        (["field", "paper-1", "--out", "f.png", "--resolution", "21"], "f.png"),
+        (["batch", "paper-1", "paper-2", "--out", "b.jsonl"], "b.jsonl"),
+    ],
+)
+def test_bench_batch_and_figures_without_any_extra(
+    tmp_path: Path, args: list[str], written: str
+) -> None:
+    out = cli(args, *OPTIONAL, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / written).stat().st_size > 0
+
+
+@pytest.mark.parametrize(
     ("call", "module", "message"),
     [
         ("from apfnav import sweep; sweep.run(SPEC, 'store')", "pyarrow", SWEEP),
