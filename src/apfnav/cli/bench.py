@@ -54,7 +54,11 @@ __all__ = ["bench_cmd"]
     help="Run only the first K cases of each suite.",
 )
 @format_option
-@click.option("--html", is_flag=True, help="Also write the HTML report, OUT/report.html.")
+@click.option(
+    "--html",
+    is_flag=True,
+    help="Also write the HTML report, OUT/report.html (needs the 'report' extra).",
+)
 def bench_cmd(
     suites: tuple[str, ...],
     methods: str | None,
@@ -89,6 +93,10 @@ def bench_cmd(
     suites = tuple(dict.fromkeys(suites))  # each suite and method once, in order
     chosen = choose_names(methods, list(METHODS), "method", "'--methods'")
     chosen = None if chosen is None else list(dict.fromkeys(chosen))
+    if html:
+        from apfnav._extras import require
+
+        require("report", "apfnav bench --html")  # before any benchmark runs
     outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
     check_outputs(outputs)
     with bad_input(OutputFolderError):

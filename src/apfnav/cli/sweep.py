@@ -28,8 +28,12 @@ def sweep_cmd() -> None:
     """Parameter sweeps: apfnav sweep SPEC --out STORE, status STORE, report STORE.
 
     `apfnav sweep SPEC --out STORE` is `apfnav sweep run SPEC --out STORE`;
-    `apfnav sweep --status STORE` is `apfnav sweep status STORE`.
+    `apfnav sweep --status STORE` is `apfnav sweep status STORE`. Needs the 'sweep' extra:
+    pip install 'apfnav[sweep]'.
     """
+    from apfnav._extras import require
+
+    require("sweep")  # before any subcommand: exit 2 naming the extra
 
 
 @sweep_cmd.command("run")
@@ -121,7 +125,7 @@ def sweep_status_cmd(store: str) -> None:
 def sweep_report_cmd(store: str, out_dir: str, metric: str) -> None:
     """Draw the success rate (or a metric) over the axes of the sweep in STORE."""
     from apfnav.sweep import SweepError
-    from apfnav.sweep.report import report
+    from apfnav.sweep.store_figures import report
 
     with bad_input(SweepError):
         written = report(store, out_dir, metric=metric)

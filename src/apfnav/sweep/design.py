@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.engine.packing import ScenarioBatch
-from apfnav.physics.steer import SIDE_AUTO
+from apfnav.physics.codes import STEER_SIDE_CODES
 from apfnav.sweep.spec import Axis, Spec
 from apfnav.world.scenario import Detection, Scenario
 
@@ -38,7 +38,7 @@ BLOCK = 1024
 #: Rounds of redrawing the discs that land too close to a start or the goal.
 _REDRAWS = 100
 #: The side codes of the compiled loop (``None``: the classic method).
-SIDE_CODES = {None: 0, "right": 1, "left": -1, "auto": SIDE_AUTO}
+SIDE_CODES = STEER_SIDE_CODES
 #: Coordinates below this magnitude are set to 0 (the scenario schema's resolution).
 _RESOLUTION = 1e-12
 
@@ -320,10 +320,11 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
     if not 0 <= lo < hi <= spec.total:
         raise ValueError(f"scenarios {lo}..{hi} out of range for a sweep of {spec.total}")
     if spec.suite is not None:
-        from apfnav.sweep.cases import suite_design  # the suite's path (schema-built scenarios)
+        # the suite's path (schema-built scenarios)
+        from apfnav.sweep.schema_scenarios import suite_design
 
         return suite_design(spec, lo, hi)
-    from apfnav.sweep.cases import base_design, paper_model
+    from apfnav.sweep.schema_scenarios import base_design, paper_model
 
     named = any(m not in ("classic", "perpendicular") for m in spec.methods)
     if named or not paper_model(spec.base):  # beyond the paper: schema-built scenarios
@@ -418,9 +419,9 @@ def scenario(spec: Spec, i: int) -> Scenario:
     100.0
     """
     if spec.suite is not None:
-        from apfnav.sweep.cases import suite_scenario
+        from apfnav.sweep.schema_scenarios import suite_scenario
 
         return suite_scenario(spec, i)
-    from apfnav.sweep.cases import base_scenario
+    from apfnav.sweep.schema_scenarios import base_scenario
 
     return base_scenario(spec, i)
