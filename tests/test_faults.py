@@ -95,7 +95,9 @@ IN_PROCESS: list[tuple[list[str], str]] = [
     (["bench", "sarog", "--out", ""], "an empty output folder"),
     (["bench", "barn", "--worlds", "{d}/nowhere", "--out", "{d}/b"], "no such folder of BARN"),
     (["bench", "barn", "--worlds", "{d}/busy", "--out", "{d}/b"], "holds no BARN world file"),
-    (["bench", "barn", "--worlds", "{d}", "--out", "{d}/b"], "huge.json"),
+    # an output folder inside the worlds folder is refused before any world is read (a bad
+    # world file in one line: tests/test_bench_barn.py)
+    (["bench", "barn", "--worlds", "{d}", "--out", "{d}/b"], "inside the folder of BARN world"),
     # apfnav sweep
     (["sweep", "{d}/nothing.toml", "--out", "{d}/s"], "nothing.toml: no such file"),
     (["sweep", "{d}/afile", "--out", "{d}/s"], "unknown format"),

@@ -7,6 +7,7 @@ shapely (an independent, well-kept geometry library) is the reference here.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -223,51 +224,62 @@ def test_moving_disc_clearance_is_on_the_relative_motion() -> None:
         assert d - 1.0 == 5.0
 
 
-def test_shapes_force_sums_polygons_then_movers_as_their_own_laws() -> None:
-    square = np.array(SQUARE)
-    tri = np.array([[10.0, 0.0], [12.0, 0.0], [11.0, 2.0]])
-    polygons = np.zeros(2, dtype=POLYGON)
-    polygons["first"] = [0, 4]
-    polygons["count"] = [4, 3]
-    vertices = np.concatenate([square, tri])
-    movers = np.zeros(1, dtype=MOVER)
-    movers["radius"] = 0.5
-    tracks = np.array([[5.0, 5.0], [6.0, 5.0], [7.0, 5.0]])  # one mover, 3 positions
+def _shapes_scene(radius: float = 0.0) -> Any:
+    # a square and a triangle, and a disc of radius 0.5 moving from (5, 5) at (1, 0) a step
+    from apfnav import parse_scenario
+
+    return parse_scenario(
+        {
+            "name": "shapes",
+            "iterations": 3,
+            "dt": 1.0,
+            "side": "right",
+            "forces": {"k_r": 100.0, "epsilon": 1e-3},
+            "goal": {"position": [40.0, 40.0]},
+            "robots": [{"name": "r", "role": "leader", "start": [5.0, -3.0], "radius": radius}],
+            "obstacles": [
+                {"vertices": SQUARE},
+                {"vertices": [[10.0, 0.0], [12.0, 0.0], [11.0, 2.0]]},
+                {"position": [5.0, 5.0], "radius": 0.5, "velocity": [1.0, 0.0]},
+            ],
+        }
+    )
+
+
+def test_the_shapes_sum_polygons_then_movers_as_their_own_laws() -> None:
+    from apfnav.laws import attraction, total_force
+
+    s = _shapes_scene()
     q = np.array([5.0, -3.0])
     kw = {"k_r": 100.0, "safety_distance": 0.0, "epsilon": 1e-3, "influence_radius": math.inf}
     for k in range(3):
-        fx, fy = shapes.shapes_force(
-            q[0], q[1], k, polygons, vertices, movers, tracks, *kw.values(), 1
-        )
+        shaped = total_force(s, [q], step=k) - attraction(q, [40.0, 40.0], k_a=1.0)
         expected = (
-            polygon_force(q, square, side="right", **kw)
-            + polygon_force(q, tri, side="right", **kw)
-            + obstacle_force(q, tracks[k], radius=0.5, side="right", **kw)
+            polygon_force(q, np.array(SQUARE), side="right", **kw)
+            + polygon_force(q, [[10.0, 0.0], [12.0, 0.0], [11.0, 2.0]], side="right", **kw)
+            + obstacle_force(q, (5.0 + k, 5.0), radius=0.5, side="right", **kw)
         )
-        np.testing.assert_allclose([fx, fy], expected, rtol=1e-14)
-    assert (
-        shapes.polygon_clearance(
-            np.array([[[3.0, 1.0]], [[4.0, 1.0]]]), 0, 0, polygons, vertices, 0
-        )
-        == 1.0
-    )
-
-
-def test_shapes_force_takes_the_robot_radius_off_every_boundary() -> None:
-    # a robot disc of radius 0.3 feels a polygon as a point feels its nearest boundary point
-    # grown to a disc of 0.3, and a mover of radius 0.5 as a point feels one of 0.8
+        np.testing.assert_allclose(shaped, expected, rtol=1e-12, atol=1e-15)
     polygons = np.zeros(1, dtype=POLYGON)
     polygons["count"] = 4
-    vertices = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
-    movers = np.zeros(1, dtype=MOVER)
-    movers["radius"] = 0.5
-    tracks = np.array([[5.0, 5.0]])
-    q = np.array([1.0, -1.5])  # nearest boundary point of the square: (1, 0)
+    clearance = shapes.polygon_clearance(
+        np.array([[[3.0, 1.0]], [[4.0, 1.0]]]), 0, 0, polygons, np.array(SQUARE), 0
+    )
+    assert clearance == 1.0
+
+
+def test_the_shapes_take_the_robot_radius_off_every_boundary() -> None:
+    # a robot disc of radius 0.3 feels a polygon as a point feels its nearest boundary point
+    # grown to a disc of 0.3, and a mover of radius 0.5 as a point feels one of 0.8
+    from apfnav.laws import attraction, total_force
+
+    s = _shapes_scene(radius=0.3)
+    q = np.array([5.0, -3.0])
     kw = {"k_r": 100.0, "safety_distance": 0.0, "epsilon": 1e-3, "influence_radius": math.inf}
-    fx, fy = shapes.shapes_force(
-        q[0], q[1], 0, polygons, vertices, movers, tracks, *kw.values(), 1, 0.3
+    shaped = total_force(s, [q]) - attraction(q, [40.0, 40.0], k_a=1.0)
+    expected = (  # the nearest boundary points: the square's corner (2, 0), the triangle's (10, 0)
+        obstacle_force(q, (2.0, 0.0), radius=0.3, side="right", **kw)
+        + obstacle_force(q, (10.0, 0.0), radius=0.3, side="right", **kw)
+        + obstacle_force(q, (5.0, 5.0), radius=0.8, side="right", **kw)
     )
-    expected = obstacle_force(q, (1.0, 0.0), radius=0.3, side="right", **kw) + obstacle_force(
-        q, tracks[0], radius=0.8, side="right", **kw
-    )
-    np.testing.assert_allclose([fx, fy], expected, rtol=1e-14)
+    np.testing.assert_allclose(shaped, expected, rtol=1e-12, atol=1e-15)

@@ -203,7 +203,13 @@ def test_atomic_path_keeps_the_suffix_a_writer_needs(tmp_path: Path) -> None:
 def _live_images() -> int:
     import gc
 
-    return sum(isinstance(o, Image.Image) for o in gc.get_objects())
+    count = 0
+    for o in gc.get_objects():
+        try:
+            count += isinstance(o, Image.Image)
+        except ReferenceError:  # a dead weak proxy (of another test's objects) among them
+            continue
+    return count
 
 
 def test_gif_frames_are_written_as_they_are_drawn_and_not_held(s2: Result, tmp_path: Path) -> None:

@@ -26,6 +26,7 @@ from apfnav.cli import main
 import sys
 codes = [main(argv) for argv in ARGVS]
 registries = "numba.np.arraymath" in sys.modules  # imported by Numba to compile, not to load
+codes += [main(argv) for argv in EXTRA]  # the figures build ufuncs: they take that step
 from apfnav.physics import laws  # a ufunc: its wrapper is compiled around the loaded kernel
 magnitudes = laws.repulsion_magnitude([0.0, 1.0, 3.0], k_r=1.0, epsilon=1.0, influence_radius=2.0)
 import numba, numpy as np
@@ -53,14 +54,25 @@ def test_after_warmup_run_batch_and_float32_compile_nothing(tmp_path: Path) -> N
         # nine of one shape: the scenario-lane layout
         ["batch", *["paper-2"] * 9, "--out", out],
         ["batch", *["paper-1"] * 9, "--out", out, "--dtype", "float32", "--record", "full"],
+        # every obstacle kind, unicycles and formations
+        *(["run", name] for name in ("polygon-corridor", "moving-crossing", "unicycle-pair")),
+        ["run", "v-formation"],
     ]
-    code = _COUNTER.replace("ARGVS", repr(argvs))
+    extra = [  # the field figure, the polygon's and the moving disc's included
+        ["field", name, "--side", side, "--resolution", "11", "--out", fig]
+        for name, side, fig in (
+            ("polygon-corridor", "auto", str(tmp_path / "a.png")),
+            ("moving-crossing", "left", str(tmp_path / "b.png")),
+            ("paper-2", "right", str(tmp_path / "c.png")),
+        )
+    ]
+    code = _COUNTER.replace("ARGVS", repr(argvs)).replace("EXTRA", repr(extra))
     proc = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=False
     )
     assert proc.returncode == 0, proc.stderr
     codes, compiled, registries, magnitudes, value = json.loads(proc.stdout.splitlines()[-1])
-    assert codes == [0] * len(argvs)
+    assert codes == [0] * (len(argvs) + len(extra))
     assert compiled == []
     # loading from the cache skipped the compiler's registries; a compile still has them
     assert registries is False

@@ -178,7 +178,8 @@ _DESCRIPTIONS: tuple[tuple[str, str, Origin], ...] = (
     ),
     (
         "apfnav-guide",
-        "apfnav-local tracking a shortest route on an inflated grid, a tenth of k_r",
+        "apfnav-local tracking a shortest route on an inflated grid, a tenth of k_r (full with"
+        " moving discs)",
         "apfnav",
     ),
 )

@@ -6,7 +6,8 @@ the commands take (``run``, ``batch``, ``reproduce``, the benchmarks): a single 
 without the early stop, a run that collides (the violation scan), one with enough
 obstacles for the spatial index, the batch engine in float64 and float32 for every record
 option (in both layouts), with and without metrics, each full batch result rebuilt as a
-:class:`Result`, and the laws' ufuncs. After it, no command compiles; with a warm cache it
+:class:`Result`, the laws' ufuncs and what the field figures evaluate (the loop's force at
+many points, polygon distances). After it, no command compiles; with a warm cache it
 only loads.
 """
 
@@ -15,9 +16,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from apfnav.engine.batch import simulate_batch
+from apfnav.engine.forces import total_force
 from apfnav.engine.simulate import simulate
-from apfnav.physics import _notice, inventory, laws
+from apfnav.physics import _notice, geometry, inventory, laws
 from apfnav.world.registry import builtin
 from apfnav.world.scenario import Scenario, parse_scenario
 
@@ -88,6 +92,19 @@ def warm_scenarios() -> list[Scenario]:
     return [builtin("paper-1"), builtin("paper-2"), collide, crowded]
 
 
+def _warm_figures() -> None:
+    # the built-ins beyond the paper (their results' formation errors, unicycle headings),
+    # then what the field figures compile beyond a run: the loop's force at many points
+    # (apfnav.laws.total_force) and the polygon distances of the potential
+    for name in ("polygon-corridor", "moving-crossing", "unicycle-pair", "v-formation"):
+        simulate(builtin(name))
+    s = builtin("polygon-corridor")
+    total_force(s, [s.robots[0].start], points=[[1.0, 1.0], [2.0, 0.5]])
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    geometry.polygon_distance(square, 2.0, 0.5)
+    geometry.polygon_contains(square, 0, 4, 0.5, 0.5)
+
+
 def warmup() -> Warmup:
     """Compile (or load from the cache) every kernel the commands use.
 
@@ -104,6 +121,7 @@ def warmup() -> Warmup:
     """
     t0, c0, compiled0 = time.perf_counter(), time.process_time(), _notice.compiled()
     laws.warm()
+    _warm_figures()
     scenarios = warm_scenarios()
     for s in scenarios:
         for stop in (False, True):

@@ -45,7 +45,8 @@ SIDED = ("classic", "perpendicular")
 #: The guided method's repulsion: this share of the scenario's ``k_r``. With a global route
 #: the repulsion is only the local safety layer; at full strength it pushes the robot off a
 #: route that keeps to the middle of narrow passages (chosen on the BARN worlds 0–149: 0.1
-#: reached 145 of 150, full strength fewer; the same share on every suite).
+#: reached 145 of 150, full strength fewer; the same share on every suite). A world with
+#: moving discs, which are not on the route's map, keeps the full ``k_r``.
 GUIDE_REPULSION = 0.1
 #: The options of apfnav's local method: automatic side, gated, goal-scaled, escape by
 #: switching sides.
@@ -80,7 +81,11 @@ def _options(s: Scenario, name: str, seed: int) -> dict[str, Any]:
         return dict(LOCAL)
     if name == "apfnav-follow":
         return {**LOCAL, "escape": "follow"}
-    # apfnav-guide
+    # apfnav-guide: the route keeps away from what is on its map, so the repulsion is only
+    # the local safety layer there; a moving disc is not on the map (the route cannot see
+    # it), so in a world with moving discs the repulsion keeps its full strength
+    if any(o.kind == "moving" for o in s.obstacles):
+        return {**LOCAL, "guide": "grid"}
     forces = {**s.forces.model_dump(), "k_r": s.forces.k_r * GUIDE_REPULSION}
     return {**LOCAL, "guide": "grid", "forces": forces}
 
