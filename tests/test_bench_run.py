@@ -346,24 +346,17 @@ def test_cli_bench_refuses_an_output_folder_inside_the_worlds_folder(
     assert sorted(p.name for p in worlds.iterdir()) == ["world_000.json"]
     with pytest.raises(ValueError, match="inside the folder of BARN world files"):
         run(["barn"], methods=["classic"], worlds=worlds, out=out)
-    # a suite that reads no world file may write there
-    assert (
-        main(
-            [
-                "bench",
-                "peers",
-                "--worlds",
-                str(worlds),
-                "--out",
-                str(out),
-                "--limit",
-                "1",
-                "--methods",
-                "classic",
-            ]
-        )
-        == 0
-    )
+    # a suite that reads no world file may write there, into a folder of its own: the worlds
+    # folder itself holds other files, which a bench never writes beside (bench.outdir)
+    peers = ["bench", "peers", "--worlds", str(worlds), "--out", str(out), "--limit", "1"]
+    code = main([*peers, "--methods", "classic"])
+    if where == ".":
+        assert code == 2
+        assert "holds other files" in capsys.readouterr().err
+        assert sorted(p.name for p in worlds.iterdir()) == ["world_000.json"]
+    else:
+        assert code == 0
+        assert (out / "summary.json").is_file()
 
 
 def test_a_method_or_suite_named_twice_runs_once(

@@ -126,7 +126,7 @@ def test_help_documents_the_run_options(capsys: pytest.CaptureFixture[str]) -> N
     _, out, _ = _run(["run", "--help"], capsys)
     for option in ("--method", "--side", "--iterations", "--json", "--plot"):
         assert option in out
-    from apfnav.world.methods import NAMES
+    from apfnav.world.method_names import NAMES
 
     # every method of apfnav bench, and the paper's perpendicular with --side
     flat = " ".join(out.split())

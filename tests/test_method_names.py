@@ -19,12 +19,12 @@ from apfnav.bench.methods import METHODS, configure
 from apfnav.cli import main
 from apfnav.cli.pictures import FIELD_METHODS as CLI_FIELD_METHODS
 from apfnav.viz.field import FIELD_METHODS
-from apfnav.world import methods
+from apfnav.world import method_names
 
 #: A scene small and quick enough for every method: paper scenario 1 at 40 iterations.
 SCENE = apfnav.builtin("paper-1").with_overrides(iterations=40)
 #: Its name on the command line: a file holding it.
-NAMES = list(methods.NAMES)
+NAMES = list(method_names.NAMES)
 
 
 def _bench(name: str, scenario: apfnav.Scenario = SCENE) -> apfnav.Result:
@@ -52,14 +52,14 @@ def scene_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_the_vocabulary_is_the_benchs_and_the_clis() -> None:
-    assert tuple(METHODS) == methods.NAMES
-    assert set(CLI_FIELD_METHODS) == set(FIELD_METHODS) <= set(methods.NAMES)
+    assert tuple(METHODS) == method_names.NAMES
+    assert set(CLI_FIELD_METHODS) == set(FIELD_METHODS) <= set(method_names.NAMES)
 
 
 def test_bench_configures_with_the_named_methods() -> None:
     case = Case("peers", "x", 3, SCENE)
     for name in NAMES:
-        expected = methods.with_method(SCENE, name, seed=case.case_seed)
+        expected = method_names.with_method(SCENE, name, seed=case.case_seed)
         assert configure(name, case) == expected
 
 

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from apfnav.analysis.result import Result, RobotResult
     from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch
     from apfnav.engine.simulate import simulate
-    from apfnav.world.methods import with_method
+    from apfnav.world.method_names import with_method
     from apfnav.world.registry import BUILTIN, builtin
     from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
@@ -50,7 +50,7 @@ _HOME = {
     "parse_scenario": "apfnav.world.scenario",
     "simulate": "apfnav.engine.simulate",
     "simulate_batch": "apfnav.engine.batch",
-    "with_method": "apfnav.world.methods",
+    "with_method": "apfnav.world.method_names",
 }
 
 __all__ = [

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from apfnav.bench.cases import Case
-from apfnav.world.methods import GUIDE_REPULSION, LOCAL, with_method
+from apfnav.world.method_names import GUIDE_REPULSION, LOCAL, with_method
 from apfnav.world.scenario import Scenario
 
 __all__ = ["GUIDE_REPULSION", "LOCAL", "METHODS", "Method", "configure", "register"]
@@ -121,7 +121,7 @@ def _named(name: str) -> Callable[[Case], Scenario]:
 
 
 #: What each named method is, and where it comes from (the configurations themselves are
-#: :func:`apfnav.world.methods.with_method`'s, the same for every command).
+#: :func:`apfnav.world.method_names.with_method`'s, the same for every command).
 _DESCRIPTIONS: tuple[tuple[str, str, Origin], ...] = (
     (
         "classic",

@@ -273,12 +273,12 @@ def run(
     """
     if out is not None and not str(out):
         raise FileNotFoundError(errno.ENOENT, "an empty output folder", "")
-    if out is not None:
-        outdir.check_folder(out, replace=replace)
     names = list(dict.fromkeys(METHODS if methods is None else methods))  # once each, in order
     suites = list(dict.fromkeys(suites))
     _check(suites, names)
     check_output_folder(out, suites, worlds)
+    if out is not None:
+        outdir.check_folder(out, replace=replace)
     built = {s: build_suite(s, seed=seed, worlds=worlds, limit=limit) for s in suites}
     runs: dict[str, list[Run]] = {}
     rows = []

@@ -99,10 +99,11 @@ def bench_cmd(
         require("report", "apfnav bench --html")  # before any benchmark runs
     outputs = [Path(out_dir) / "summary.json"] + ([Path(out_dir) / "report.html"] if html else [])
     check_outputs(outputs)
+    with bad_input(ScenarioError):  # an output folder among the worlds is named as such
+        check_output_folder(out_dir, suites, worlds)
     with bad_input(OutputFolderError):
         check_folder(out_dir, replace=force)
     with bad_input(ScenarioError):  # every suite is built once here: a bad world fails first
-        check_output_folder(out_dir, suites, worlds)
         total = sum(len(build_suite(s, seed=seed, worlds=worlds, limit=limit)) for s in suites)
     total *= len(chosen or METHODS)
     with progress(total, "bench", unit="run") as bar, writing(out_dir, folder=True):

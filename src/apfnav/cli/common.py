@@ -26,8 +26,8 @@ import click
 from apfnav.io.paths import OutputPathError
 from apfnav.io.paths import check_outputs as _check_paths
 from apfnav.viz.canvas import FIGURE_SUFFIXES
-from apfnav.world.methods import ALIASES as METHOD_ALIASES
-from apfnav.world.methods import NAMES as METHOD_NAMES
+from apfnav.world.method_names import ALIASES as METHOD_ALIASES
+from apfnav.world.method_names import NAMES as METHOD_NAMES
 
 if TYPE_CHECKING:  # the layers below are imported by the commands that use them
     pass

@@ -23,7 +23,7 @@ from apfnav.engine.scenario_tables import (
     to_arrays,
 )
 from apfnav.physics import kernel, metrics
-from apfnav.world import methods
+from apfnav.world import method_names
 from apfnav.world.scenario import Scenario, ScenarioError
 
 __all__ = [
@@ -89,16 +89,16 @@ oscillation_tolerance, stop_at_stall : optional
         and stop_at_stall is None
     ):
         return scenario  # the common call: nothing to override (and nothing to check)
-    method = as_choice(method, "method", (*methods.NAMES, *methods.ALIASES))
+    method = as_choice(method, "method", (*method_names.NAMES, *method_names.ALIASES))
     side = as_choice(side, "side", ("right", "left", "auto"))
-    if side is not None and method is not None and method not in methods.SIDED:
+    if side is not None and method is not None and method not in method_names.SIDED:
         raise ScenarioError(
             f"method {method!r} sets its own side; give a side with 'perpendicular' only",
             source=scenario.name,
             field="side",
         )
     if method is not None and method not in ("classic", "perpendicular"):
-        scenario = methods.with_method(scenario, method)
+        scenario = method_names.with_method(scenario, method)
         method = None
     iterations = as_int(iterations, "iterations", minimum=1)
     stall_window = as_int(stall_window, "stall_window")
@@ -146,7 +146,7 @@ def simulate(
     method : str, optional
         Runs the scenario as this method runs it: ``classic``, ``perpendicular`` (the
         scenario's side, or ``side``) or any named method of
-        :data:`apfnav.world.methods.NAMES` (``perpendicular-right``, ``auto``,
+        :data:`apfnav.world.method_names.NAMES` (``perpendicular-right``, ``auto``,
         ``apfnav-local``, ``random-escape``, ..., as ``apfnav bench`` runs them).
     side : {"right", "left", "auto"}, optional
         Overrides the scenario's perpendicular side (with no method, ``classic`` or

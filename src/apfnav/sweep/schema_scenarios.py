@@ -28,7 +28,7 @@ from apfnav.sweep.design import _REDRAWS, DETECTION, Design, _gather, draws, val
 from apfnav.sweep.spec import Spec
 from apfnav.sweep.suite import SuiteBase, configured
 from apfnav.world.cache import ScenarioCache
-from apfnav.world.methods import with_method
+from apfnav.world.method_names import with_method
 from apfnav.world.scenario import Scenario, ScenarioError, parse_scenario
 
 __all__ = [
@@ -222,8 +222,8 @@ def parameters(
 ) -> dict[str, Any]:
     """The parameters of scenario ``i``: the base's, with the method and every axis value set.
 
-    A named method (:mod:`apfnav.world.methods`: ``auto``, ``apfnav-local``, ...) sets its
-    options on the base first (:func:`~apfnav.world.methods.with_method`), then the axes set
+    A named method (:mod:`apfnav.world.method_names`: ``auto``, ``apfnav-local``, ...) sets its
+    options on the base first (:func:`~apfnav.world.method_names.with_method`), then the axes set
     their values.
 
     The one definition of a base sweep's scenario: :func:`scenario` validates it, and a base

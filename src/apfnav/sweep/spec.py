@@ -39,7 +39,7 @@ from apfnav.engine.batch import parse_record
 from apfnav.sweep.axes import Axis, parse_axis
 from apfnav.sweep.suite import SuiteBase, parse_suite, suite_methods
 from apfnav.world.base import MAX_DOCUMENT_BYTES
-from apfnav.world.methods import ALIASES, NAMES
+from apfnav.world.method_names import ALIASES, NAMES
 from apfnav.world.registry import BUILTIN, builtin
 from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, parse_text
 

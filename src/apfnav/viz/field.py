@@ -37,7 +37,7 @@ from apfnav.viz.sampling import (
     robot_index,
     scene_bounds,
 )
-from apfnav.world.methods import with_method
+from apfnav.world.method_names import with_method
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -136,7 +136,7 @@ class FieldArtists:
 
 #: The panels drawn by default: the classic APF and the perpendicular force.
 DEFAULT_METHODS: tuple[str, ...] = ("classic", "perpendicular")
-#: The named methods (:mod:`apfnav.world.methods`) whose force depends on the position
+#: The named methods (:mod:`apfnav.world.method_names`) whose force depends on the position
 #: alone, so that one field shows it: not the escapes or the guide, whose force also depends
 #: on the run's past (a stall, a route).
 FIELD_METHODS: tuple[str, ...] = (
@@ -180,7 +180,7 @@ def plot_field(
     methods : tuple of str, optional
         One panel each: ``"classic"``, ``"perpendicular"`` (the scenario's side, or
         ``side``), or a named method of :data:`FIELD_METHODS` (the scenario as that method
-        runs it, :func:`apfnav.world.methods.with_method`).
+        runs it, :func:`apfnav.world.method_names.with_method`).
     side : {"right", "left", "auto"}, optional
         Side of the ``"perpendicular"`` panel; default the scenario's.
     resolution : int, optional
