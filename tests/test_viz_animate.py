@@ -70,7 +70,10 @@ def test_radius_headings_and_moving_obstacles_plug_in(s2: Result) -> None:
     """Robots with a radius, results with headings and moving obstacles (fields other
     issues add) are drawn when present: a stand-in result that has them."""
     s = s2.scenario
-    robots = [SimpleNamespace(**{**r.model_dump(), "radius": 1.5}) for r in s.robots]
+    robots = [
+        SimpleNamespace(**{**r.model_dump(), "radius": 1.5, "kinematics": "unicycle"})
+        for r in s.robots
+    ]
     obstacles = [o.model_copy(update={"radius": 1.0}) for o in s.obstacles]
     scenario = s.model_copy(update={"robots": robots, "obstacles": obstacles})
     step = np.diff(s2.trajectory, axis=0, append=s2.trajectory[-1:])
@@ -99,6 +102,33 @@ def test_radius_headings_and_moving_obstacles_plug_in(s2: Result) -> None:
     )
     centres = [a.center for a in art.scene.obstacles]  # type: ignore[attr-defined]
     np.testing.assert_array_equal(centres, moving[20])
+
+
+def test_point_robots_get_no_heading_arrow(s2: Result) -> None:
+    # the engine keeps a heading for every robot; a holonomic robot's means nothing drawn
+    assert s2.heading is not None
+    art = animation(s2, forces=True)
+    assert art.headings is None
+    assert art.forces is not None
+
+
+def test_only_unicycles_get_heading_arrows_under_the_forces() -> None:
+    s = builtin("unicycle-pair")
+    robots = [s.robots[0], s.robots[1].model_copy(update={"kinematics": "holonomic"})]
+    mixed = s.model_copy(update={"robots": robots})
+    result = simulate(s)
+    fake = SimpleNamespace(**{k: getattr(result, k) for k in ("trajectory", "force", "heading")})
+    fake.scenario, fake.method, fake.side = mixed, result.method, result.side
+    art = animation(fake, forces=True)  # type: ignore[arg-type]
+    art.update(30)
+    assert art.headings is not None and art.forces is not None
+    np.testing.assert_array_equal(art.headings.get_offsets(), result.trajectory[30, :1])
+    np.testing.assert_allclose(
+        np.arctan2(art.headings.V, art.headings.U), result.heading[30, :1], atol=1e-12
+    )
+    assert art.forces.get_zorder() > art.headings.get_zorder()  # forces drawn over them
+    labels = art.ax.get_legend_handles_labels()[1]
+    assert "heading" in labels and "force × dt" in labels
 
 
 def test_gif_has_one_frame_per_shown_position(s2: Result, tmp_path: Path) -> None:

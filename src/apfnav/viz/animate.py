@@ -8,10 +8,12 @@ writer; otherwise :class:`MissingWriterError` says what is missing).
 Frame ``n`` shows the positions ``trajectory[frames[n]]``: every iteration (the start
 included) or every ``every``-th, and always the last position (see :func:`frame_indices`).
 Each robot is a disc of its radius (robots without a radius, as in the paper, are a marker
-at the centre; a ``radius`` field on the scenario's robots is drawn when present), with an
-arrow of its heading when the result records headings (a ``heading`` array, shape
-``(iterations + 1, R)``, in radians), and obstacles move when the result records their
-positions (an ``obstacle_trajectory`` array, shape ``(iterations + 1, M, 2)``).
+at the centre; a ``radius`` field on the scenario's robots is drawn when present); each
+unicycle robot has an arrow of its heading (``heading`` in the legend) when the result records
+headings (a ``heading`` array, shape ``(iterations + 1, R)``, in radians; a holonomic robot's
+heading is not drawn, as it does not steer it), under the force arrows, and obstacles move
+when the result records their positions (an ``obstacle_trajectory`` array, shape
+``(iterations + 1, M, 2)``).
 """
 
 from __future__ import annotations
@@ -106,7 +108,10 @@ class AnimationArtists:
     trails : list of Line2D
         Each robot's recent path (the last ``trail`` positions, or all so far).
     headings : Quiver or None
-        Heading arrows, when the result records headings.
+        Heading arrows of the unicycle robots (in the order of :attr:`heading_robots`), when
+        the result records headings and the scenario has a unicycle.
+    heading_robots : list of int
+        The robots that have a heading arrow, in scenario order.
     forces : Quiver or None
         Force arrows (length ``dt * F``: the step the force asks for), if drawn.
     counter : Text
@@ -122,6 +127,7 @@ class AnimationArtists:
     discs: list[Circle | None] = field(default_factory=list)
     trails: list[Line2D] = field(default_factory=list)
     headings: Quiver | None = None
+    heading_robots: list[int] = field(default_factory=list)
     forces: Quiver | None = None
     _draw: Callable[[int], None] | None = None
 
@@ -249,9 +255,20 @@ def animation(
         )
         out.centres.append(centre)
     zeros = np.zeros(len(s.robots))
-    if heading is not None:
+    out.heading_robots = [i for i, r in enumerate(s.robots) if r.kinematics == "unicycle"]
+    steered = out.heading_robots
+    if heading is not None and steered:
         out.headings = ax.quiver(
-            traj[0, :, 0], traj[0, :, 1], zeros, zeros, angles="xy", scale=None, zorder=7
+            traj[0, steered, 0],
+            traj[0, steered, 1],
+            zeros[steered],
+            zeros[steered],
+            angles="xy",
+            scale=None,
+            color="0.3",
+            width=0.003,
+            zorder=7,
+            label="heading",
         )
     if forces:
         out.forces = ax.quiver(
@@ -264,7 +281,7 @@ def animation(
             scale=1.0,
             color="crimson",
             width=0.004,
-            zorder=7,
+            zorder=8,
             label="force × dt",
         )
     ax.set_xlim(bounds[0], bounds[1])
@@ -291,8 +308,9 @@ def animation(
             _move_obstacles(scene, moving[k])
         if out.headings is not None and heading is not None:
             length = 0.05 * span
-            out.headings.set_offsets(traj[k])
-            out.headings.set_UVC(length * np.cos(heading[k]), length * np.sin(heading[k]))
+            angle = heading[k, steered]
+            out.headings.set_offsets(traj[k, steered])
+            out.headings.set_UVC(length * np.cos(angle), length * np.sin(angle))
         if out.forces is not None:
             f = result.force[k] if k < result.force.shape[0] else np.zeros_like(traj[k])
             out.forces.set_offsets(traj[k])
