@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import pytest
 from matplotlib.colors import to_rgba
 
-from apfnav import parse_scenario, simulate
+from apfnav import builtin, parse_scenario, simulate
 from apfnav.cli import main
 from apfnav.viz.plotting import (
     GOAL_COLOUR,
@@ -222,3 +222,62 @@ def test_a_name_that_is_not_mathtext_is_plain_in_the_bench_and_report_figures(
     )
     report = build_report([lines])
     assert {f.id for f in report.figures} == {"run-success", "worst-paths"}
+
+
+def test_one_colour_per_method_family_in_the_bench_and_report_bars() -> None:
+    from matplotlib.colors import to_hex
+
+    from apfnav.bench.methods import METHODS
+    from apfnav.viz import benchfig
+    from apfnav.viz.report import _success_figure
+    from apfnav.viz.scene import FAMILY_COLOURS, method_family
+
+    # the family of every registered method is its origin, by name and by label
+    for name, method in METHODS.items():
+        assert method_family(name) == method.origin, name
+    assert method_family("perpendicular (left)") == "paper"
+    names = ["classic", "khatib", "apfnav-local", "perpendicular-right"]
+    expected = [FAMILY_COLOURS[METHODS[n].origin] for n in names]
+    rows = [
+        {"suite": "s", "method": n, "cases": 2, "success_rate": 0.5}
+        | {"success_low": 0.1, "success_high": 0.9}
+        for n in names
+    ]
+    fig = figure()
+    bars = benchfig.plot_success(rows, ax := fig.add_subplot())
+    assert [to_hex(b.get_facecolor()) for b in bars] == expected
+    legend = ax.get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["the paper", "baselines", "apfnav"]
+    report = _success_figure({"s": {n: (1, 2) for n in names}}, "runs")
+    drawn = [p for p in report.axes[0].patches if p.get_height() > 0]
+    assert [to_hex(p.get_facecolor()) for p in drawn] == expected
+    assert report.axes[0].get_legend() is not None
+
+
+def test_the_gallery_has_one_legend_for_its_panels() -> None:
+    from apfnav.bench.cases import Case
+    from apfnav.bench.runner import Run
+    from apfnav.viz import benchfig
+
+    result = simulate(builtin("paper-2"))
+    case = Case("peers", "paper-2", 0, result.scenario, None)
+    record = {"status": result.status, "final_distance": 1.0, "collided": False}
+    runs = [Run(case, m, record, result.trajectory) for m in ("classic", "auto")]
+    fig = benchfig.gallery_figure(runs)
+    assert len(fig.legends) == 1
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert sorted(labels) == sorted(
+        ["leader", "follower", "start", "end", "goal tolerance", "goal", "obstacle"]
+    )
+    # each robot's path has its colour in every panel, as in every other figure
+    for ax in fig.axes:
+        paths = [line for line in ax.get_lines() if line.get_label() in ("leader", "follower")]
+        assert [line.get_color() for line in paths] == ["C0", "C1"]
+    wide = result.scenario.model_copy(
+        update={
+            "obstacles": [o.model_copy(update={"radius": 1.0}) for o in result.scenario.obstacles]
+        }
+    )
+    disc_run = Run(Case("peers", "wide", 0, wide, None), "classic", record, result.trajectory)
+    labels = [t.get_text() for t in benchfig.gallery_figure([disc_run]).legends[0].get_texts()]
+    assert "obstacle (radius + safety distance)" in labels and "obstacle" not in labels

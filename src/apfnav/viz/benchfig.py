@@ -14,15 +14,32 @@ import numpy as np
 from numpy.typing import NDArray
 
 from apfnav.viz.canvas import figure, save_figure
+from apfnav.viz.scene import (
+    FAMILY_COLOURS,
+    family_legend,
+    method_colour,
+    method_family,
+    robot_colour,
+)
 from apfnav.world.scenario import Scenario
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.container import BarContainer
+    from matplotlib.figure import Figure
 
-__all__ = ["GalleryRun", "plot_run", "plot_success", "save_gallery", "save_success_figure"]
+__all__ = [
+    "GalleryRun",
+    "gallery_figure",
+    "plot_run",
+    "plot_success",
+    "save_gallery",
+    "save_success_figure",
+]
 
-_BAR = {"paper": "#4c72b0", "baseline": "#8c8c8c", "apfnav": "#55a868"}
+
+#: The legend's name of the discs of an obstacle's radius plus the safety distance.
+_DISCS = "obstacle (radius + safety distance)"
 
 
 class _Case(Protocol):
@@ -59,7 +76,9 @@ def plot_success(
         Where to draw.
     origins : dict, optional
         Method -> ``"paper"``, ``"baseline"`` or ``"apfnav"``: the bar's colour (blue, grey,
-        green); all blue without it.
+        green, :data:`apfnav.viz.scene.FAMILY_COLOURS`); without it, or for a method it
+        leaves out, the family of the name (:func:`apfnav.viz.scene.method_family`). A
+        legend names the families drawn.
 
     Returns
     -------
@@ -70,7 +89,8 @@ def plot_success(
     rate = np.array([100 * r["success_rate"] for r in rows])
     low = rate - np.array([100 * r["success_low"] for r in rows])
     high = np.array([100 * r["success_high"] for r in rows]) - rate
-    colours = [_BAR[(origins or {}).get(name, "paper")] for name in names]
+    given = origins or {}
+    colours = [FAMILY_COLOURS[given[n]] if n in given else method_colour(n) for n in names]
     bars = ax.bar(names, rate, yerr=np.vstack([low, high]), capsize=4, color=colours, edgecolor="k")
     for bar, value in zip(bars, rate, strict=True):
         ax.annotate(
@@ -89,6 +109,7 @@ def plot_success(
     ax.set_title(f"{suite}: {cases} cases per method")
     ax.tick_params(axis="x", labelrotation=30)
     ax.grid(True, axis="y", linewidth=0.4, alpha=0.5)
+    family_legend(ax, [given.get(n) or method_family(n) for n in names])
     return bars
 
 
@@ -143,21 +164,40 @@ def plot_run(run: GalleryRun, ax: Axes) -> list[Any]:
     ]
     if discs:
         ax.add_collection(
-            PatchCollection(discs, facecolor="0.55", edgecolor="0.2", alpha=0.6, linewidth=0.3)
+            PatchCollection(
+                discs,
+                facecolor="0.55",
+                edgecolor="0.2",
+                alpha=0.6,
+                linewidth=0.3,
+                label=_DISCS if any(d.get_radius() > 1e-9 for d in discs) else "_nolegend_",
+            )
         )
         points = np.array(
             [o.position for o in s.obstacles if o.radius + d_s == 0.0 and o.vertices is None]
         )
         if points.size:
-            ax.plot(points[:, 0], points[:, 1], "o", color="0.4", markersize=4)
+            ax.plot(points[:, 0], points[:, 1], "o", color="0.4", markersize=4, label="obstacle")
     g = s.goal
-    ax.add_patch(Circle(g.position, g.tolerance, fill=False, edgecolor="#c44e52", linestyle="--"))
-    ax.plot(*g.position, "*", color="#c44e52", markersize=10)
+    ax.add_patch(
+        Circle(
+            g.position,
+            g.tolerance,
+            fill=False,
+            edgecolor="#c44e52",
+            linestyle="--",
+            label="goal tolerance",
+        )
+    )
+    ax.plot(*g.position, "*", color="#c44e52", markersize=10, label="goal")
     lines = []
-    for i in range(run.path.shape[1]):
-        (line,) = ax.plot(run.path[:, i, 0], run.path[:, i, 1], linewidth=1.2)
-        ax.plot(*run.path[0, i], "s", color=line.get_color(), markersize=4)
-        ax.plot(*run.path[-1, i], "X", color=line.get_color(), markersize=6)
+    for i, robot in enumerate(s.robots[: run.path.shape[1]]):
+        colour = robot_colour(i)
+        (line,) = ax.plot(
+            run.path[:, i, 0], run.path[:, i, 1], linewidth=1.2, color=colour, label=robot.name
+        )
+        ax.plot(*run.path[0, i], "s", color=colour, markersize=4, label="start")
+        ax.plot(*run.path[-1, i], "X", color=colour, markersize=6, label="end")
         lines.append(line)
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
@@ -184,9 +224,41 @@ def save_gallery(runs: Sequence[GalleryRun], path: str | Path, *, columns: int =
     Path
         The file written.
     """
+    return save_figure(gallery_figure(runs, columns=columns), path)
+
+
+def gallery_figure(runs: Sequence[GalleryRun], *, columns: int = 3) -> Figure:
+    """The gallery of runs, one panel each, and one legend for every panel (right of them).
+
+    Parameters
+    ----------
+    runs : sequence of GalleryRun
+        At least one run.
+    columns : int, optional
+        Panels per row (default 3).
+
+    Returns
+    -------
+    Figure
+        The figure (its legend: each robot's path, start and end, the goal and its
+        tolerance, the obstacles).
+    """
     n_rows = (len(runs) + columns - 1) // columns
     cols = min(columns, len(runs))
-    fig = figure(figsize=(3.4 * cols, 3.4 * n_rows))
-    for k, run in enumerate(runs):
-        plot_run(run, fig.add_subplot(n_rows, cols, k + 1))
-    return save_figure(fig, path)
+    fig = figure(figsize=(3.4 * cols + 2.2, 3.4 * n_rows))
+    axes = [fig.add_subplot(n_rows, cols, k + 1) for k in range(len(runs))]
+    for run, ax in zip(runs, axes, strict=True):
+        plot_run(run, ax)
+    entries: dict[str, Any] = {}
+    for ax in axes:
+        handles, labels = ax.get_legend_handles_labels()
+        for handle, label in zip(handles, labels, strict=True):
+            entries.setdefault(label, handle)
+    fig.legend(
+        list(entries.values()),
+        list(entries),
+        loc="outside right center",
+        fontsize="small",
+        frameon=False,
+    )
+    return fig

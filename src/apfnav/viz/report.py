@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 from apfnav._extras import require
 from apfnav.io.atomic import atomic_write_text
 from apfnav.viz.plotting import figure, outside_legend, plot_paths, plot_scene, robot_colour
+from apfnav.viz.scene import family_legend, method_colour, method_family
 from apfnav.viz.tables import (
     BENCH_COLUMNS,
     CASE_COLUMNS,
@@ -96,9 +97,8 @@ def _success_figure(groups: dict[str, dict[str, tuple[int, int]]], title: str) -
             [max(0.0, r - lo) for r, (lo, _) in zip(rates, bounds, strict=True)],
             [max(0.0, hi - r) for r, (_, hi) in zip(rates, bounds, strict=True)],
         ]
-        ax.bar(
-            labels, rates, yerr=err, capsize=4, color=[robot_colour(i) for i in range(len(labels))]
-        )
+        ax.bar(labels, rates, yerr=err, capsize=4, color=[method_colour(m) for m in labels])
+        family_legend(ax, [method_family(m) for m in labels])
         for x, ((won, n), rate) in enumerate(zip(methods.values(), rates, strict=True)):
             ax.annotate(f"{won}/{n}", (x, min(rate, 0.9) + 0.03), ha="center", fontsize="small")
         ax.set_ylim(0, 1.05)

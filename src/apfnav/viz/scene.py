@@ -2,12 +2,14 @@
 
 :func:`plot_scene` draws what every figure of apfnav shows under its runs (the paths, the
 field, the animation); :func:`robot_colour` gives each robot its colour, the same in every
-figure; :func:`outside_legend` puts a legend where it hides nothing. matplotlib is imported
-inside the functions that draw.
+figure; :func:`method_colour` gives each method family its colour, the same in every figure
+that compares methods; :func:`outside_legend` puts a legend where it hides nothing.
+matplotlib is imported inside the functions that draw.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -23,10 +25,15 @@ if TYPE_CHECKING:  # pragma: no cover
     from apfnav.world.scenario import Scenario
 
 __all__ = [
+    "FAMILY_COLOURS",
+    "FAMILY_LABELS",
     "GOAL_COLOUR",
     "OBSTACLE_COLOUR",
     "ROBOT_COLOURS",
     "SceneArtists",
+    "family_legend",
+    "method_colour",
+    "method_family",
     "outside_legend",
     "plot_scene",
     "robot_colour",
@@ -40,6 +47,86 @@ OBSTACLE_COLOUR = "0.35"
 #: the goal's green (``C2``) and the grey of ``C7``, so no robot looks like the goal or an
 #: obstacle, however many robots there are.
 ROBOT_COLOURS = ("C0", "C1", "C3", "C4", "C5", "C6", "C8", "C9")
+#: One colour per method family, in every figure that compares methods (the bench's bars, the
+#: report's): the paper's methods blue, the literature's baselines grey, apfnav's own green.
+FAMILY_COLOURS = {"paper": "#4c72b0", "baseline": "#8c8c8c", "apfnav": "#55a868"}
+#: How a figure's legend names each family.
+FAMILY_LABELS = {"paper": "the paper", "baseline": "baselines", "apfnav": "apfnav"}
+_PAPER = ("classic", "perpendicular", "perpendicular-right", "perpendicular-left")
+_BASELINES = ("tangential", "khatib", "random-escape")
+
+
+def method_family(method: str) -> str:
+    """The family of a method, by its name or a figure's label of it.
+
+    Parameters
+    ----------
+    method : str
+        A method name (``"apfnav-local"``) or a label that starts with one
+        (``"perpendicular (right)"``).
+
+    Returns
+    -------
+    str
+        ``"paper"``, ``"baseline"`` or ``"apfnav"`` (any other name: apfnav's options),
+        as the ``origin`` of :data:`apfnav.bench.methods.METHODS` says for its methods.
+
+    Examples
+    --------
+    >>> method_family("perpendicular (left)"), method_family("khatib"), method_family("auto")
+    ('paper', 'baseline', 'apfnav')
+    """
+    name = method.split(" ", 1)[0]
+    if name in _PAPER:
+        return "paper"
+    return "baseline" if name in _BASELINES else "apfnav"
+
+
+def method_colour(method: str) -> str:
+    """The colour of a method's family (:data:`FAMILY_COLOURS`).
+
+    Parameters
+    ----------
+    method : str
+        A method name or label (see :func:`method_family`).
+
+    Returns
+    -------
+    str
+        A hex colour.
+
+    Examples
+    --------
+    >>> method_colour("classic") == FAMILY_COLOURS["paper"]
+    True
+    """
+    return FAMILY_COLOURS[method_family(method)]
+
+
+def family_legend(ax: Axes, families: Iterable[str]) -> Legend:
+    """A legend of the method families drawn, one patch of its colour each.
+
+    Parameters
+    ----------
+    ax : Axes
+        The axes of the bars.
+    families : iterable of str
+        The family of each bar (keys of :data:`FAMILY_COLOURS`).
+
+    Returns
+    -------
+    Legend
+        Its entries in the order paper, baselines, apfnav.
+    """
+    from matplotlib.patches import Patch
+
+    present = set(families)
+    handles = [
+        Patch(facecolor=FAMILY_COLOURS[f], edgecolor="k", label=FAMILY_LABELS[f])
+        for f in FAMILY_COLOURS
+        if f in present
+    ]
+    return ax.legend(handles=handles, loc="upper left", fontsize="small", framealpha=0.9)
 
 
 def robot_colour(i: int) -> str:
