@@ -39,6 +39,7 @@ if TYPE_CHECKING:
 _HOME = {
     "BUILTIN": "apfnav.world.registry",
     "BatchResult": "apfnav.engine.batch",
+    "Navigator": "apfnav.engine.navigator",
     "Result": "apfnav.analysis.result",
     "RobotResult": "apfnav.analysis.result",
     "Scenario": "apfnav.world.scenario",
@@ -56,6 +57,7 @@ _HOME = {
 __all__ = [
     "BUILTIN",
     "BatchResult",
+    "Navigator",
     "Result",
     "RobotResult",
     "Scenario",

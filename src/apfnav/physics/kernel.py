@@ -138,6 +138,19 @@ def _escaping(
 
 
 @_inline
+def _clipped_step(fx: float, fy: float, dt: float, lim: float) -> tuple[float, float]:
+    # a holonomic robot's step: dt·F, scaled down to max_step ``lim`` when longer
+    sx = dt * fx
+    sy = dt * fy
+    if lim < math.inf:
+        n = math.sqrt(sx * sx + sy * sy)
+        if n > lim:
+            sx = sx * (lim / n)
+            sy = sy * (lim / n)
+    return sx, sy
+
+
+@_inline
 def _advance(
     k: int,
     trajectory: NDArray[np.floating],
@@ -239,13 +252,7 @@ def _advance(
             trajectory[k + 1, i, 1] = ny
             heading[k + 1, i] = nth
             continue
-        sx = dt * fx
-        sy = dt * fy
-        if lim < math.inf:
-            n = math.sqrt(sx * sx + sy * sy)
-            if n > lim:
-                sx = sx * (lim / n)
-                sy = sy * (lim / n)
+        sx, sy = _clipped_step(fx, fy, dt, lim)
         trajectory[k + 1, i, 0] = qx + sx
         trajectory[k + 1, i, 1] = qy + sy
         if scalars.frames and (sx != 0.0 or sy != 0.0):
