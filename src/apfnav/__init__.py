@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from apfnav._version import __version__
     from apfnav.analysis.result import Result, RobotResult
     from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch
+    from apfnav.engine.navigator import Navigator
     from apfnav.engine.simulate import simulate
     from apfnav.world.methods import with_method
     from apfnav.world.registry import BUILTIN, builtin
