@@ -122,6 +122,17 @@ def targets(data: dict[str, Any]) -> list[str]:
             _met(o["batch_fixed_us"] <= 10),
         ),
     ]
+    if "navigator" in t:  # issue 25: the navigator's Python per step
+        nv = t["navigator"]
+        rows.append(
+            (
+                f"25. `Navigator.step` + `Command.apply`, Python per step ({nv['case']})",
+                "≤ 30 µs",
+                f"{nv['overhead_us_per_step']:.1f} µs ({nv['ratio_loop']:.0f}x the compiled"
+                f" loop's {nv['loop_us_per_step']:.2f} µs)",
+                _met(nv["overhead_us_per_step"] <= 30),
+            )
+        )
     st = t["startup"]
     for key, what, goal in (
         ("help", "`apfnav --help`", 0.15),

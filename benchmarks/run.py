@@ -216,6 +216,7 @@ def issue_targets(repeats: int, cold: bool) -> dict[str, Any]:
         "throughput": targets.throughput(max(2, repeats // 2)),
         "grid_metrics": targets.grid_metrics(1),
         "overhead": targets.overhead(repeats),
+        "navigator": targets.navigator(repeats),
         "startup": targets.startup(repeats),
         "compile": targets.compile_once(cold),
     }

@@ -243,3 +243,59 @@ def compile_once(cold: bool) -> Row:
 def probe() -> Row:
     """The machine's sqrt+division rate on every thread, float64 and float32."""
     return {"float64_Gps": peak(np.float64), "float32_Gps": peak(np.float32)}
+
+
+def navigator(repeats: int) -> Row:
+    """Issue 25: the step-by-step navigator's Python per step, against the compiled loop's step.
+
+    A leader and a follower among 16 discs (a 4 x 4 lattice), 200 iterations: the compiled
+    loop's time per step (``kernel.run``), the navigator's closed loop per step (``step`` and
+    the command's ``apply``, what a controller calls at each tick) and the difference, the
+    Python around the one compiled step.
+    """
+    from apfnav.engine.navigator import Navigator
+    from apfnav.engine.simulate import to_arrays
+    from apfnav.physics import kernel
+    from apfnav.world.scenario import parse_scenario
+
+    discs = [{"position": [4.0 + 4 * (m % 4), -6.0 + 4 * (m // 4)], "radius": 0.5}
+             for m in range(16)]  # fmt: skip
+    scene = parse_scenario(
+        {
+            "name": "navigator-2x16",
+            "iterations": 200,
+            "method": "perpendicular",
+            "side": "right",
+            "forces": {"k_r": 5.0, "safety_distance": 0.2},
+            "goal": {"position": [22.0, 0.0], "tolerance": 0.5},
+            "robots": [
+                {"name": "leader", "role": "leader", "start": [0.0, 0.0], "max_step": 0.5},
+                {"name": "f", "role": "follower", "follows": "leader", "start": [-2.0, 0.0],
+                 "min_distance": 1.5, "max_step": 0.5},
+            ],  # fmt: skip
+            "obstacles": discs,
+        }
+    )
+    a = to_arrays(scene)
+    n = scene.iterations
+    trajectory = np.empty((n + 1, 2, 2))
+    force = np.empty((n, 2, 2))
+    t_loop = best_of(lambda: kernel.run(a.robots, a.obstacles, a.scalars, trajectory, force), 20)
+    nav = Navigator(scene)
+    start = trajectory[0].copy()
+
+    def closed() -> None:
+        nav.reset()
+        q = start
+        for _ in range(n):
+            q, _h = nav.step(q).apply(q)
+
+    t_nav = best_of(closed, max(5, repeats))
+    loop_us, nav_us = t_loop / n * 1e6, t_nav / n * 1e6
+    return {
+        "case": "2 robots, 16 discs, 200 iterations",
+        "loop_us_per_step": loop_us,
+        "navigator_us_per_step": nav_us,
+        "overhead_us_per_step": nav_us - loop_us,
+        "ratio_loop": nav_us / loop_us,
+    }
