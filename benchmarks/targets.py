@@ -270,9 +270,15 @@ def navigator(repeats: int) -> Row:
             "goal": {"position": [22.0, 0.0], "tolerance": 0.5},
             "robots": [
                 {"name": "leader", "role": "leader", "start": [0.0, 0.0], "max_step": 0.5},
-                {"name": "f", "role": "follower", "follows": "leader", "start": [-2.0, 0.0],
-                 "min_distance": 1.5, "max_step": 0.5},
-            ],  # fmt: skip
+                {
+                    "name": "f",
+                    "role": "follower",
+                    "follows": "leader",
+                    "start": [-2.0, 0.0],
+                    "min_distance": 1.5,
+                    "max_step": 0.5,
+                },
+            ],
             "obstacles": discs,
         }
     )

@@ -20,8 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from apfnav.engine.direct import Direct, type_key
 from apfnav.engine.messages import Odometry, Twist, Vector3
-from apfnav.engine.simulate import resolve
 from apfnav.engine.scenario_tables import shape_tables, to_arrays
+from apfnav.engine.simulate import resolve
 from apfnav.physics import stepper, structs
 from apfnav.physics.escape import STATE_COLUMNS, new_state
 from apfnav.physics.unicycle import arc_step
@@ -289,9 +289,9 @@ class Navigator:
         if len(odometry) != self.n_robots:
             raise ValueError(f"odometry: {len(odometry)} messages for {self.n_robots} robots")
         q = [(o.pose.pose.position.x, o.pose.pose.position.y) for o in odometry]
-        nan = float("nan")
-        h = [o.pose.pose.orientation.yaw() if u else nan for o, u in zip(odometry, self._unicycle)]
-        v = np.array([o.twist.twist.linear.x if u else 0.0 for o, u in zip(odometry, self._unicycle)])
+        pairs = list(zip(odometry, self._unicycle.tolist(), strict=True))
+        h = [o.pose.pose.orientation.yaw() if u else float("nan") for o, u in pairs]
+        v = np.array([o.twist.twist.linear.x if u else 0.0 for o, u in pairs])
         return self._step(q, h, v, obstacles, t)
 
     def _rows(self, value: ArrayLike, name: str) -> NDArray[np.float64]:
@@ -313,7 +313,9 @@ class Navigator:
         if t is not None:
             k = round(t / self.dt)
             if k < self._k:
-                raise ValueError(f"t={t}: not later than the last step (t={(self._k - 1) * self.dt})")
+                raise ValueError(
+                    f"t={t}: not later than the last step (t={(self._k - 1) * self.dt})"
+                )
         self._reserve(k)
         if k > self._k:  # iterations skipped: the robots stood where they are now
             self._traj[self._k : k] = q

@@ -63,7 +63,8 @@ def layout(
         ``work``, ``cells``, ``grid`` of :func:`apfnav.physics.grid.obstacle_layout`.
     """
     s = scalars[0]
-    return obstacle_layout(discs, _reach(robots, s, like), _lit(0.0, like))
+    work, cells, grid = obstacle_layout(discs, _reach(robots, s, like), _lit(0.0, like))
+    return work, cells, grid
 
 
 @_loop_jit
