@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from apfnav._version import __version__
     from apfnav.analysis.result import Result, RobotResult
     from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch
+    from apfnav.engine.navigator import Navigator
     from apfnav.engine.simulate import simulate
     from apfnav.world.method_names import with_method
     from apfnav.world.registry import BUILTIN, builtin
@@ -39,6 +40,7 @@ if TYPE_CHECKING:
 _HOME = {
     "BUILTIN": "apfnav.world.registry",
     "BatchResult": "apfnav.engine.batch",
+    "Navigator": "apfnav.engine.navigator",
     "Result": "apfnav.analysis.result",
     "RobotResult": "apfnav.analysis.result",
     "Scenario": "apfnav.world.scenario",
@@ -56,6 +58,7 @@ _HOME = {
 __all__ = [
     "BUILTIN",
     "BatchResult",
+    "Navigator",
     "Result",
     "RobotResult",
     "Scenario",
