@@ -28,6 +28,9 @@ codes = [main(argv) for argv in ARGVS]
 registries = "numba.np.arraymath" in sys.modules  # imported by Numba to compile, not to load
 codes += [main(argv) for argv in EXTRA]  # the figures build ufuncs: they take that step
 from apfnav.physics import laws  # a ufunc: its wrapper is compiled around the loaded kernel
+import apfnav
+nav = apfnav.Navigator(apfnav.builtin("unicycle-pair"))  # a navigator's step compiles nothing
+nav.step([r.start for r in nav.scenario.robots])
 magnitudes = laws.repulsion_magnitude([0.0, 1.0, 3.0], k_r=1.0, epsilon=1.0, influence_radius=2.0)
 import numba, numpy as np
 @numba.njit

@@ -20,6 +20,7 @@ import numpy as np
 
 from apfnav.engine.batch import simulate_batch
 from apfnav.engine.forces import total_force
+from apfnav.engine.navigator import Navigator
 from apfnav.engine.simulate import simulate
 from apfnav.physics import _notice, geometry, inventory, laws
 from apfnav.world.registry import builtin
@@ -100,6 +101,8 @@ def _warm_figures() -> None:
         simulate(builtin(name))
     s = builtin("polygon-corridor")
     total_force(s, [s.robots[0].start], points=[[1.0, 1.0], [2.0, 0.5]])
+    starts = [r.start for r in s.robots]
+    Navigator(s).step(starts).apply(starts)  # the step-by-step navigator's one compiled step
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     geometry.polygon_distance(square, 2.0, 0.5)
     geometry.polygon_contains(square, 0, 4, 0.5, 0.5)
