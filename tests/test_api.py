@@ -1,9 +1,10 @@
 """Meta-tests of the public API, in the spirit of python-control's ``docstrings_test``.
 
-Every public function of ``apfnav`` and ``apfnav.physics.laws`` has a numpydoc docstring whose
+Every public function of ``apfnav`` and ``apfnav.laws`` has a numpydoc docstring whose
 Parameters section documents exactly the parameters of its signature (grouped names such as
 ``q, q_o, k_r`` count for each) and whose Returns section exists; gains and the other
-optional settings are keyword-only, and no function swallows unknown keywords.
+optional settings are keyword-only, and no function swallows unknown keywords (the run
+overrides, ``**overrides`` typed as the fields of :class:`apfnav.RunOptions`, reject any other).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import pytest
 
 import apfnav
+from apfnav import laws as public_laws
 from apfnav.physics import laws
 
 _SECTION = re.compile(r"^(?P<title>[A-Z][A-Za-z ]+)\n-{3,}$", re.MULTILINE)
@@ -29,7 +31,7 @@ def _public_functions(module: Any) -> list[tuple[str, Callable[..., Any]]]:
     ]
 
 
-FUNCTIONS = _public_functions(apfnav) + _public_functions(laws)
+FUNCTIONS = _public_functions(apfnav) + _public_functions(public_laws)
 IDS = [name for name, _ in FUNCTIONS]
 
 
@@ -108,6 +110,9 @@ def test_numpydoc_documents_every_parameter(name: str, func: Callable[..., Any])
 
 
 GAINS = {"k_a", "k_r"}
+#: The one typed ``**keyword`` allowed: the fields of RunOptions, any other name refused.
+OVERRIDES = "Unpack[RunOverrides]"
+TAKING_OVERRIDES = [(n, f) for n, f in FUNCTIONS if OVERRIDES in str(inspect.signature(f))]
 
 
 @pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
@@ -121,7 +126,7 @@ def test_gains_and_options_are_keyword_only(name: str, func: Callable[..., Any])
 
 @pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
 def test_no_keyword_is_silently_ignored(name: str, func: Callable[..., Any]) -> None:
-    kinds = {p.kind for p in _parameters(func)}
+    kinds = {p.kind for p in _parameters(func) if p.annotation != OVERRIDES}
     assert inspect.Parameter.VAR_KEYWORD not in kinds, f"{name} accepts any **keyword"
     assert inspect.Parameter.VAR_POSITIONAL not in kinds, f"{name} accepts any *argument"
 
@@ -131,3 +136,25 @@ def test_a_misspelt_gain_is_an_error() -> None:
         laws.attraction([0.0, 0.0], [1.0, 0.0], k_A=2.0)  # type: ignore[call-arg]
     with pytest.raises(TypeError, match="positional"):
         laws.repulsion([0.0, 0.0], [1.0, 0.0], 100.0)  # type: ignore[misc]
+
+
+def test_the_run_overrides_are_the_fields_of_run_options() -> None:
+    import dataclasses
+
+    from apfnav.engine.options import RunOverrides
+
+    assert [n for n, _ in TAKING_OVERRIDES] == ["apfnav.simulate", "apfnav.simulate_batch"]
+    fields = {f.name: f.type for f in dataclasses.fields(apfnav.RunOptions)}
+    typed = {k: v.__forward_arg__ for k, v in RunOverrides.__annotations__.items()}
+    assert fields == typed
+    assert len(fields) == 8
+
+
+@pytest.mark.parametrize(("name", "func"), TAKING_OVERRIDES, ids=[n for n, _ in TAKING_OVERRIDES])
+def test_a_misspelt_override_is_an_error(name: str, func: Callable[..., Any]) -> None:
+    scenario = apfnav.builtin("paper-1")
+    arg = scenario if name == "apfnav.simulate" else [scenario]
+    with pytest.raises(TypeError, match="'iteration'"):
+        func(arg, iteration=5)
+    with pytest.raises(TypeError, match="options must be a RunOptions, not dict"):
+        func(arg, options={"iterations": 5})

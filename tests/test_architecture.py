@@ -24,10 +24,12 @@ LAYERS = ("io", "physics", "world", "analysis", "engine", "viz", "paper", "bench
 ALLOWED_UP = {
     # Result.plot only hands over to the plotting module (python-control's pattern), lazily
     ("apfnav.analysis.result", "viz"),
-    # apfnav.laws.total_force is the engine's (it builds a scenario's tables), made public
-    # beside the laws it composes, lazily
-    ("apfnav.physics.laws", "engine"),
 }
+
+#: Subpackages of the facade, beside ``apfnav/__init__.py``: public tiers that declare names
+#: of the layers (``apfnav.laws``: the physics' laws and the engine's ``total_force``); no
+#: layer imports them.
+FACADE_PACKAGES = {"laws"}
 
 #: Third-party packages each layer may import (besides the standard library and NumPy).
 THIRD_PARTY_ONLY = {"physics": {"numpy", "numba"}, "io": set()}
@@ -50,7 +52,7 @@ def layer_of(module: str) -> str | None:
     name = parts[1]
     if name in LAYERS:
         return name
-    return None  # apfnav/__init__, __main__, _compat: the facade around the layers
+    return None  # apfnav/__init__, __main__, laws/: the facade around the layers
 
 
 def imports_of(path: Path) -> list[tuple[str, int]]:
@@ -76,7 +78,7 @@ def imports_of(path: Path) -> list[tuple[str, int]]:
 
 
 #: Top-level modules of the package that any layer may import (they import no layer).
-BASE = {"apfnav._version", "apfnav._extras"}
+BASE = {"apfnav._version", "apfnav._extras", "apfnav._lazy"}
 
 
 def violations(root: Path) -> list[str]:
@@ -118,13 +120,17 @@ def test_every_import_points_inward() -> None:
 
 def test_every_subpackage_is_a_layer() -> None:
     folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
-    assert folders <= set(LAYERS)
-    # the top of the package holds only the facade, the old-path finder, the version and the
+    assert folders <= set(LAYERS) | FACADE_PACKAGES
+    assert folders >= FACADE_PACKAGES
+    # the top of the package holds only the facade, its lazy loader, the version and the
     # check of the optional extras;
     # the command line is the package cli/, on top of every layer
     tops = {p.name for p in PACKAGE.glob("*.py")}
-    assert tops == {"__init__.py", "__main__.py", "_compat.py", "_extras.py", "_version.py"}
+    assert tops == {"__init__.py", "__main__.py", "_extras.py", "_lazy.py", "_version.py"}
     assert "cli" in folders
+    # a facade subpackage is its __init__.py alone: the code it names lives in the layers
+    for name in FACADE_PACKAGES:
+        assert [p.name for p in (PACKAGE / name).glob("*.py")] == ["__init__.py"]
 
 
 @pytest.mark.parametrize(
@@ -137,6 +143,9 @@ def test_every_subpackage_is_a_layer() -> None:
         ("physics/grid.py", "import pydantic", "imports pydantic"),
         ("io/atomic.py", "import numpy", "imports numpy"),
         ("world/registry.py", "from apfnav import simulate", "imports the facade"),
+        ("physics/laws.py", "from apfnav import laws", "imports the facade"),
+        ("engine/forces.py", "from apfnav.laws import attraction", "imports the facade"),
+        ("physics/laws.py", "from apfnav.engine.forces import total_force", "apfnav.engine"),
     ],
 )
 def test_an_upward_import_is_caught(tmp_path: Path, target: str, line: str, expected: str) -> None:

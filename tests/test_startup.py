@@ -135,7 +135,7 @@ def test_import_apfnav_loads_no_layer_until_a_name_is_used() -> None:
         "print(json.dumps([before, middle, 'numba' in sys.modules]))"
     )
     before, middle, after = json.loads(out.stdout.splitlines()[-1])
-    assert before == ["apfnav._compat"]
+    assert before == ["apfnav._lazy"]
     assert (middle, after) == (False, True)
 
 
@@ -150,17 +150,28 @@ def test_the_result_objects_load_no_compiler() -> None:
 
 def test_the_facade_names_are_the_modules_objects_in_any_import_order() -> None:
     out = fresh(
-        "import importlib, json\n"
-        "old = importlib.import_module('apfnav.simulate')\n"
-        "import apfnav\n"
+        "import json\n"
         "from apfnav.engine import simulate as new\n"
+        "import apfnav.laws\n"
+        "import apfnav\n"
         "import apfnav.engine.batch as batch\n"
-        "print(json.dumps([old is new, apfnav.simulate is new.simulate,"
+        "from apfnav.physics import laws\n"
+        "print(json.dumps([apfnav.simulate is new.simulate,"
         " apfnav.simulate_batch is batch.simulate_batch, callable(apfnav.simulate),"
-        " set(apfnav.__all__) <= set(dir(apfnav))]))"
+        " set(apfnav.__all__) <= set(dir(apfnav)), apfnav.laws.unit is laws.unit]))"
     )
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout.splitlines()[-1]) == [True, True, True, True, True]
+
+
+@pytest.mark.parametrize(
+    "old", ["apfnav.simulate", "apfnav.metrics", "apfnav.plotting", "apfnav.scenario"]
+)
+def test_the_module_paths_of_version_0_1_are_gone(old: str) -> None:
+    # the CHANGELOG names what replaces each; apfnav.simulate stays the function
+    out = fresh(f"import importlib\nimportlib.import_module({old!r})")
+    assert out.returncode == 1
+    assert f"ModuleNotFoundError: No module named {old!r}" in out.stderr
 
 
 def _compiled_modules() -> list[str]:

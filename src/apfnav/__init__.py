@@ -8,8 +8,9 @@ The package is layered by concept (see the README's Architecture section): ``io`
 plumbing), ``physics`` (the compiled laws, loop and measures), ``world`` (scenarios and the
 registry), ``analysis`` (result objects), ``engine`` (``simulate``, ``simulate_batch``),
 ``viz`` (figures), ``paper`` (the reproduction of the paper), ``bench`` (benchmark suites)
-and ``cli`` on top. The old flat module paths (``apfnav.laws``, ``apfnav.metrics``, ...)
-still import, as the same module objects.
+and ``cli`` on top. The public tiers beyond the names below are the subpackages
+``apfnav.laws`` (the force laws), ``apfnav.bench``, ``apfnav.sweep`` and ``apfnav.viz``;
+every other module is the package's own (see the CHANGELOG for the paths of version 0.1).
 
 ``import apfnav`` loads nothing else: each name below is imported on its first use (so
 ``apfnav --help`` never starts the compiler, and ``import apfnav`` takes milliseconds).
@@ -17,90 +18,54 @@ still import, as the same module objects.
 
 from __future__ import annotations
 
-import importlib
-import sys
-from types import ModuleType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from apfnav import _compat
-
-_compat.install()
+from apfnav import _lazy
 
 if TYPE_CHECKING:
-    from apfnav._version import __version__
-    from apfnav.analysis.result import Result, RobotResult
-    from apfnav.engine.batch import BatchResult, ScenarioBatch, simulate_batch
-    from apfnav.engine.simulate import simulate
-    from apfnav.world.methods import with_method
-    from apfnav.world.registry import BUILTIN, builtin
-    from apfnav.world.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
+    from apfnav import bench as bench
+    from apfnav import laws as laws
+    from apfnav import sweep as sweep
+    from apfnav import viz as viz
+    from apfnav._version import __version__ as __version__
+    from apfnav.analysis.result import Result as Result
+    from apfnav.analysis.result import RobotResult as RobotResult
+    from apfnav.engine.batch import BatchResult as BatchResult
+    from apfnav.engine.batch import ScenarioBatch as ScenarioBatch
+    from apfnav.engine.batch import simulate_batch as simulate_batch
+    from apfnav.engine.options import RunOptions as RunOptions
+    from apfnav.engine.simulate import simulate as simulate
+    from apfnav.world.methods import with_method as with_method
+    from apfnav.world.registry import BUILTIN as BUILTIN
+    from apfnav.world.registry import builtin as builtin
+    from apfnav.world.scenario import Scenario as Scenario
+    from apfnav.world.scenario import ScenarioError as ScenarioError
+    from apfnav.world.scenario import load_scenario as load_scenario
+    from apfnav.world.scenario import parse_scenario as parse_scenario
 
-#: Public name -> the module that defines it, imported on first use.
+#: Public name -> the module that defines it, imported on first use; the four public tiers
+#: (``apfnav.laws``, ``apfnav.bench``, ``apfnav.sweep``, ``apfnav.viz``) are subpackages,
+#: each declaring its own names the same way.
 _HOME = {
     "BUILTIN": "apfnav.world.registry",
     "BatchResult": "apfnav.engine.batch",
     "Result": "apfnav.analysis.result",
     "RobotResult": "apfnav.analysis.result",
+    "RunOptions": "apfnav.engine.options",
     "Scenario": "apfnav.world.scenario",
     "ScenarioBatch": "apfnav.engine.batch",
     "ScenarioError": "apfnav.world.scenario",
     "__version__": "apfnav._version",
+    "bench": "apfnav.bench",
     "builtin": "apfnav.world.registry",
+    "laws": "apfnav.laws",
     "load_scenario": "apfnav.world.scenario",
     "parse_scenario": "apfnav.world.scenario",
     "simulate": "apfnav.engine.simulate",
     "simulate_batch": "apfnav.engine.batch",
+    "sweep": "apfnav.sweep",
+    "viz": "apfnav.viz",
     "with_method": "apfnav.world.methods",
 }
 
-__all__ = [
-    "BUILTIN",
-    "BatchResult",
-    "Result",
-    "RobotResult",
-    "Scenario",
-    "ScenarioBatch",
-    "ScenarioError",
-    "__version__",
-    "builtin",
-    "load_scenario",
-    "parse_scenario",
-    "simulate",
-    "simulate_batch",
-    "with_method",
-]
-
-
-class _Facade(ModuleType):
-    """The package module: ``apfnav.simulate`` stays the function.
-
-    ``import apfnav.simulate`` (the old module path) makes the import system set the
-    attribute ``simulate`` of the package to that module; the function keeps the name.
-    """
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name in _HOME and isinstance(value, ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Facade
-
-
-def __getattr__(name: str) -> Any:
-    """The public names and the old flat module paths (``apfnav.laws``), on first use."""
-    home = _HOME.get(name)
-    if home is not None:
-        value = getattr(importlib.import_module(home), name)
-        globals()[name] = value
-        if name == "simulate":  # the old module path ``apfnav.simulate`` is that module
-            sys.modules.setdefault("apfnav.simulate", importlib.import_module(home))
-        return value
-    if name in _compat.MOVED or name == "sweep":  # sweep: loaded on first use, like the rest
-        module: ModuleType = importlib.import_module(f"apfnav.{name}")
-        return module
-    raise AttributeError(f"module 'apfnav' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__, __all__ = _lazy.attach(__name__, _HOME)

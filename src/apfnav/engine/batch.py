@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Hashable, Sequence
-from typing import Any, Literal
+from typing import Any, Literal, Unpack
 
 import numba
 import numpy as np
@@ -27,6 +27,7 @@ from apfnav.engine.args import as_choice, as_int, as_scenarios
 from apfnav.engine.direct import Direct, type_key
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
+from apfnav.engine.options import RunOptions, RunOverrides, run_options
 from apfnav.engine.outputs import Outputs, finish, place, scratch
 from apfnav.engine.packing import ScenarioBatch
 from apfnav.engine.results import (
@@ -275,19 +276,13 @@ def simulate_batch(
     *,
     record: str = "full",
     dtype: Dtype = "float64",
-    method: Literal["classic", "perpendicular"] | None = None,
-    side: Literal["right", "left", "auto"] | None = None,
-    iterations: int | None = None,
-    stall_window: int | None = None,
-    stall_threshold: float | None = None,
-    oscillation_period: int | None = None,
-    oscillation_tolerance: float | None = None,
-    stop_at_stall: bool | None = None,
+    options: RunOptions | None = None,
     threads: int | None = None,
     progress: Callable[[int], object] | None = None,
     chunk: int | None = None,
     with_metrics: bool = True,
     layout: Literal["auto", "scenarios", "obstacles"] = "auto",
+    **overrides: Unpack[RunOverrides],
 ) -> BatchResult:
     """Simulate many scenarios in one call, in parallel over scenarios.
 
@@ -308,13 +303,10 @@ def simulate_batch(
         Precision of the simulation. float32 is faster for many obstacles; its deviation
         from float64 is documented in the README's Performance section. Metrics are then
         evaluated in float64 on the float32 trajectory.
-    method, side, iterations : optional
-        Override every scenario's method, side or number of iterations (sequences of
-        scenarios only).
-    stall_window, stall_threshold, oscillation_period, oscillation_tolerance, \
-stop_at_stall : optional
-        Override every scenario's detection settings, as in :func:`apfnav.simulate`
-        (sequences of scenarios only; a packed batch carries its own ``detection``).
+    options : RunOptions, optional
+        What every scenario overrides (:class:`~apfnav.RunOptions`: method, side,
+        iterations, detection settings), as :func:`apfnav.simulate` applies it (sequences of
+        scenarios only; a packed batch carries its own).
     threads : int, optional
         Number of threads (default: Numba's, normally every core).
     progress : callable, optional
@@ -336,6 +328,9 @@ stop_at_stall : optional
         can run them; ``"auto"`` (default) does so for groups of at least
         :data:`apfnav.engine.lane_blocks.MIN_WIDTH` such scenarios, except groups of many discs
         whose blocks would run mostly copies (:data:`apfnav.engine.lane_blocks.MIN_FILL`).
+    **overrides
+        The fields of :class:`~apfnav.RunOptions` as keywords (``method="classic"``,
+        ``iterations=50``, ...), each replacing the field of ``options``.
 
     Returns
     -------
@@ -359,16 +354,7 @@ stop_at_stall : optional
     >>> [out.summary(b)["status"] for b in range(len(out))]
     ['reached', 'reached']
     """
-    overrides: dict[str, Any] = {
-        "method": method,
-        "side": side,
-        "iterations": iterations,
-        "stall_window": stall_window,
-        "stall_threshold": stall_threshold,
-        "oscillation_period": oscillation_period,
-        "oscillation_tolerance": oscillation_tolerance,
-        "stop_at_stall": stop_at_stall,
-    }
+    run = run_options(options, overrides)
     mode, stride = parse_record(record)
     as_choice(dtype, "dtype", _DTYPE_NAMES)
     layout = as_choice(layout, "layout", tuple(_LAYOUTS)) or "auto"
@@ -377,14 +363,11 @@ stop_at_stall : optional
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be callable, not {type(progress).__name__}")
     if isinstance(scenarios, ScenarioBatch):
-        if any(v is not None for v in overrides.values()):
-            raise ValueError(
-                f"{', '.join(k for k, v in overrides.items() if v is not None)} override"
-                " scenarios, not a packed batch"
-            )
+        if run.given():
+            raise ValueError(f"{', '.join(run.given())} override scenarios, not a packed batch")
         batch = scenarios
     else:
-        batch = ScenarioBatch.from_scenarios(as_scenarios(scenarios), **overrides)
+        batch = ScenarioBatch.from_scenarios(as_scenarios(scenarios), options=run)
     if dtype == "float32" and batch.scenarios is not None:
         for b, scenario in enumerate(batch.scenarios):
             check_float32(scenario, source=f"scenarios[{b}] ({scenario.name})")

@@ -17,13 +17,14 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Literal
+from typing import Any, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from apfnav.engine.args import as_scenario
 from apfnav.engine.direct import type_key
+from apfnav.engine.options import RunOptions, RunOverrides, run_options
 from apfnav.engine.scenario_tables import ScenarioArrays, to_arrays
 from apfnav.engine.simulate import resolve
 from apfnav.physics import structs
@@ -104,10 +105,8 @@ class ScenarioBatch:
         cls,
         scenarios: Sequence[Scenario],
         *,
-        method: Literal["classic", "perpendicular"] | None = None,
-        side: Literal["right", "left", "auto"] | None = None,
-        iterations: int | None = None,
-        **detection: Any,
+        options: RunOptions | None = None,
+        **overrides: Unpack[RunOverrides],
     ) -> ScenarioBatch:
         """Pack validated scenarios (with the overrides of :func:`apfnav.simulate`).
 
@@ -115,12 +114,12 @@ class ScenarioBatch:
         ----------
         scenarios : sequence of Scenario
             The scenarios, in order.
-        method, side, iterations : optional
-            Override every scenario's method, side or number of iterations.
-        **detection
-            Detection overrides, as the keyword arguments of :func:`apfnav.simulate`
-            (``stall_window``, ``stall_threshold``, ``oscillation_period``,
-            ``oscillation_tolerance``, ``stop_at_stall``); ``None`` keeps the scenario's.
+        options : RunOptions, optional
+            What every scenario overrides (:class:`~apfnav.RunOptions`, as
+            :func:`apfnav.simulate` applies it); ``None`` keeps each scenario's own.
+        **overrides
+            The fields of :class:`~apfnav.RunOptions` as keywords, each replacing the field
+            of ``options``.
 
         Returns
         -------
@@ -134,18 +133,11 @@ class ScenarioBatch:
         >>> len(b), b.n_robots.tolist(), b.n_obstacles.tolist()
         (2, [1, 2], [3, 4])
         """
-        if (
-            method is None
-            and side is None
-            and iterations is None
-            and not any(v is not None for v in detection.values())
-        ):  # the common call: nothing to override, each scenario as it is (checked)
+        run = run_options(options, overrides)
+        if not run.given():  # the common call: nothing to override, each scenario as it is
             scenarios = [as_scenario(s) for s in scenarios]
         else:
-            scenarios = [
-                resolve(s, method=method, side=side, iterations=iterations, **detection)
-                for s in scenarios
-            ]
+            scenarios = [resolve(s, options=run) for s in scenarios]
         if not scenarios:
             raise ValueError("a batch needs at least one scenario")
         # every scenario's tables (built once per scenario object), back to back

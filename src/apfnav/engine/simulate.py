@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Unpack
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,7 @@ from apfnav.engine.args import as_bool, as_choice, as_float, as_int, as_scenario
 from apfnav.engine.direct import Direct
 from apfnav.engine.interrupt import interruptible
 from apfnav.engine.memory import check_memory
+from apfnav.engine.options import RunOptions, RunOverrides, run_options
 from apfnav.engine.scenario_tables import (
     ScenarioArrays,
     disc_records,
@@ -45,14 +46,8 @@ __all__ = [
 def resolve(
     scenario: Scenario,
     *,
-    method: str | None = None,
-    side: Literal["right", "left", "auto"] | None = None,
-    iterations: int | None = None,
-    stall_window: int | None = None,
-    stall_threshold: float | None = None,
-    oscillation_period: int | None = None,
-    oscillation_tolerance: float | None = None,
-    stop_at_stall: bool | None = None,
+    options: RunOptions | None = None,
+    **overrides: Unpack[RunOverrides],
 ) -> Scenario:
     """Apply the overrides of :func:`simulate` to a scenario (``None`` keeps its value).
 
@@ -60,9 +55,11 @@ def resolve(
     ----------
     scenario : Scenario
         The scenario.
-    method, side, iterations, stall_window, stall_threshold, oscillation_period, \
-oscillation_tolerance, stop_at_stall : optional
-        As in :func:`simulate`.
+    options : RunOptions, optional
+        What to override (:class:`~apfnav.RunOptions`; ``None`` keeps the scenario's value).
+    **overrides
+        The fields of :class:`~apfnav.RunOptions` as keywords (``method="classic"``, ...),
+        each replacing the field of ``options``.
 
     Returns
     -------
@@ -78,19 +75,11 @@ oscillation_tolerance, stop_at_stall : optional
     (True, 'classic')
     """
     scenario = as_scenario(scenario)
-    if (
-        method is None
-        and side is None
-        and iterations is None
-        and stall_window is None
-        and stall_threshold is None
-        and oscillation_period is None
-        and oscillation_tolerance is None
-        and stop_at_stall is None
-    ):
+    run = run_options(options, overrides)
+    if not run.given():
         return scenario  # the common call: nothing to override (and nothing to check)
-    method = as_choice(method, "method", (*methods.NAMES, *methods.ALIASES))
-    side = as_choice(side, "side", ("right", "left", "auto"))
+    method = as_choice(run.method, "method", (*methods.NAMES, *methods.ALIASES))
+    side = as_choice(run.side, "side", ("right", "left", "auto"))
     if side is not None and method is not None and method not in methods.SIDED:
         raise ScenarioError(
             f"method {method!r} sets its own side; give a side with 'perpendicular' only",
@@ -100,12 +89,12 @@ oscillation_tolerance, stop_at_stall : optional
     if method is not None and method not in ("classic", "perpendicular"):
         scenario = methods.with_method(scenario, method)
         method = None
-    iterations = as_int(iterations, "iterations", minimum=1)
-    stall_window = as_int(stall_window, "stall_window")
-    stall_threshold = as_float(stall_threshold, "stall_threshold")
-    oscillation_period = as_int(oscillation_period, "oscillation_period")
-    oscillation_tolerance = as_float(oscillation_tolerance, "oscillation_tolerance")
-    stop_at_stall = as_bool(stop_at_stall, "stop_at_stall")
+    iterations = as_int(run.iterations, "iterations", minimum=1)
+    stall_window = as_int(run.stall_window, "stall_window")
+    stall_threshold = as_float(run.stall_threshold, "stall_threshold")
+    oscillation_period = as_int(run.oscillation_period, "oscillation_period")
+    oscillation_tolerance = as_float(run.oscillation_tolerance, "oscillation_tolerance")
+    stop_at_stall = as_bool(run.stop_at_stall, "stop_at_stall")
     top: dict[str, Any] = {"method": method, "side": side, "iterations": iterations}
     top = {k: v for k, v in top.items() if v is not None and v != getattr(scenario, k)}
     detect = {
@@ -128,14 +117,8 @@ oscillation_tolerance, stop_at_stall : optional
 def simulate(
     scenario: Scenario,
     *,
-    method: str | None = None,
-    side: Literal["right", "left", "auto"] | None = None,
-    iterations: int | None = None,
-    stall_window: int | None = None,
-    stall_threshold: float | None = None,
-    oscillation_period: int | None = None,
-    oscillation_tolerance: float | None = None,
-    stop_at_stall: bool | None = None,
+    options: RunOptions | None = None,
+    **overrides: Unpack[RunOverrides],
 ) -> Result:
     """Simulate a scenario with synchronous explicit-Euler steps.
 
@@ -143,32 +126,39 @@ def simulate(
     ----------
     scenario : Scenario
         The scenario.
-    method : str, optional
-        Runs the scenario as this method runs it: ``classic``, ``perpendicular`` (the
-        scenario's side, or ``side``) or any named method of
-        :data:`apfnav.world.methods.NAMES` (``perpendicular-right``, ``auto``,
-        ``apfnav-local``, ``random-escape``, ..., as ``apfnav bench`` runs them).
-    side : {"right", "left", "auto"}, optional
-        Overrides the scenario's perpendicular side (with no method, ``classic`` or
-        ``perpendicular``: the other methods set their own).
-    iterations : int, optional
-        Overrides the scenario's number of iterations.
-    stall_window : int, optional
-        Window, in iterations, of the stall detector. Default: the scenario's
-        ``detection.stall_window`` (10 unless set).
-    stall_threshold : float, optional
-        A robot whose total displacement over the final window is below this, away from
-        its target, is stalled. Default: ``detection.stall_threshold`` (0.01).
-    oscillation_period : int, optional
-        Longest cycle recognised as an oscillation (2: the two-point oscillation).
-        Default: ``detection.oscillation_period`` (4).
-    oscillation_tolerance : float, optional
-        Distance within which a position repeats the one a period before. Default:
-        ``detection.oscillation_tolerance`` (1e-3).
-    stop_at_stall : bool, optional
-        Stop at the first iteration where some robot is stalled and every robot is stalled
-        or at rest; the result then has only the iterations run. Default:
-        ``detection.stop_at_stall`` (false).
+    options : RunOptions, optional
+        The overrides below, bundled (:class:`~apfnav.RunOptions`); a keyword among them
+        replaces its field.
+    **overrides
+        Each field of :class:`~apfnav.RunOptions` as a keyword (``None`` keeps the
+        scenario's value):
+
+        method : str, optional
+            Runs the scenario as this method runs it: ``classic``, ``perpendicular`` (the
+            scenario's side, or ``side``) or any named method of
+            :data:`apfnav.world.methods.NAMES` (``perpendicular-right``, ``auto``,
+            ``apfnav-local``, ``random-escape``, ..., as ``apfnav bench`` runs them).
+        side : {"right", "left", "auto"}, optional
+            Overrides the scenario's perpendicular side (with no method, ``classic`` or
+            ``perpendicular``: the other methods set their own).
+        iterations : int, optional
+            Overrides the scenario's number of iterations.
+        stall_window : int, optional
+            Window, in iterations, of the stall detector. Default: the scenario's
+            ``detection.stall_window`` (10 unless set).
+        stall_threshold : float, optional
+            A robot whose total displacement over the final window is below this, away from
+            its target, is stalled. Default: ``detection.stall_threshold`` (0.01).
+        oscillation_period : int, optional
+            Longest cycle recognised as an oscillation (2: the two-point oscillation).
+            Default: ``detection.oscillation_period`` (4).
+        oscillation_tolerance : float, optional
+            Distance within which a position repeats the one a period before. Default:
+            ``detection.oscillation_tolerance`` (1e-3).
+        stop_at_stall : bool, optional
+            Stop at the first iteration where some robot is stalled and every robot is stalled
+            or at rest; the result then has only the iterations run. Default:
+            ``detection.stop_at_stall`` (false).
 
     Returns
     -------
@@ -178,8 +168,8 @@ def simulate(
     Raises
     ------
     TypeError
-        If ``scenario`` is not a :class:`~apfnav.Scenario` or an override has the wrong type
-        (NumPy integer and float scalars are accepted).
+        If ``scenario`` is not a :class:`~apfnav.Scenario`, an override has the wrong type
+        (NumPy integer and float scalars are accepted) or a keyword names no override.
     ValueError
         If an override is out of range (a :class:`~apfnav.ScenarioError`), or the run would
         need more memory than :func:`apfnav.engine.memory.memory_limit` allows
@@ -194,17 +184,7 @@ def simulate(
     >>> simulate(builtin("paper-1")).robots[0].reached_at
     64
     """
-    scenario = resolve(
-        scenario,
-        method=method,
-        side=side,
-        iterations=iterations,
-        stall_window=stall_window,
-        stall_threshold=stall_threshold,
-        oscillation_period=oscillation_period,
-        oscillation_tolerance=oscillation_tolerance,
-        stop_at_stall=stop_at_stall,
-    )
+    scenario = resolve(scenario, options=run_options(options, overrides))
     check_memory(
         run_bytes(scenario),
         f"a run of {len(scenario.robots)} robots x {scenario.iterations} iterations",

@@ -90,7 +90,6 @@ __all__ = [
     "repulsion_magnitude",
     "repulsion_potential",
     "side_code",
-    "total_force",  # noqa: F822 (the engine's, loaded on first use by __getattr__ below)
     "unit",
     "warm",
 ]
@@ -501,17 +500,3 @@ def repulsion_magnitude(
             _param(influence_radius, "influence_radius", positive=True, inf=True),
         )
     )
-
-
-def __getattr__(name: str) -> object:
-    """``total_force``, on first use: it builds a scenario's tables, so it lives in the engine.
-
-    :func:`apfnav.engine.forces.total_force` is public here (``apfnav.laws.total_force``),
-    beside the laws it composes; importing it lazily keeps this module free of the layers
-    above the physics until it is asked for.
-    """
-    if name == "total_force":
-        from apfnav.engine.forces import total_force
-
-        return total_force
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
