@@ -257,3 +257,98 @@ def test_the_readme_index_names_files_that_exist() -> None:
     named = [f for row in rows for f in row.split("|")[2].split("`")[1::2]]
     assert len(named) > 40
     assert [f for f in named if not (PACKAGE / f).is_file()] == []
+
+
+#: Decorators of the compiled kernels (Numba's and the project's wrappers of it).
+COMPILED_DECORATORS = {
+    "njit",
+    "jit",
+    "_jit",
+    "_inline",
+    "_loop_jit",
+    "overload",
+    "vectorize",
+    "guvectorize",
+}
+
+#: Longest signature outside the compiled kernels, in parameters (``self`` and ``cls`` aside).
+MAX_PARAMETERS = 8
+
+#: The functions over it, each with why (module path: function). Bundle, then shorten this.
+MANY_PARAMETERS = {
+    # a robot's fields from every table a run may carry (Result's and a batch's, one reader)
+    "analysis/fields.py:robot_fields": 9,
+    # the public benchmark call: suites, methods, output folder and its run settings
+    "bench/runner.py:run": 11,
+    # one metric scene of the suites: its name, geometry and detection, built in one call
+    "bench/suites.py:_metric_scene": 10,
+    # click commands: click passes each option of the command as one keyword
+    "cli/bench.py:bench_cmd": 9,
+    "cli/pictures.py:animate_cmd": 11,
+    # the public batch call: the run's options bundled (RunOptions), its execution keywords
+    "engine/batch.py:simulate_batch": 10,
+    # the packed tables of a batch, a range of it and the layout's thresholds
+    "engine/lane_blocks.py:plan": 9,
+    # the public Monte Carlo builder: each padded array of a batch is one keyword
+    "engine/packing.py:from_arrays": 18,
+}
+
+
+def _decorators(node: ast.FunctionDef | ast.AsyncFunctionDef) -> set[str]:
+    names = set()
+    for decorator in node.decorator_list:
+        target = decorator.func if isinstance(decorator, ast.Call) else decorator
+        while isinstance(target, ast.Attribute):
+            names.add(target.attr)
+            target = target.value
+        if isinstance(target, ast.Name):
+            names.add(target.id)
+    return names
+
+
+def long_signatures(root: Path, limit: int = MAX_PARAMETERS) -> dict[str, int]:
+    """Functions outside the compiled kernels with more than ``limit`` parameters.
+
+    A compiled kernel is a function under a Numba decorator, or any function of a compiled
+    module of ``physics/`` (one that imports Numba or uses those decorators): their tables
+    and scratch arrays go one by one, as the compiler takes them.
+    """
+    found = {}
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        tree = ast.parse(path.read_text("utf-8"))
+        functions = [
+            n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef)
+        ]
+        used = set().union(*(_decorators(f) for f in functions)) if functions else set()
+        if rel.startswith("physics/") and (
+            b"numba" in path.read_bytes() or used & COMPILED_DECORATORS
+        ):
+            continue
+        for node in functions:
+            if _decorators(node) & COMPILED_DECORATORS:
+                continue
+            a = node.args
+            names = [x.arg for x in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+            if names[:1] in (["self"], ["cls"]):
+                names = names[1:]
+            count = len(names) + (a.vararg is not None) + (a.kwarg is not None)
+            if count > limit:
+                found[f"{rel}:{node.name}"] = count
+    return found
+
+
+def test_no_function_outside_the_kernels_takes_more_than_8_parameters() -> None:
+    # the run overrides travel as one RunOptions; the list above only shrinks
+    assert long_signatures(PACKAGE) == MANY_PARAMETERS
+
+
+def test_a_long_signature_is_caught(tmp_path: Path) -> None:
+    copy = tmp_path / "apfnav"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    path = copy / "world" / "registry.py"
+    extra = "def _late(a, b, c, d, e, f, g, h, *, i=0) -> None:\n    pass\n"
+    path.write_text(path.read_text("utf-8") + "\n\n" + extra, "utf-8")
+    kernel = copy / "physics" / "kernel.py"  # a compiled module: its functions are kernels
+    kernel.write_text(kernel.read_text("utf-8") + "\n\n" + extra, "utf-8")
+    assert long_signatures(copy) == {**MANY_PARAMETERS, "world/registry.py:_late": 9}
