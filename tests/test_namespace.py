@@ -206,9 +206,10 @@ def private_imports(root: Path) -> list[str]:
     return found
 
 
-#: Underscore names imported across modules today: no more. Most are the compiled physics
-#: (its scalar laws, re-exported by ``physics/laws.py`` for the kernels); lower it as they go.
-MAX_PRIVATE_IMPORTS = 102
+#: Underscore names imported across modules today (102 before the tiers): no more. Most are
+#: the compiled physics (its scalar laws, re-exported by ``physics/laws.py`` for the kernels);
+#: lower it as they go.
+MAX_PRIVATE_IMPORTS = 85
 
 
 def test_underscore_names_imported_across_modules_do_not_grow() -> None:

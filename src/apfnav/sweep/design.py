@@ -36,7 +36,7 @@ DETECTION = tuple(Detection.model_fields)
 #: Points per random block (part of the design: changing it changes every random draw).
 BLOCK = 1024
 #: Rounds of redrawing the discs that land too close to a start or the goal.
-_REDRAWS = 100
+REDRAWS = 100
 #: The side codes of the compiled loop (``None``: the classic method).
 SIDE_CODES = STEER_SIDE_CODES
 #: Coordinates below this magnitude are set to 0 (the scenario schema's resolution).
@@ -275,7 +275,7 @@ def _block(
     if discs is not None:
         assert spec.seed is not None and discs.low is not None and discs.high is not None
         redraw = np.random.default_rng([spec.seed, k, 1])
-        for _ in range(_REDRAWS):
+        for _ in range(REDRAWS):
             where = np.nonzero(_too_close(a, discs.clearance))
             if where[0].shape[0] == 0:
                 break
@@ -329,7 +329,7 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
     named = any(m not in ("classic", "perpendicular") for m in spec.methods)
     if named or not paper_model(spec.base):  # beyond the paper: schema-built scenarios
         return base_design(spec, lo, hi)
-    index, method, (a, columns, raw) = _gather(spec, lo, hi, _block)
+    index, method, (a, columns, raw) = gather(spec, lo, hi, _block)
     classic = np.asarray(spec.methods, dtype=object)[method] == "classic"
     side = np.where(classic, np.full(classic.shape, None, dtype=object), a["side"])
     a["side"] = np.array([SIDE_CODES[s] for s in side.tolist()], dtype=np.float64)
@@ -340,7 +340,7 @@ def design(spec: Spec, lo: int, hi: int) -> Design:
     return Design(index, method, a, columns, valid, side, slots, leader)
 
 
-def _gather(
+def gather(
     spec: Spec, lo: int, hi: int, block: Any
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], tuple[dict[str, NDArray[Any]], ...]]:
     """Scenario indices, methods, and the dicts of ``block(spec, k)`` at their points.

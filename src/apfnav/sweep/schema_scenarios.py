@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from apfnav.sweep import design as base
 from apfnav.sweep.axes import set_field
-from apfnav.sweep.design import _REDRAWS, DETECTION, Design, _gather, draws, value_columns
+from apfnav.sweep.design import DETECTION, REDRAWS, Design, draws, gather, value_columns
 from apfnav.sweep.spec import Spec
 from apfnav.sweep.suite import SuiteBase, configured
 from apfnav.world.cache import ScenarioCache
@@ -99,7 +99,7 @@ def base_design(spec: Spec, lo: int, hi: int) -> Design:
     Design
         Their scenarios and axis columns.
     """
-    index, method, (a, columns, raw) = _gather(spec, lo, hi, base._block)
+    index, method, (a, columns, raw) = gather(spec, lo, hi, base._block)
     scenarios: list[Scenario | None] = []
     side = np.full(index.shape[0], None, dtype=object)
     for b, (i, m) in enumerate(zip(index.tolist(), method.tolist(), strict=True)):
@@ -134,7 +134,7 @@ def suite_design(spec: Spec, lo: int, hi: int) -> Design:
         first) and where each robot's columns are.
     """
     assert spec.suite is not None
-    index, method, (columns, raw) = _gather(spec, lo, hi, _block)
+    index, method, (columns, raw) = gather(spec, lo, hi, _block)
     case = raw.pop("#case")
     cases = spec.suite.build()
     slot = {name: i for i, name in enumerate(spec.robot_names)}
@@ -179,7 +179,7 @@ def suite_scenario(spec: Spec, i: int) -> Scenario:
     ScenarioError
         If the values clash with the case (a row of status ``invalid``).
     """
-    _, method, (_, raw) = _gather(spec, i, i + 1, _block)
+    _, method, (_, raw) = gather(spec, i, i + 1, _block)
     values = [raw[f"#{j}"][0] for j in range(len(spec.axes))]
     return _build(spec, int(raw["#case"][0]), int(method[0]), values)
 
@@ -205,11 +205,11 @@ def base_scenario(spec: Spec, i: int) -> Scenario:
         If the values clash, or its random discs could not be placed clear (a row of
         status ``invalid``).
     """
-    _, method, (a, _, raw) = _gather(spec, i, i + 1, base._block)
+    _, method, (a, _, raw) = gather(spec, i, i + 1, base._block)
     source = f"sweep {spec.name!r} scenario {i}"
     if raw["#crowded"][0]:
         raise ScenarioError(
-            f"the random discs could not all be drawn {_REDRAWS} times clear of the starts and"
+            f"the random discs could not all be drawn {REDRAWS} times clear of the starts and"
             " the goal (safety distance plus clearance): the row is invalid",
             field="obstacles",
             source=source,

@@ -22,11 +22,11 @@ from apfnav.viz.scene import (
     OBSTACLE_COLOUR,
     ROBOT_COLOURS,
     SceneArtists,
-    _axes,
-    _marker,
     outside_legend,
     plot_scene,
     robot_colour,
+    scene_axes,
+    scene_marker,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -155,7 +155,7 @@ def plot_paths(
     PathArtists
         The artists drawn.
     """
-    ax = _axes(ax)
+    ax = scene_axes(ax)
     out = PathArtists(ax=ax)
     s = result.scenario
     scene = plot_scene(ax, s, positions=result.trajectory.shape[0])
@@ -174,8 +174,8 @@ def plot_paths(
             label=f"{robot.name} path",
             zorder=4,
         )
-        out.starts[robot.name] = _marker(ax, path[0], "s", 7, colour, f"{robot.name} start", 6)
-        out.ends[robot.name] = _marker(ax, path[-1], "X", 8, colour, f"{robot.name} end", 6)
+        out.starts[robot.name] = scene_marker(ax, path[0], "s", 7, colour, f"{robot.name} start", 6)
+        out.ends[robot.name] = scene_marker(ax, path[-1], "X", 8, colour, f"{robot.name} end", 6)
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("x")
@@ -189,7 +189,7 @@ def plot_paths(
 
 
 def _distance_axes(ax: Axes | None) -> tuple[Axes, DistanceArtists]:
-    ax = _axes(ax)
+    ax = scene_axes(ax)
     return ax, DistanceArtists(ax=ax)
 
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from apfnav.viz.tables import _read_json, check_result
+from apfnav.viz.tables import check_result, read_json
 
 if TYPE_CHECKING:  # pragma: no cover
     from apfnav.analysis.result import Result
@@ -93,4 +93,4 @@ def replay(path: str | Path) -> Result:
     ScenarioError
         If the file cannot be read, is not JSON or not a result JSON, or does not replay.
     """
-    return replay_record(_read_json(Path(path)), source=str(path))
+    return replay_record(read_json(Path(path)), source=str(path))

@@ -38,16 +38,16 @@ from apfnav.viz.tables import (
     Report,
     ReportFigure,
     ReportTable,
-    _badness,
-    _method_label,
-    _read_json,
-    _read_jsonl,
-    _row,
-    _run_row,
-    _table,
+    badness,
     check_case,
     check_result,
     check_summary_row,
+    method_label,
+    new_table,
+    read_json,
+    read_jsonl,
+    run_row,
+    table_row,
     wilson,
 )
 from apfnav.world.base import ScenarioError
@@ -118,7 +118,7 @@ def _worst_paths(records: list[tuple[str, dict[str, Any]]]) -> Figure | None:
         if all(isinstance(rb.get("trajectory"), list) for rb in r.get("robots", []))
         and isinstance(r.get("parameters"), dict)
     ]
-    drawn.sort(key=lambda sr: _badness(_run_row(sr[1], sr[0], sr[0])))
+    drawn.sort(key=lambda sr: badness(run_row(sr[1], sr[0], sr[0])))
     drawn = drawn[:_WORST]
     if not drawn:
         return None
@@ -132,7 +132,7 @@ def _worst_paths(records: list[tuple[str, dict[str, Any]]]) -> Figure | None:
             ax.plot(xy[0], xy[1], color=robot_colour(i), linewidth=1.4, label=robot.get("name"))
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(
-            f"{record.get('scenario')}: {_method_label(record)}\n{record.get('status')}",
+            f"{record.get('scenario')}: {method_label(record)}\n{record.get('status')}",
             fontsize="small",
         )
     outside_legend(axes[-1])
@@ -217,9 +217,9 @@ def build_report(
     from apfnav.viz.replay import replay_record
 
     report = Report(title=title)
-    runs = _table("runs", "Runs", RUN_COLUMNS)
-    summary = _table("summary", "Benchmark summary", BENCH_COLUMNS)
-    worst = _table("worst", "Worst benchmark cases", CASE_COLUMNS)
+    runs = new_table("runs", "Runs", RUN_COLUMNS)
+    summary = new_table("summary", "Benchmark summary", BENCH_COLUMNS)
+    worst = new_table("worst", "Worst benchmark cases", CASE_COLUMNS)
     records: list[tuple[str, dict[str, Any]]] = []
     cases: list[dict[str, Any]] = []
     singles: list[tuple[str, dict[str, Any]]] = []
@@ -232,7 +232,7 @@ def build_report(
         if path.is_dir():
             folders.append(path)
             own = _own_files(path, "summary.json")
-            data = _read_json(own[0]) if own else None
+            data = read_json(own[0]) if own else None
             if not isinstance(data, list):
                 raise ScenarioError(
                     "not a benchmark folder (needs summary.json of its own, a list of rows)",
@@ -240,25 +240,25 @@ def build_report(
                 )
             for n, row in enumerate(data):
                 check_summary_row(row, str(path / "summary.json"), f"[{n}]")
-                summary.rows.append(_row(row, BENCH_COLUMNS))
+                summary.rows.append(table_row(row, BENCH_COLUMNS))
             cases += _bench_cases(path, data)
         elif path.suffix.lower() == ".jsonl":
-            for n, record in enumerate(_read_jsonl(path), 1):
+            for n, record in enumerate(read_jsonl(path), 1):
                 if "suite" in record and "case" in record:
                     check_case(record, str(path), f"line {n}")
                     cases.append(record)
                 else:
                     check_result(record, str(path), f"line {n}")
                     runs.rows.append(
-                        _row(_run_row(record, path.name, f"{path}: line {n}"), RUN_COLUMNS)
+                        table_row(run_row(record, path.name, f"{path}: line {n}"), RUN_COLUMNS)
                     )
                     records.append((f"{path}: line {n}", record))
         else:
-            record = _read_json(path)
+            record = read_json(path)
             if not isinstance(record, dict):
                 raise ScenarioError("not a result JSON (not an object)", source=str(path))
             check_result(record, str(path))
-            runs.rows.append(_row(_run_row(record, path.name, str(path)), RUN_COLUMNS))
+            runs.rows.append(table_row(run_row(record, path.name, str(path)), RUN_COLUMNS))
             records.append((str(path), record))
             singles.append((str(path), record))
         if progress is not None:
@@ -277,9 +277,9 @@ def build_report(
                 _uri(_success_figure(groups, "success rate (95% Wilson interval)")),
             )
         )
-    failed = sorted((r for r in cases if r.get("status") != "reached"), key=_badness)
+    failed = sorted((r for r in cases if r.get("status") != "reached"), key=badness)
     if cases:
-        worst.rows = [_row(r, CASE_COLUMNS) for r in failed[:_WORST_ROWS]]
+        worst.rows = [table_row(r, CASE_COLUMNS) for r in failed[:_WORST_ROWS]]
         worst.note = (
             f"{len(failed)} of {len(cases)} cases did not reach; the worst"
             f" {len(worst.rows)}: collided first, then stalled, then out of iterations, by"
@@ -291,8 +291,8 @@ def build_report(
     if len(records) > 1 or (records and not singles):  # a lone result JSON: see below
         by_method: dict[str, tuple[int, int]] = {}
         for _, r in records:
-            s, n = by_method.get(_method_label(r), (0, 0))
-            by_method[_method_label(r)] = (s + (r.get("status") == "reached"), n + 1)
+            s, n = by_method.get(method_label(r), (0, 0))
+            by_method[method_label(r)] = (s + (r.get("status") == "reached"), n + 1)
         report.figures.append(
             ReportFigure(
                 "run-success",
@@ -331,7 +331,7 @@ def _bench_cases(folder: Path, rows: list[dict[str, Any]]) -> list[dict[str, Any
     cases: list[dict[str, Any]] = []
     for jl in _own_files(folder, "*.jsonl"):
         records = []
-        for n, r in enumerate(_read_jsonl(jl), 1):
+        for n, r in enumerate(read_jsonl(jl), 1):
             if "suite" in r and "case" in r:
                 check_case(r, str(jl), f"line {n}")
                 records.append(r)

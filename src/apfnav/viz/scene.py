@@ -63,7 +63,7 @@ def robot_colour(i: int) -> str:
     return ROBOT_COLOURS[i % len(ROBOT_COLOURS)]
 
 
-def _axes(ax: Axes | None) -> Axes:
+def scene_axes(ax: Axes | None) -> Axes:
     if ax is not None:
         return ax
     import matplotlib.pyplot as plt
@@ -72,7 +72,7 @@ def _axes(ax: Axes | None) -> Axes:
     return new
 
 
-def _marker(
+def scene_marker(
     ax: Axes, xy: Any, marker: str, size: float, colour: str, label: str, zorder: float
 ) -> Line2D:
     """One point marker with a thin dark edge."""
@@ -190,7 +190,7 @@ def plot_scene(
             )
             ax.add_patch(artist)
         else:
-            artist = _marker(ax, centre, "o", 7, OBSTACLE_COLOUR, label, zorder)
+            artist = scene_marker(ax, centre, "o", 7, OBSTACLE_COLOUR, label, zorder)
         obstacles.append(artist)
     goal = scenario.goal
     tolerance = Circle(
@@ -203,7 +203,7 @@ def plot_scene(
         zorder=3,
     )
     ax.add_patch(tolerance)
-    star = _marker(ax, goal.position, "*", 13, GOAL_COLOUR, "goal", 5)
+    star = scene_marker(ax, goal.position, "*", 13, GOAL_COLOUR, "goal", 5)
     return SceneArtists(obstacles=obstacles, goal=star, tolerance=tolerance, tracks=tracks)
 
 

@@ -155,15 +155,15 @@ def _cell(value: Any) -> Cell:
     return Cell(str(value), str(value))
 
 
-def _row(record: dict[str, Any], columns: Iterable[tuple[str, str]]) -> list[Cell]:
+def table_row(record: dict[str, Any], columns: Iterable[tuple[str, str]]) -> list[Cell]:
     return [_cell(record.get(name)) for name, _ in columns]
 
 
-def _table(tid: str, caption: str, columns: tuple[tuple[str, str], ...]) -> ReportTable:
+def new_table(tid: str, caption: str, columns: tuple[tuple[str, str], ...]) -> ReportTable:
     return ReportTable(tid, caption, [c for c, _ in columns], [k for _, k in columns])
 
 
-def _read_json(path: Path) -> Any:
+def read_json(path: Path) -> Any:
     try:
         return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as err:
@@ -177,7 +177,7 @@ def _read_json(path: Path) -> Any:
         raise ScenarioError(f"not JSON: {err}", source=str(path)) from None
 
 
-def _read_jsonl(path: Path) -> list[dict[str, Any]]:
+def read_jsonl(path: Path) -> list[dict[str, Any]]:
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as err:
@@ -380,7 +380,7 @@ def check_summary_row(row: Any, source: str, where: str) -> None:
         _number(row, key, source, where)
 
 
-def _run_row(record: dict[str, Any], source: str, where: str) -> dict[str, Any]:
+def run_row(record: dict[str, Any], source: str, where: str) -> dict[str, Any]:
     """The table row of a result record (leader's reached_at and path_ratio)."""
     robots = record.get("robots")
     if not isinstance(robots, list) or not robots or "status" not in record:
@@ -400,7 +400,7 @@ def _run_row(record: dict[str, Any], source: str, where: str) -> dict[str, Any]:
     }
 
 
-def _badness(row: dict[str, Any]) -> tuple[int, float]:
+def badness(row: dict[str, Any]) -> tuple[int, float]:
     """Sort key of a run or case row, worst first: its status, then its least clearance."""
     clearance = row.get("min_clearance")
     return (
@@ -409,6 +409,6 @@ def _badness(row: dict[str, Any]) -> tuple[int, float]:
     )
 
 
-def _method_label(record: dict[str, Any]) -> str:
+def method_label(record: dict[str, Any]) -> str:
     side = record.get("side")
     return str(record.get("method")) + ("" if side in (None, "") else f" ({side})")

@@ -34,7 +34,7 @@ MAX_DOCUMENT_BYTES = 16 * 2**20
 MAX_YAML_NODES = 1_000_000
 
 
-def _not_tiny(v: float) -> float:
+def not_tiny(v: float) -> float:
     if v < 1 / LIMIT:
         raise ValueError(f"must be at least {1 / LIMIT:g}")
     return v
@@ -53,7 +53,7 @@ Finite = Annotated[
 
 
 Positive = Annotated[
-    float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT), AfterValidator(_not_tiny)
+    float, Strict(), Field(allow_inf_nan=False, gt=0.0, le=LIMIT), AfterValidator(not_tiny)
 ]
 NonNegative = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=0.0, le=LIMIT)]
 Position = tuple[Finite, Finite]
@@ -101,9 +101,9 @@ class ScenarioError(ValueError):
     """
 
     def __init__(self, reason: str, *, field: str = "", source: str = "") -> None:
-        self.reason = _printable(reason)
-        self.field = _printable(field)
-        self.source = _printable(source)
+        self.reason = printable(reason)
+        self.field = printable(field)
+        self.source = printable(source)
         super().__init__(str(self))
 
     def __str__(self) -> str:
@@ -113,16 +113,16 @@ class ScenarioError(ValueError):
         return f"{where}: {self.reason}"
 
 
-def _printable(text: str) -> str:
+def printable(text: str) -> str:
     # one line of printable text: control characters, line breaks and lone surrogates escaped
     return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
 
 
-class _Frozen(BaseModel):
+class Frozen(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-def _none_is_infinite(v: Any) -> Any:
+def none_is_infinite(v: Any) -> Any:
     # ``null`` (or a missing key) means infinite; NaN is refused before the number checks
     if v is None:
         return math.inf

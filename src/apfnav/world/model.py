@@ -29,14 +29,14 @@ from apfnav.world.base import MAX_YAML_NODES as MAX_YAML_NODES
 from apfnav.world.base import RESERVED_NAMES as RESERVED_NAMES
 from apfnav.world.base import ROBOT_NAME_PATTERN as ROBOT_NAME_PATTERN
 from apfnav.world.base import Finite as Finite
+from apfnav.world.base import Frozen
 from apfnav.world.base import Name as Name
 from apfnav.world.base import NonNegative as NonNegative
 from apfnav.world.base import Position as Position
 from apfnav.world.base import Positive as Positive
 from apfnav.world.base import RobotName as RobotName
 from apfnav.world.base import ScenarioError as ScenarioError
-from apfnav.world.base import _Frozen
-from apfnav.world.base import _printable as _printable
+from apfnav.world.base import printable as printable
 from apfnav.world.checks import FLOAT32_REACH as FLOAT32_REACH
 from apfnav.world.checks import MAX_INTERACTIONS as MAX_INTERACTIONS
 from apfnav.world.checks import check_float32 as check_float32
@@ -72,7 +72,7 @@ __all__ = [
 ]
 
 
-class Scenario(_Frozen):
+class Scenario(Frozen):
     """A complete, validated scenario (see the schema in the README).
 
     Examples
@@ -384,7 +384,7 @@ def parse_scenario(data: Any, *, source: str = "<scenario>") -> Scenario:
             raise ScenarioError(
                 f"a result document (it has apfnav_version and parameters) has no key"
                 f" {_short(extra[0])}; its keys are {', '.join(RESULT_KEYS)}",
-                field=_printable(extra[0]),
+                field=printable(extra[0]),
                 source=source,
             )
         try:

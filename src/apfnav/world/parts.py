@@ -23,13 +23,13 @@ from apfnav.physics.schema import (
 )
 from apfnav.world.base import (
     Finite,
+    Frozen,
     NonNegative,
     Position,
     Positive,
     RobotName,
-    _Frozen,
-    _none_is_infinite,
-    _not_tiny,
+    none_is_infinite,
+    not_tiny,
 )
 from apfnav.world.checks import polygon_vertices
 
@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 
-class Forces(_Frozen):
+class Forces(Frozen):
     """Repulsion parameters shared by every robot (eqs 7 and 11)."""
 
     k_r: Positive = 100.0
@@ -54,17 +54,17 @@ class Forces(_Frozen):
     epsilon: Positive = 1e-3
     influence_radius: Annotated[float, Strict(), Field(gt=0.0)] = math.inf
 
-    _influence_radius = field_validator("influence_radius", mode="before")(_none_is_infinite)
+    _influence_radius = field_validator("influence_radius", mode="before")(none_is_infinite)
 
 
-class Goal(_Frozen):
+class Goal(Frozen):
     """The leader's goal and its tolerance."""
 
     position: Position
     tolerance: Positive = 2.0
 
 
-class Robot(_Frozen):
+class Robot(Frozen):
     """One robot of the team: the leader, or a follower of another robot.
 
     ``kinematics`` is ``"holonomic"`` (the paper's point robot, ``q += dt·F``, the default)
@@ -81,27 +81,27 @@ class Robot(_Frozen):
     k_a: Positive = 1.0
     follows: RobotName | None = None
     min_distance: NonNegative = 0.0
-    max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    max_step: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(not_tiny)] = math.inf
     #: Radius of the robot's disc (beyond the paper, whose robots are points: default 0).
     #: Clearance, collisions and the repulsion use the distance between the robot's disc
     #: and the obstacle's disc (and between two robots' discs).
     radius: NonNegative = 0.0
     kinematics: Literal["holonomic", "unicycle"] = "holonomic"
     heading: Finite | None = None
-    max_speed: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
-    max_turn_rate: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
-    max_accel: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(_not_tiny)] = math.inf
+    max_speed: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(not_tiny)] = math.inf
+    max_turn_rate: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(not_tiny)] = math.inf
+    max_accel: Annotated[float, Strict(), Field(gt=0.0), AfterValidator(not_tiny)] = math.inf
     offset: Position = (0.0, 0.0)
 
     _limits = field_validator("max_step", "max_speed", "max_turn_rate", "max_accel", mode="before")(
-        _none_is_infinite
+        none_is_infinite
     )
 
 
 Waypoint = tuple[NonNegative, Finite, Finite]
 
 
-class Obstacle(_Frozen):
+class Obstacle(Frozen):
     """An obstacle: a disc (the paper's are points: radius 0) or a polygon.
 
     A disc has ``position`` and ``radius``; a polygon has ``vertices`` (beyond the paper; a
@@ -153,7 +153,7 @@ class Obstacle(_Frozen):
         return np.stack([x + t * vx, y + t * vy], -1)
 
 
-class Team(_Frozen):
+class Team(Frozen):
     """Team options beyond the paper.
 
     ``follower_repulsion`` (default false, as eq 13): followers also repel each other, with
@@ -163,7 +163,7 @@ class Team(_Frozen):
     follower_repulsion: Annotated[bool, Strict()] = False
 
 
-class Detection(_Frozen):
+class Detection(Frozen):
     """Stall and oscillation detection (see :mod:`apfnav.physics.metrics`) and the early stop.
 
     ``stall_window`` (iterations, default 10) and ``stall_threshold`` (total displacement
@@ -186,7 +186,7 @@ class Detection(_Frozen):
     progress_threshold: NonNegative = PROGRESS_THRESHOLD
 
 
-class Options(_Frozen):
+class Options(Frozen):
     """Parameters of the methods beyond the paper (``side = "auto"``, ``gate``,
     ``goal_scaling``, ``escape``, ``guide``); see the README, "Methods beyond the paper".
 
@@ -210,7 +210,7 @@ class Options(_Frozen):
     guide_margin: NonNegative = 0.0
 
 
-class Baseline(_Frozen):
+class Baseline(Frozen):
     """The literature's baselines (beyond the paper; see :mod:`apfnav.physics.baselines`).
 
     ``law`` chooses the obstacle law: ``"paper"`` (default: the paper's ``F_r`` plus, with
