@@ -9,6 +9,7 @@ overrides, ``**overrides`` typed as the fields of :class:`apfnav.RunOptions`, re
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import re
 from collections.abc import Callable
@@ -158,3 +159,24 @@ def test_a_misspelt_override_is_an_error(name: str, func: Callable[..., Any]) ->
         func(arg, iteration=5)
     with pytest.raises(TypeError, match="options must be a RunOptions, not dict"):
         func(arg, options={"iterations": 5})
+
+
+def test_run_options_and_keywords_run_the_same() -> None:
+    import numpy as np
+
+    s = apfnav.builtin("paper-1")
+    options = apfnav.RunOptions(method="classic", iterations=40)
+    by_object = apfnav.simulate(s, options=options)
+    by_keywords = apfnav.simulate(s, method="classic", iterations=40)
+    assert (by_object.method, by_object.iterations) == ("classic", 40)
+    assert np.array_equal(by_object.trajectory, by_keywords.trajectory)
+    # a keyword replaces the option's field; None keeps it
+    assert apfnav.simulate(s, options=options, iterations=20, side=None).iterations == 20
+    batch = apfnav.simulate_batch([s], options=options, record="metrics")
+    assert batch.summary(0)["status"] == by_object.status
+    assert batch.batch.scenarios is not None
+    assert batch.batch.scenarios[0] == by_object.scenario
+    with pytest.raises(ValueError, match="method override scenarios, not a packed batch"):
+        apfnav.simulate_batch(batch.batch, options=apfnav.RunOptions(method="classic"))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.iterations = 5  # type: ignore[misc]
