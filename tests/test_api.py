@@ -1,13 +1,15 @@
 """Meta-tests of the public API, in the spirit of python-control's ``docstrings_test``.
 
-Every public function of ``apfnav`` and ``apfnav.physics.laws`` has a numpydoc docstring whose
+Every public function of ``apfnav`` and ``apfnav.laws`` has a numpydoc docstring whose
 Parameters section documents exactly the parameters of its signature (grouped names such as
 ``q, q_o, k_r`` count for each) and whose Returns section exists; gains and the other
-optional settings are keyword-only, and no function swallows unknown keywords.
+optional settings are keyword-only, and no function swallows unknown keywords (the run
+overrides, ``**overrides`` typed as the fields of :class:`apfnav.RunOptions`, reject any other).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import re
 from collections.abc import Callable
@@ -16,6 +18,7 @@ from typing import Any
 import pytest
 
 import apfnav
+from apfnav import laws as public_laws
 from apfnav.physics import laws
 
 _SECTION = re.compile(r"^(?P<title>[A-Z][A-Za-z ]+)\n-{3,}$", re.MULTILINE)
@@ -29,7 +32,7 @@ def _public_functions(module: Any) -> list[tuple[str, Callable[..., Any]]]:
     ]
 
 
-FUNCTIONS = _public_functions(apfnav) + _public_functions(laws)
+FUNCTIONS = _public_functions(apfnav) + _public_functions(public_laws)
 IDS = [name for name, _ in FUNCTIONS]
 
 
@@ -108,6 +111,9 @@ def test_numpydoc_documents_every_parameter(name: str, func: Callable[..., Any])
 
 
 GAINS = {"k_a", "k_r"}
+#: The one typed ``**keyword`` allowed: the fields of RunOptions, any other name refused.
+OVERRIDES = "Unpack[RunOverrides]"
+TAKING_OVERRIDES = [(n, f) for n, f in FUNCTIONS if OVERRIDES in str(inspect.signature(f))]
 
 
 @pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
@@ -121,7 +127,7 @@ def test_gains_and_options_are_keyword_only(name: str, func: Callable[..., Any])
 
 @pytest.mark.parametrize(("name", "func"), FUNCTIONS, ids=IDS)
 def test_no_keyword_is_silently_ignored(name: str, func: Callable[..., Any]) -> None:
-    kinds = {p.kind for p in _parameters(func)}
+    kinds = {p.kind for p in _parameters(func) if p.annotation != OVERRIDES}
     assert inspect.Parameter.VAR_KEYWORD not in kinds, f"{name} accepts any **keyword"
     assert inspect.Parameter.VAR_POSITIONAL not in kinds, f"{name} accepts any *argument"
 
@@ -131,3 +137,46 @@ def test_a_misspelt_gain_is_an_error() -> None:
         laws.attraction([0.0, 0.0], [1.0, 0.0], k_A=2.0)  # type: ignore[call-arg]
     with pytest.raises(TypeError, match="positional"):
         laws.repulsion([0.0, 0.0], [1.0, 0.0], 100.0)  # type: ignore[misc]
+
+
+def test_the_run_overrides_are_the_fields_of_run_options() -> None:
+    import dataclasses
+
+    from apfnav.engine.options import RunOverrides
+
+    assert [n for n, _ in TAKING_OVERRIDES] == ["apfnav.simulate", "apfnav.simulate_batch"]
+    fields = {f.name: f.type for f in dataclasses.fields(apfnav.RunOptions)}
+    typed = {k: v.__forward_arg__ for k, v in RunOverrides.__annotations__.items()}
+    assert fields == typed
+    assert len(fields) == 8
+
+
+@pytest.mark.parametrize(("name", "func"), TAKING_OVERRIDES, ids=[n for n, _ in TAKING_OVERRIDES])
+def test_a_misspelt_override_is_an_error(name: str, func: Callable[..., Any]) -> None:
+    scenario = apfnav.builtin("paper-1")
+    arg = scenario if name == "apfnav.simulate" else [scenario]
+    with pytest.raises(TypeError, match="'iteration'"):
+        func(arg, iteration=5)
+    with pytest.raises(TypeError, match="options must be a RunOptions, not dict"):
+        func(arg, options={"iterations": 5})
+
+
+def test_run_options_and_keywords_run_the_same() -> None:
+    import numpy as np
+
+    s = apfnav.builtin("paper-1")
+    options = apfnav.RunOptions(method="classic", iterations=40)
+    by_object = apfnav.simulate(s, options=options)
+    by_keywords = apfnav.simulate(s, method="classic", iterations=40)
+    assert (by_object.method, by_object.iterations) == ("classic", 40)
+    assert np.array_equal(by_object.trajectory, by_keywords.trajectory)
+    # a keyword replaces the option's field; None keeps it
+    assert apfnav.simulate(s, options=options, iterations=20, side=None).iterations == 20
+    batch = apfnav.simulate_batch([s], options=options, record="metrics")
+    assert batch.summary(0)["status"] == by_object.status
+    assert batch.batch.scenarios is not None
+    assert batch.batch.scenarios[0] == by_object.scenario
+    with pytest.raises(ValueError, match="method override scenarios, not a packed batch"):
+        apfnav.simulate_batch(batch.batch, options=apfnav.RunOptions(method="classic"))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.iterations = 5  # type: ignore[misc]
