@@ -17,7 +17,7 @@ from apfnav import Scenario, builtin, parse_scenario, simulate
 from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.cli import main
-from apfnav.physics import laws
+from apfnav import laws
 from apfnav.world.registry import BUILTIN
 
 SHAPED = ("polygon-corridor", "moving-crossing")

@@ -98,7 +98,7 @@ def _warm_figures() -> None:
     # then what the field figures compile beyond a run: the loop's force at many points
     # (apfnav.laws.total_force) and the polygon distances of the potential
     for name in ("polygon-corridor", "moving-crossing", "unicycle-pair", "v-formation"):
-        simulate(builtin(name))
+        simulate(builtin(name)).to_dict()  # its JSON: formation errors, obstacle tracks
     s = builtin("polygon-corridor")
     total_force(s, [s.robots[0].start], points=[[1.0, 1.0], [2.0, 0.5]])
     starts = [r.start for r in s.robots]
