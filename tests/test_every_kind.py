@@ -13,11 +13,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from apfnav import Scenario, builtin, parse_scenario, simulate
+from apfnav import Scenario, builtin, laws, parse_scenario, simulate
 from apfnav.bench.cases import Case
 from apfnav.bench.methods import METHODS, configure
 from apfnav.cli import main
-from apfnav import laws
 from apfnav.world.registry import BUILTIN
 
 SHAPED = ("polygon-corridor", "moving-crossing")
